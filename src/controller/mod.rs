@@ -1,0 +1,514 @@
+//! The controller of Wu, Shao and Wang, sections II–III, as a plain library
+//! with no FMI in it.
+//!
+//! [`Controller`] holds parameters, the latest inputs and the state; [`Controller::step`]
+//! advances it by any step, split into equal internal RK4 substeps of at most
+//! [`Params::max_step_s`], so that the result does not depend on the caller's
+//! step; [`Controller::outputs`] computes the joint commands and PD torques.
+
+pub mod codec;
+pub mod cpg;
+pub mod kinematics;
+pub mod params;
+pub mod transition;
+
+use std::fmt;
+
+pub use codec::DecodeError;
+pub use cpg::Network;
+pub use params::{ConfigError, InvalidValue, Inputs, Params, Range, ranges};
+pub use transition::MediumValue;
+
+use nalgebra::Matrix2;
+
+/// Number of legs.
+pub const LEG_COUNT: usize = 4;
+/// Number of driven joints (hip pitch and knee of each leg).
+pub const JOINT_COUNT: usize = 8;
+
+/// A leg, in the contract's order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Leg {
+    LF = 0,
+    RF = 1,
+    LH = 2,
+    RH = 3,
+}
+
+impl Leg {
+    pub const ALL: [Leg; LEG_COUNT] = [Leg::LF, Leg::RF, Leg::LH, Leg::RH];
+
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Leg::LF => "LF",
+            Leg::RF => "RF",
+            Leg::LH => "LH",
+            Leg::RH => "RH",
+        }
+    }
+
+    #[must_use]
+    pub const fn is_left(self) -> bool {
+        matches!(self, Leg::LF | Leg::LH)
+    }
+}
+
+/// A driven joint of a leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Joint {
+    Hip = 0,
+    Knee = 1,
+}
+
+impl Joint {
+    pub const ALL: [Joint; 2] = [Joint::Hip, Joint::Knee];
+
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Joint::Hip => "hip",
+            Joint::Knee => "knee",
+        }
+    }
+}
+
+/// Index of a joint in every 8-vector: LF.hip, LF.knee, RF.hip, …, RH.knee.
+#[must_use]
+pub const fn joint_index(leg: Leg, joint: Joint) -> usize {
+    leg as usize * 2 + joint as usize
+}
+
+/// The contract's name of joint `index`, e.g. `"RF.knee"`.
+#[must_use]
+pub fn joint_name(index: usize) -> String {
+    format!("{}.{}", Leg::ALL[index / 2].name(), Joint::ALL[index % 2].name())
+}
+
+/// A gait, by the FMU's enumeration values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Gait {
+    Walk = 1,
+    Trot = 2,
+    Pace = 3,
+    Bound = 4,
+}
+
+impl Gait {
+    pub const ALL: [Gait; 4] = [Gait::Walk, Gait::Trot, Gait::Pace, Gait::Bound];
+
+    /// Lag of each leg's cycle behind LF, as a fraction of the period, in leg
+    /// order LF, RF, LH, RH: leg i reaches its hip maximum lag_i·T after LF.
+    #[must_use]
+    pub const fn lags(self) -> [f64; LEG_COUNT] {
+        match self {
+            Gait::Walk => [0.0, 0.5, 0.75, 0.25],
+            Gait::Trot => [0.0, 0.5, 0.5, 0.0],
+            Gait::Pace => [0.0, 0.5, 0.0, 0.5],
+            Gait::Bound => [0.0, 0.0, 0.5, 0.5],
+        }
+    }
+
+    /// The gait of enumeration value `value` (1..=4).
+    pub fn from_value(value: i64) -> Result<Self, ConfigError> {
+        match value {
+            1 => Ok(Gait::Walk),
+            2 => Ok(Gait::Trot),
+            3 => Ok(Gait::Pace),
+            4 => Ok(Gait::Bound),
+            other => Err(ConfigError::Gait(other)),
+        }
+    }
+
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Gait::Walk => "walk",
+            Gait::Trot => "trot",
+            Gait::Pace => "pace",
+            Gait::Bound => "bound",
+        }
+    }
+}
+
+/// The whole dynamic state, as plain data. With [`Params`] and [`Inputs`] it
+/// is everything a [`Controller`] is; [`Controller::encode`] writes all three.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Time since the start, s.
+    pub time_s: f64,
+    /// The oscillators and the gait blend.
+    pub network: Network,
+    /// y and ẏ of eq. (6) per joint.
+    pub medium: [MediumValue; JOINT_COUNT],
+    /// The gait last asked for (the target of a gait blend in progress).
+    pub gait: Gait,
+    /// L_org of eq. (8) per leg: the leg length of the initial posture, m.
+    pub l_org_m: [f64; LEG_COUNT],
+    /// Whether eq. (8) was clamped for each leg in the last internal step.
+    pub amplitude_clamped: [bool; LEG_COUNT],
+}
+
+/// What the controller puts out after a step.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Outputs {
+    /// Joint angle commands, rad.
+    pub command_rad: [f64; JOINT_COUNT],
+    /// Their time derivatives (with the pitch held constant), rad/s.
+    pub command_rate_rad_s: [f64; JOINT_COUNT],
+    /// PD torques toward the commands, saturated at the torque limit, N·m.
+    pub torque_nm: [f64; JOINT_COUNT],
+    /// Medium values y of eq. (6), rad.
+    pub medium_rad: [f64; JOINT_COUNT],
+    /// Oscillator states x_i, z_i, rad.
+    pub x: [f64; LEG_COUNT],
+    pub z: [f64; LEG_COUNT],
+    /// Hip oscillation amplitude in effect, √μ_ic (with steering), rad.
+    pub amplitude_rad: [f64; LEG_COUNT],
+    /// L_cur: leg length from the knee medium value, m.
+    pub leg_length_m: [f64; LEG_COUNT],
+    /// z_i > 0.
+    pub stance: [bool; LEG_COUNT],
+    /// Eq. (8) was clamped (see [`kinematics::AdjustedAmplitude::clamped`]).
+    pub amplitude_clamped: [bool; LEG_COUNT],
+}
+
+/// What happened during a step that a caller may want to report.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct StepReport {
+    /// Legs whose amplitude adjustment became clamped during this step.
+    pub clamp_started: [bool; LEG_COUNT],
+}
+
+/// A step that could not be taken.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepError {
+    /// The step size was not finite and positive.
+    BadStepSize(f64),
+    /// The state became non-finite (cannot happen for valid parameters; kept
+    /// so that it is reported rather than propagated).
+    NonFinite { time_s: f64 },
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::BadStepSize(h) => write!(f, "step size {h} s is invalid: it must be finite and > 0"),
+            Self::NonFinite { time_s } => write!(f, "the controller state became non-finite at t = {time_s} s"),
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
+/// Values derived from parameters and inputs, kept between steps for speed.
+/// Not part of the state: it is rebuilt whenever it may be stale.
+#[derive(Clone, Debug)]
+struct Cache {
+    /// (λ, h, e^{−λh}) per joint.
+    decay: [(f64, f64, f64); JOINT_COUNT],
+    /// What depends on the current state alone, computed once per internal
+    /// step and shared by the next step and by [`Controller::outputs`].
+    derived: Option<Derived>,
+}
+
+/// Quantities that follow from the state (and a few inputs) at one instant.
+#[derive(Clone, Debug)]
+struct Derived {
+    amplitude: [f64; LEG_COUNT],
+    clamped: [bool; LEG_COUNT],
+    coupling: [[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+}
+
+impl Cache {
+    fn invalid() -> Self {
+        Self {
+            decay: [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT],
+            derived: None,
+        }
+    }
+}
+
+/// The CPG controller with COG adjustment.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    params: Params,
+    inputs: Inputs,
+    state: State,
+    cache: Cache,
+}
+
+impl PartialEq for Controller {
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params && self.inputs == other.inputs && self.state == other.state
+    }
+}
+
+impl Controller {
+    /// A controller at t = 0 in the posture of `inputs.target_rad` (which is
+    /// also the initial medium value, at rest), with the oscillators on their
+    /// limit cycles at the gait's phases. L_org of eq. (8) is taken from this
+    /// initial posture.
+    pub fn new(params: Params, inputs: Inputs) -> Result<Self, ConfigError> {
+        params.validate()?;
+        inputs.validate()?;
+        params::check_stiffness(&params, &inputs)?;
+        let medium = inputs.target_rad.map(MediumValue::at_rest);
+        let l_org_m = std::array::from_fn(|leg| {
+            kinematics::leg_length(
+                params.thigh_length_m,
+                params.shank_length_m,
+                medium[leg * 2 + Joint::Knee as usize].y,
+            )
+        });
+        let mut controller = Self {
+            state: State {
+                time_s: 0.0,
+                network: Network::new(inputs.gait, [0.0; LEG_COUNT], inputs.omega_swing_rad_s, inputs.omega_stance_rad_s),
+                medium,
+                gait: inputs.gait,
+                l_org_m,
+                amplitude_clamped: [false; LEG_COUNT],
+            },
+            params,
+            inputs,
+            cache: Cache::invalid(),
+        };
+        let (amplitude, clamped) = controller.amplitudes();
+        controller.state.network =
+            Network::new(controller.inputs.gait, amplitude, controller.inputs.omega_swing_rad_s, controller.inputs.omega_stance_rad_s);
+        controller.state.amplitude_clamped = clamped;
+        Ok(controller)
+    }
+
+    #[must_use]
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    #[must_use]
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+
+    #[must_use]
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Time since the start, s.
+    #[must_use]
+    pub fn time_s(&self) -> f64 {
+        self.state.time_s
+    }
+
+    /// Replaces the inputs after validating them; nothing changes on error.
+    /// A new gait starts a smooth transition of the phase lags.
+    pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), ConfigError> {
+        inputs.validate()?;
+        params::check_stiffness(&self.params, &inputs)?;
+        if inputs.gait != self.state.gait {
+            self.state.network.change_gait(inputs.gait);
+            self.state.gait = inputs.gait;
+        }
+        // Amplitudes and coupling rotations depend on these inputs only.
+        if inputs.gait != self.inputs.gait
+            || inputs.steer != self.inputs.steer
+            || inputs.omega_swing_rad_s != self.inputs.omega_swing_rad_s
+            || inputs.omega_stance_rad_s != self.inputs.omega_stance_rad_s
+        {
+            self.cache.derived = None;
+        }
+        self.inputs = inputs;
+        Ok(())
+    }
+
+    /// Replaces the parameters after validating them; nothing changes on
+    /// error. The state carries on (the switches may be flipped at any time).
+    pub fn set_params(&mut self, params: Params) -> Result<(), ConfigError> {
+        params.validate()?;
+        params::check_stiffness(&params, &self.inputs)?;
+        self.params = params;
+        self.cache = Cache::invalid();
+        Ok(())
+    }
+
+    /// Hip amplitude in effect per leg, rad, and whether eq. (8) was clamped:
+    /// √μ, or √μ_ic of eq. (8) from the knee medium value, times the steering
+    /// factor, limited to `amplitude_limit_rad`.
+    #[must_use]
+    pub fn amplitudes(&self) -> ([f64; LEG_COUNT], [bool; LEG_COUNT]) {
+        let p = &self.params;
+        let base = p.mu.sqrt();
+        let mut amplitude = [0.0; LEG_COUNT];
+        let mut clamped = [false; LEG_COUNT];
+        for leg in Leg::ALL {
+            let i = leg as usize;
+            let mut a = base;
+            if p.amplitude_adjustment {
+                let l_cur = self.leg_length(i);
+                let adj = kinematics::adjusted_amplitude(base, self.state.l_org_m[i], l_cur, p.amplitude_limit_rad);
+                a = adj.amplitude_rad;
+                clamped[i] = adj.clamped;
+            }
+            let steer = if leg.is_left() { 1.0 - self.inputs.steer } else { 1.0 + self.inputs.steer };
+            a *= steer;
+            if a > p.amplitude_limit_rad {
+                a = p.amplitude_limit_rad;
+                clamped[i] = true;
+            }
+            amplitude[i] = a;
+        }
+        (amplitude, clamped)
+    }
+
+    /// L_cur of leg `leg` from its knee medium value, m.
+    #[must_use]
+    fn leg_length(&self, leg: usize) -> f64 {
+        kinematics::leg_length(
+            self.params.thigh_length_m,
+            self.params.shank_length_m,
+            self.state.medium[leg * 2 + Joint::Knee as usize].y,
+        )
+    }
+
+    /// Advances by `h` seconds with the current inputs held constant, in equal
+    /// substeps of at most `max_step_s`. On error the state is unchanged.
+    pub fn step(&mut self, h: f64) -> Result<StepReport, StepError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(StepError::BadStepSize(h));
+        }
+        // The 1e-9 keeps an exact multiple of max_step (1 ms = 2 × 0.5 ms) from
+        // rounding up to one substep more.
+        let n = ((h / self.params.max_step_s) - 1e-9).ceil().max(1.0) as usize;
+        let hs = h / n as f64;
+        let before = self.state.clone();
+        let was_clamped = self.state.amplitude_clamped;
+        let mut report = StepReport::default();
+        for _ in 0..n {
+            self.substep(hs);
+            for i in 0..LEG_COUNT {
+                report.clamp_started[i] |= self.state.amplitude_clamped[i] && !was_clamped[i];
+            }
+        }
+        self.state.time_s = before.time_s + h;
+        let finite = self.state.network.q.iter().all(|q| q.x.is_finite() && q.y.is_finite())
+            && self.state.medium.iter().all(|m| m.y.is_finite() && m.v.is_finite());
+        if !finite {
+            self.state = before;
+            return Err(StepError::NonFinite { time_s: self.state.time_s });
+        }
+        Ok(report)
+    }
+
+    fn derived(&self) -> Derived {
+        let (amplitude, clamped) = self.amplitudes();
+        let coupling =
+            self.state.network.coupling_matrices(&amplitude, self.inputs.omega_swing_rad_s, self.inputs.omega_stance_rad_s);
+        Derived { amplitude, clamped, coupling }
+    }
+
+    fn substep(&mut self, h: f64) {
+        let Derived { amplitude, clamped, coupling } = match self.cache.derived.take() {
+            Some(d) => d,
+            None => self.derived(),
+        };
+        self.state.amplitude_clamped = clamped;
+        let p = cpg::NetworkInputs {
+            alpha: self.params.alpha,
+            b: self.params.b,
+            coupling_gain: self.params.coupling_gain,
+            omega_swing: self.inputs.omega_swing_rad_s,
+            omega_stance: self.inputs.omega_stance_rad_s,
+            amplitude,
+        };
+        // θ_ij from the state at the start of the substep, held over its RK4 stages.
+        self.state.network.step(h, &p, &coupling, self.params.gait_transition_time_s);
+        for j in 0..JOINT_COUNT {
+            let lambda = transition::rate(self.params.tc, self.inputs.transition_time_s[j]);
+            let cached = &mut self.cache.decay[j];
+            if cached.0 != lambda || cached.1 != h {
+                *cached = (lambda, h, transition::decay(lambda, h));
+            }
+            self.state.medium[j] = self.state.medium[j].advanced(self.inputs.target_rad[j], lambda, h, cached.2);
+        }
+        self.cache.derived = Some(self.derived());
+    }
+
+    /// Joint commands, their rates and the PD torques from the current state
+    /// and inputs.
+    ///
+    /// hip = y_hip + x_i − pitch (the pitch term with bias compensation on);
+    /// knee = y_knee + kneeSwing·min(1, max(0, −z_i/A_i)): flexed in swing
+    /// (z < 0), at its medium value in stance. Torque = clamp(kp·(q_cmd − q) +
+    /// kd·(q̇_cmd − q̇), ±torqueLimit).
+    #[must_use]
+    pub fn outputs(&self) -> Outputs {
+        let p = &self.params;
+        let computed;
+        let Derived { amplitude, clamped, coupling } = match &self.cache.derived {
+            Some(d) => d,
+            None => {
+                computed = self.derived();
+                &computed
+            }
+        };
+        let (amplitude, clamped) = (*amplitude, *clamped);
+        let net = cpg::NetworkInputs {
+            alpha: p.alpha,
+            b: p.b,
+            coupling_gain: p.coupling_gain,
+            omega_swing: self.inputs.omega_swing_rad_s,
+            omega_stance: self.inputs.omega_stance_rad_s,
+            amplitude,
+        };
+        let dq = Network::derivative(&self.state.network.q, coupling, &net);
+        let mut out = Outputs { amplitude_rad: amplitude, amplitude_clamped: clamped, ..Outputs::default() };
+        let pitch = if p.bias_compensation { self.inputs.pitch_rad } else { 0.0 };
+        for leg in Leg::ALL {
+            let i = leg as usize;
+            let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));
+            let q = self.state.network.q[i];
+            out.x[i] = q.x;
+            out.z[i] = q.y;
+            out.stance[i] = q.y > 0.0;
+            out.leg_length_m[i] = self.leg_length(i);
+            out.medium_rad[hip] = self.state.medium[hip].y;
+            out.medium_rad[knee] = self.state.medium[knee].y;
+            out.command_rad[hip] = self.state.medium[hip].y + q.x - pitch;
+            out.command_rate_rad_s[hip] = self.state.medium[hip].v + dq[i].x;
+            let (flex, flex_rate) = if amplitude[i] > 0.0 && q.y < 0.0 {
+                let s = -q.y / amplitude[i];
+                if s < 1.0 { (s, -dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
+            } else {
+                (0.0, 0.0)
+            };
+            out.command_rad[knee] = self.state.medium[knee].y + p.knee_swing_rad * flex;
+            out.command_rate_rad_s[knee] = self.state.medium[knee].v + p.knee_swing_rad * flex_rate;
+        }
+        for j in 0..JOINT_COUNT {
+            let tau = p.kp * (out.command_rad[j] - self.inputs.joint_angle_rad[j])
+                + p.kd * (out.command_rate_rad_s[j] - self.inputs.joint_velocity_rad_s[j]);
+            out.torque_nm[j] = tau.clamp(-p.torque_limit_nm, p.torque_limit_nm);
+        }
+        out
+    }
+
+    /// The whole controller (parameters, inputs, state) in the portable,
+    /// versioned byte format of [`codec`].
+    #[must_use]
+    pub fn encode(&self) -> Vec<u8> {
+        codec::encode(&self.params, &self.inputs, &self.state)
+    }
+
+    /// A controller from bytes written by [`Controller::encode`], on any
+    /// platform. Corrupt, truncated or foreign bytes, and decoded values out of
+    /// their ranges, are rejected.
+    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+        let (params, inputs, state) = codec::decode(bytes)?;
+        params.validate().map_err(DecodeError::Invalid)?;
+        inputs.validate().map_err(DecodeError::Invalid)?;
+        params::check_stiffness(&params, &inputs).map_err(DecodeError::Invalid)?;
+        Ok(Self { params, inputs, state, cache: Cache::invalid() })
+    }
+}

@@ -1,0 +1,308 @@
+//! Parameters and inputs of the controller, with their valid ranges.
+//!
+//! Every range is a closed interval `[min, max]` so that it maps one to one
+//! onto the `min`/`max` attributes of an FMI variable. Values outside, and any
+//! non-finite value, are rejected with an [`InvalidValue`] that names the
+//! value and its range.
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_3, FRAC_PI_6, PI};
+use std::fmt;
+
+use super::{Gait, JOINT_COUNT};
+
+/// A closed interval of valid values, with the unit used in messages.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+    pub unit: &'static str,
+}
+
+impl Range {
+    #[must_use]
+    pub const fn new(min: f64, max: f64, unit: &'static str) -> Self {
+        Self { min, max, unit }
+    }
+
+    /// Whether `value` is finite and inside `[min, max]`.
+    #[must_use]
+    pub fn contains(&self, value: f64) -> bool {
+        value.is_finite() && value >= self.min && value <= self.max
+    }
+
+    /// `Ok(value)` when valid, else an error naming `name`.
+    pub fn check(&self, name: &str, value: f64) -> Result<f64, InvalidValue> {
+        if self.contains(value) {
+            Ok(value)
+        } else {
+            Err(InvalidValue { name: name.to_owned(), value, range: *self })
+        }
+    }
+}
+
+/// A value outside its valid range (or not finite).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InvalidValue {
+    pub name: String,
+    pub value: f64,
+    pub range: Range,
+}
+
+impl fmt::Display for InvalidValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "`{}` = {} is out of its valid range [{}, {}]{}{}",
+            self.name,
+            self.value,
+            self.range.min,
+            self.range.max,
+            if self.range.unit.is_empty() { "" } else { " " },
+            self.range.unit
+        )
+    }
+}
+
+impl std::error::Error for InvalidValue {}
+
+/// Any error of the controller's validation: one bad value or a bad combination.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConfigError {
+    Value(InvalidValue),
+    /// A combination of individually valid values that cannot work; the text says why.
+    Combination(String),
+    /// A gait index outside 1..=4.
+    Gait(i64),
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Value(e) => e.fmt(f),
+            Self::Combination(s) => f.write_str(s),
+            Self::Gait(g) => write!(
+                f,
+                "`gait` = {g} is not a gait: valid are 1 (walk), 2 (trot), 3 (pace), 4 (bound)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+impl From<InvalidValue> for ConfigError {
+    fn from(e: InvalidValue) -> Self {
+        Self::Value(e)
+    }
+}
+
+/// Valid ranges, one per parameter and input. The FMU's variable table uses
+/// these same constants for its `min`/`max` attributes.
+pub mod ranges {
+    use super::{FRAC_PI_2, PI, Range};
+    pub const MU: Range = Range::new(0.0, 1.0, "rad2");
+    pub const ALPHA: Range = Range::new(1e-3, 1000.0, "1/(rad2.s)");
+    pub const B: Range = Range::new(0.0, 10000.0, "1/rad");
+    pub const COUPLING_GAIN: Range = Range::new(0.0, 100.0, "1/s");
+    pub const TC: Range = Range::new(1.0, 20.0, "");
+    pub const SEGMENT_LENGTH: Range = Range::new(1e-3, 5.0, "m");
+    pub const KNEE_SWING: Range = Range::new(0.0, FRAC_PI_2, "rad");
+    pub const KP: Range = Range::new(0.0, 1e5, "N.m/rad");
+    pub const KD: Range = Range::new(0.0, 1e4, "N.m.s/rad");
+    pub const TORQUE_LIMIT: Range = Range::new(1e-3, 1e5, "N.m");
+    pub const MAX_STEP: Range = Range::new(1e-5, 1e-2, "s");
+    pub const GAIT_TRANSITION_TIME: Range = Range::new(0.0, 60.0, "s");
+    pub const AMPLITUDE_LIMIT: Range = Range::new(1e-3, FRAC_PI_2, "rad");
+
+    pub const PITCH: Range = Range::new(-FRAC_PI_2, FRAC_PI_2, "rad");
+    pub const JOINT_ANGLE: Range = Range::new(-2.0 * PI, 2.0 * PI, "rad");
+    pub const JOINT_VELOCITY: Range = Range::new(-1000.0, 1000.0, "rad/s");
+    pub const TARGET: Range = Range::new(-PI, PI, "rad");
+    pub const TRANSITION_TIME: Range = Range::new(1e-3, 1000.0, "s");
+    pub const OMEGA: Range = Range::new(0.01, 100.0, "rad/s");
+    pub const STEER: Range = Range::new(-0.9, 0.9, "");
+}
+
+/// Parameters: fixed for a run, except the two switches, which may change at
+/// any time. Defaults give the paper's robot a walk of period 1 s, duty factor
+/// 0.75 and hip amplitude 0.2 rad.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    /// μ of eqs. (1)–(2), rad²: the hip amplitude is √μ.
+    pub mu: f64,
+    /// α of eqs. (1)–(2): speed of convergence to the limit cycle, 1/(rad²·s).
+    pub alpha: f64,
+    /// b of eq. (3): steepness of the stance/swing frequency switch, 1/rad.
+    pub b: f64,
+    /// K_ij of eqs. (4)–(5), the same for every pair, 1/s.
+    pub coupling_gain: f64,
+    /// T_c of eqs. (6)–(7), dimensionless (errata: not seconds).
+    pub tc: f64,
+    /// l1, thigh length, m.
+    pub thigh_length_m: f64,
+    /// l2, shank length, m.
+    pub shank_length_m: f64,
+    /// Knee flexion added at mid-swing, rad.
+    pub knee_swing_rad: f64,
+    /// Rhythmic bias compensation (section III-B): hip command −= pitch.
+    pub bias_compensation: bool,
+    /// Hip motion amplitude adjustment, eq. (8).
+    pub amplitude_adjustment: bool,
+    /// PD gain on the angle error, N·m/rad.
+    pub kp: f64,
+    /// PD gain on the velocity error, N·m·s/rad.
+    pub kd: f64,
+    /// Saturation of the PD torque, N·m.
+    pub torque_limit_nm: f64,
+    /// Largest internal integration step, s; caller steps are split into equal substeps.
+    pub max_step_s: f64,
+    /// Duration of the smooth blend of phase lags after a gait change, s (0 = at once).
+    pub gait_transition_time_s: f64,
+    /// Largest hip amplitude the amplitude adjustment may ask for, rad.
+    pub amplitude_limit_rad: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            mu: 0.04,
+            alpha: 100.0,
+            b: 500.0,
+            coupling_gain: 2.0,
+            tc: 8.0,
+            thigh_length_m: 0.35,
+            shank_length_m: 0.38,
+            knee_swing_rad: 0.35,
+            bias_compensation: true,
+            amplitude_adjustment: true,
+            kp: 2000.0,
+            kd: 40.0,
+            torque_limit_nm: 300.0,
+            max_step_s: 5e-4,
+            gait_transition_time_s: 1.0,
+            amplitude_limit_rad: FRAC_PI_3,
+        }
+    }
+}
+
+impl Params {
+    /// Checks every value against its range, then the combinations.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        use ranges as r;
+        r::MU.check("mu", self.mu)?;
+        r::ALPHA.check("alpha", self.alpha)?;
+        r::B.check("b", self.b)?;
+        r::COUPLING_GAIN.check("couplingGain", self.coupling_gain)?;
+        r::TC.check("Tc", self.tc)?;
+        r::SEGMENT_LENGTH.check("thighLength", self.thigh_length_m)?;
+        r::SEGMENT_LENGTH.check("shankLength", self.shank_length_m)?;
+        r::KNEE_SWING.check("kneeSwing", self.knee_swing_rad)?;
+        r::KP.check("kp", self.kp)?;
+        r::KD.check("kd", self.kd)?;
+        r::TORQUE_LIMIT.check("torqueLimit", self.torque_limit_nm)?;
+        r::MAX_STEP.check("maxStep", self.max_step_s)?;
+        r::GAIT_TRANSITION_TIME.check("gaitTransitionTime", self.gait_transition_time_s)?;
+        r::AMPLITUDE_LIMIT.check("amplitudeLimit", self.amplitude_limit_rad)?;
+        if self.mu.sqrt() > self.amplitude_limit_rad {
+            return Err(ConfigError::Combination(format!(
+                "the hip amplitude sqrt(mu) = {:.4} rad exceeds amplitudeLimit = {:.4} rad: \
+                 lower mu or raise amplitudeLimit",
+                self.mu.sqrt(),
+                self.amplitude_limit_rad
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Checks that the oscillator network is not too stiff for the internal
+/// RK4 step (stable for |λ|·h up to about 2.8; a factor of about 3 is kept).
+///
+/// The stiffest rates are the radial Hopf rate 2αA², the coupling 3K, the
+/// rotation ω and the frequency switch of eq. (3), b·|ω_stance − ω_swing|·A/4,
+/// all at the largest amplitude allowed, A = amplitudeLimit.
+pub fn check_stiffness(p: &Params, i: &Inputs) -> Result<(), ConfigError> {
+    let a = p.amplitude_limit_rad;
+    let (ws, wt) = (i.omega_swing_rad_s, i.omega_stance_rad_s);
+    let stiffness = 2.0 * p.alpha * a * a + 3.0 * p.coupling_gain + ws.max(wt) + 0.25 * p.b * (wt - ws).abs() * a;
+    if stiffness * p.max_step_s > 1.0 {
+        return Err(ConfigError::Combination(format!(
+            "the oscillator network is too stiff for the internal step: (2*alpha*amplitudeLimit^2 + \
+             3*couplingGain + max(omegaSwing, omegaStance) + b*|omegaStance - omegaSwing|*amplitudeLimit/4) \
+             * maxStep = {:.3} must be <= 1; lower alpha, couplingGain, b, amplitudeLimit, the frequencies \
+             or maxStep",
+            stiffness * p.max_step_s
+        )));
+    }
+    Ok(())
+}
+
+/// Inputs: may change at every communication point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Inputs {
+    /// Measured body pitch, nose up positive, rad.
+    pub pitch_rad: f64,
+    /// Measured joint angles, rad, in joint order (see [`super::joint_index`]).
+    pub joint_angle_rad: [f64; JOINT_COUNT],
+    /// Measured joint velocities, rad/s.
+    pub joint_velocity_rad_s: [f64; JOINT_COUNT],
+    /// O of eq. (6): target medium value per joint, rad.
+    pub target_rad: [f64; JOINT_COUNT],
+    /// T of eq. (6): transition time per joint, s.
+    pub transition_time_s: [f64; JOINT_COUNT],
+    /// ω_swing of eq. (3), rad/s.
+    pub omega_swing_rad_s: f64,
+    /// ω_stance of eq. (3), rad/s.
+    pub omega_stance_rad_s: f64,
+    /// The gait; a change starts a smooth transition.
+    pub gait: Gait,
+    /// Steering: the left hip amplitudes are scaled by (1 − steer), the right
+    /// ones by (1 + steer); positive turns left (yaw about +z). Dimensionless.
+    pub steer: f64,
+}
+
+/// The paper's initial posture (section IV): trunk–thigh π/3 and thigh–shank
+/// 2π/3, that is hip = π/6 and knee = π/3 in this project's convention.
+pub const INITIAL_HIP_RAD: f64 = FRAC_PI_6;
+/// See [`INITIAL_HIP_RAD`].
+pub const INITIAL_KNEE_RAD: f64 = FRAC_PI_3;
+
+impl Default for Inputs {
+    fn default() -> Self {
+        let posture = [
+            INITIAL_HIP_RAD, INITIAL_KNEE_RAD, INITIAL_HIP_RAD, INITIAL_KNEE_RAD,
+            INITIAL_HIP_RAD, INITIAL_KNEE_RAD, INITIAL_HIP_RAD, INITIAL_KNEE_RAD,
+        ];
+        Self {
+            pitch_rad: 0.0,
+            joint_angle_rad: posture,
+            joint_velocity_rad_s: [0.0; JOINT_COUNT],
+            target_rad: posture,
+            transition_time_s: [1.0; JOINT_COUNT],
+            // Period π/ω_swing + π/ω_stance = 0.25 + 0.75 = 1 s, duty factor 0.75.
+            omega_swing_rad_s: 4.0 * PI,
+            omega_stance_rad_s: 4.0 * PI / 3.0,
+            gait: Gait::Walk,
+            steer: 0.0,
+        }
+    }
+}
+
+impl Inputs {
+    /// Checks every value against its range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        use ranges as r;
+        r::PITCH.check("pitch", self.pitch_rad)?;
+        for j in 0..JOINT_COUNT {
+            let name = super::joint_name(j);
+            r::JOINT_ANGLE.check(&format!("{name}.angle"), self.joint_angle_rad[j])?;
+            r::JOINT_VELOCITY.check(&format!("{name}.velocity"), self.joint_velocity_rad_s[j])?;
+            r::TARGET.check(&format!("{name}.target"), self.target_rad[j])?;
+            r::TRANSITION_TIME.check(&format!("{name}.transitionTime"), self.transition_time_s[j])?;
+        }
+        r::OMEGA.check("omegaSwing", self.omega_swing_rad_s)?;
+        r::OMEGA.check("omegaStance", self.omega_stance_rad_s)?;
+        r::STEER.check("steer", self.steer)?;
+        Ok(())
+    }
+}

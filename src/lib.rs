@@ -1,0 +1,11 @@
+//! Reference implementation of the Hopf-oscillator CPG with centre-of-gravity
+//! adjustment of Wu, Shao and Wang, "Stable Quadruped Walking with the
+//! Adjustment of the Center of Gravity".
+//!
+//! - [`controller`]: the paper's controller, sections II–III, as a plain library.
+//! - `fmi2` (private): the thin FMI 2.0 co-simulation export layer of the
+//!   `QuadrupedCpg` FMU, built as this crate's `cdylib`.
+
+pub mod controller;
+
+pub use controller::{Controller, Gait, Inputs, Joint, Leg, Outputs, Params};
