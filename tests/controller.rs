@@ -275,11 +275,12 @@ fn pd_torque_tracks_the_command_and_saturates() {
     let mut inputs = c.inputs().clone();
     inputs.joint_angle_rad = o.command_rad;
     inputs.joint_velocity_rad_s = o.command_rate_rad_s;
-    inputs.joint_angle_rad[0] -= 0.01; // 0.01 rad behind: kp·0.01 = 20 N·m
+    inputs.joint_angle_rad[0] -= 0.01; // 0.01 rad behind: kp·0.01
     inputs.joint_angle_rad[3] += 1.0; // far ahead: saturates
     c.set_inputs(inputs).unwrap();
     let o = c.outputs();
-    assert!((o.torque_nm[0] - 20.0).abs() < 1e-9, "{}", o.torque_nm[0]);
+    let kp = c.params().kp;
+    assert!((o.torque_nm[0] - kp * 0.01).abs() < 1e-9, "{} vs kp·0.01 = {}", o.torque_nm[0], kp * 0.01);
     assert_eq!(o.torque_nm[3], -300.0);
     assert!(o.torque_nm[1].abs() < 1e-9);
 }
@@ -407,4 +408,17 @@ fn state_encoding_round_trips_bit_for_bit() {
     future[8] = 2;
     assert_eq!(Controller::decode(&future).unwrap_err(), DecodeError::UnsupportedVersion(2));
     assert!(matches!(Controller::decode(&[]), Err(DecodeError::Truncated { .. })));
+}
+
+#[test]
+fn the_walk_starts_without_a_jump_and_grows_to_its_amplitude() {
+    let mut c = controller(Params::default(), Inputs::default());
+    let posture = Inputs::default().target_rad;
+    let o = c.outputs();
+    for j in 0..JOINT_COUNT {
+        assert!((o.command_rad[j] - posture[j]).abs() <= 0.05 * 0.2 + 1e-12, "joint {j}: {}", o.command_rad[j]);
+    }
+    let record = run(&mut c, 7.0);
+    let grown = rhythm(&record[3000..], 3.0);
+    assert!(grown.amplitude.iter().all(|a| (a / 0.2 - 1.0).abs() < 0.02), "{:?}", grown.amplitude);
 }

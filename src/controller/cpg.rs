@@ -89,7 +89,7 @@ impl PhaseMap {
     #[must_use]
     #[inline]
     pub fn time_phase(&self, phi: f64) -> f64 {
-        let phi = phi.rem_euclid(TAU);
+        let phi = wrap_positive(phi);
         if phi <= PI { phi * self.stance_scale } else { self.psi_at_pi + (phi - PI) * self.swing_scale }
     }
 
@@ -97,9 +97,26 @@ impl PhaseMap {
     #[must_use]
     #[inline]
     pub fn angle(&self, psi: f64) -> f64 {
-        let psi = psi.rem_euclid(TAU);
+        let psi = wrap_positive(psi);
         if psi <= self.psi_at_pi { psi / self.stance_scale } else { PI + (psi - self.psi_at_pi) / self.swing_scale }
     }
+}
+
+/// `a` brought into [0, 2π). Cheaper than `rem_euclid` (an `fmod`) for the
+/// angles met here, which are within a few turns of the interval.
+#[must_use]
+#[inline]
+fn wrap_positive(mut a: f64) -> f64 {
+    if !a.is_finite() {
+        return a;
+    }
+    while a >= TAU {
+        a -= TAU;
+    }
+    while a < 0.0 {
+        a += TAU;
+    }
+    a
 }
 
 /// Wraps an angle to (−π, π].
@@ -147,13 +164,16 @@ pub struct NetworkInputs {
 }
 
 impl Network {
-    /// Oscillators on their limit cycles at the gait's phases, LF at its hip maximum.
+    /// Oscillators at the gait's phases (LF at its hip maximum), on a radius of
+    /// `start_share` of their amplitudes: from a small radius the Hopf
+    /// dynamics grow the amplitude smoothly (radial rate αμ), so the robot
+    /// starts walking without a jump in its commands.
     #[must_use]
-    pub fn new(gait: Gait, amplitude: [f64; LEG_COUNT], omega_swing: f64, omega_stance: f64) -> Self {
+    pub fn new(gait: Gait, amplitude: [f64; LEG_COUNT], omega_swing: f64, omega_stance: f64, start_share: f64) -> Self {
         let lags = gait.lags();
         let q = std::array::from_fn(|i| {
             let phi = lagging_phase(lags[i], omega_swing, omega_stance);
-            Vector2::new(phi.cos(), phi.sin()) * amplitude[i]
+            Vector2::new(phi.cos(), phi.sin()) * (amplitude[i] * start_share)
         });
         let offsets = phase_offsets(gait);
         Self { q, offsets_from: offsets, offsets_to: offsets, blend: 1.0 }

@@ -21,6 +21,10 @@ pub use transition::MediumValue;
 
 use nalgebra::Matrix2;
 
+/// The oscillators start at this share of their amplitude (see [`Network::new`]):
+/// the first hip command is at most 5 % of the amplitude away from the posture.
+pub const START_RADIUS_SHARE: f64 = 0.05;
+
 /// Number of legs.
 pub const LEG_COUNT: usize = 4;
 /// Number of driven joints (hip pitch and knee of each leg).
@@ -246,9 +250,10 @@ impl PartialEq for Controller {
 
 impl Controller {
     /// A controller at t = 0 in the posture of `inputs.target_rad` (which is
-    /// also the initial medium value, at rest), with the oscillators on their
-    /// limit cycles at the gait's phases. L_org of eq. (8) is taken from this
-    /// initial posture.
+    /// also the initial medium value, at rest), with the oscillators at the
+    /// gait's phases on 5 % of their amplitude, from which they grow to their
+    /// limit cycles (about 1.5 s with the defaults). L_org of eq. (8) is taken
+    /// from this initial posture.
     pub fn new(params: Params, inputs: Inputs) -> Result<Self, ConfigError> {
         params.validate()?;
         inputs.validate()?;
@@ -264,7 +269,7 @@ impl Controller {
         let mut controller = Self {
             state: State {
                 time_s: 0.0,
-                network: Network::new(inputs.gait, [0.0; LEG_COUNT], inputs.omega_swing_rad_s, inputs.omega_stance_rad_s),
+                network: Network::new(inputs.gait, [0.0; LEG_COUNT], inputs.omega_swing_rad_s, inputs.omega_stance_rad_s, 0.0),
                 medium,
                 gait: inputs.gait,
                 l_org_m,
@@ -276,7 +281,13 @@ impl Controller {
         };
         let (amplitude, clamped) = controller.amplitudes();
         controller.state.network =
-            Network::new(controller.inputs.gait, amplitude, controller.inputs.omega_swing_rad_s, controller.inputs.omega_stance_rad_s);
+            Network::new(
+                controller.inputs.gait,
+                amplitude,
+                controller.inputs.omega_swing_rad_s,
+                controller.inputs.omega_stance_rad_s,
+                START_RADIUS_SHARE,
+            );
         controller.state.amplitude_clamped = clamped;
         Ok(controller)
     }
@@ -439,7 +450,7 @@ impl Controller {
     /// and inputs.
     ///
     /// hip = y_hip + x_i − pitch (the pitch term with bias compensation on);
-    /// knee = y_knee + kneeSwing·min(1, max(0, −z_i/A_i)): flexed in swing
+    /// knee = y_knee + kneeSwing·min(1, max(0, −z_i/A_i))²: flexed in swing
     /// (z < 0), at its medium value in stance. Torque = clamp(kp·(q_cmd − q) +
     /// kd·(q̇_cmd − q̇), ±torqueLimit).
     #[must_use]
@@ -477,9 +488,12 @@ impl Controller {
             out.medium_rad[knee] = self.state.medium[knee].y;
             out.command_rad[hip] = self.state.medium[hip].y + q.x - pitch;
             out.command_rate_rad_s[hip] = self.state.medium[hip].v + dq[i].x;
+            // s = −z/A rises from 0 at lift-off to 1 at mid-swing and back to 0 at
+            // touch-down; s² gives the knee zero rate at both ends, so it is not
+            // still extending fast when the foot lands.
             let (flex, flex_rate) = if amplitude[i] > 0.0 && q.y < 0.0 {
                 let s = -q.y / amplitude[i];
-                if s < 1.0 { (s, -dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
+                if s < 1.0 { (s * s, -2.0 * s * dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
             } else {
                 (0.0, 0.0)
             };

@@ -175,8 +175,10 @@ impl Default for Params {
             knee_swing_rad: 0.35,
             bias_compensation: true,
             amplitude_adjustment: true,
-            kp: 2000.0,
-            kd: 40.0,
+            // Tuned on the Exudyn model in torque mode: a PD held over a 1 ms
+            // communication step needs kd below about 50 N·m·s/rad there.
+            kp: 3000.0,
+            kd: 30.0,
             torque_limit_nm: 300.0,
             max_step_s: 5e-4,
             gait_transition_time_s: 1.0,

@@ -1,0 +1,311 @@
+"""The planning layer the paper names as future work: from the obstacle to the
+schedule of medium-value targets and transition times.
+
+Given a wall with a rectangular hole at ground level (distance, thickness,
+hole width and height), the robot's geometry and its walking speed, the
+planner computes the paper's five phases of the tight-space traversal
+(section IV): (1) flex the front legs to approach, (2) flex the hind legs
+until the body squeezes in, (3) crouched walking, (4) extend the front legs
+when the body goes out, (5) extend the hind legs back to the initial posture.
+
+- **Crouch depth** by leg inverse kinematics: the trunk top must stay a
+  margin below the hole, so the hip height (= leg length, the legs' medium
+  direction kept vertical by the bias compensation) is
+  h = hole height − margin − (trunk top above the hip axes); the knee medium
+  value is the flexion of that leg length, and the hip medium value keeps the
+  foot as far behind the hip as in the initial posture.
+- **Timing** from the walking speed that the amplitude adjustment keeps,
+  v = 2·L·sin(A)/T_stance: the trunk's forward position is predicted as
+  x(t) = x0 + v·t, the medium values by eq. (7), the trunk's pitch and height
+  from the front and hind leg lengths, and each phase starts as late
+  (crouches) or as early (extensions) as the predicted geometric clearance of
+  the trunk box in the hole allows.
+
+The phases trigger on the *measured* trunk position, so a robot slower or
+faster than predicted still crouches where it must; the times derived from v
+are reported beside them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .model import RobotParams, Wall, trunk_clearance
+
+TC = 8.0  # T_c of eq. (6), the FMU's default
+
+
+class PlanError(ValueError):
+    """A geometry the robot cannot pass, with the reason."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A wall with a rectangular hole at ground level, centred on the robot's path (m)."""
+
+    wall_distance: float = 1.3  #: from the trunk's front to the wall's face
+    wall_thickness: float = 0.2
+    hole_width: float = 0.8
+    hole_height: float = 0.4
+
+    def wall(self, robot: RobotParams, x_front0: float) -> Wall:
+        """The model's :class:`Wall` for a robot whose trunk front is at ``x_front0``."""
+        return Wall(x_face=x_front0 + self.wall_distance, thickness=self.wall_thickness,
+                    hole_width=self.hole_width, hole_height=self.hole_height)
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Margins and limits of the plan."""
+
+    top_margin: float = 0.05  #: m, trunk top below the hole's top, for bobbing and pitch
+    min_side_margin: float = 0.0  #: m, each side, below which a hole is refused
+    crouch_time: float = 2.0  #: s, transition time T of eq. (6) for a crouch or an extension, at most
+    min_crouch_time: float = 0.8  #: s, the shortest T the plan may use when the wall is close
+    max_knee: float = 2.6  #: rad, deepest knee flexion the plan may ask for
+    min_foot_amplitude_margin: float = 0.1  #: rad, eq. (8)'s amplitude must stay this far below amplitudeLimit
+    amplitude_limit: float = math.pi / 3  #: rad, the FMU's amplitudeLimit
+    resolution: float = 0.01  #: m, step of the search over trigger positions
+    entry_margin: float = 0.05  #: m, phase 2 ends this far before the trunk's front meets the wall
+
+
+@dataclass
+class Phase:
+    """One target change: set ``targets`` (FMU input names → rad) with transition
+    time ``transition_time`` (s) when the trunk centre passes ``trigger_x`` (m, world)."""
+
+    number: int
+    name: str
+    trigger_x: float
+    transition_time: float
+    targets: dict
+    predicted_time: float = 0.0  #: s, when x(t) = x0 + v·t reaches trigger_x
+
+    def values(self) -> dict:
+        """The FMU inputs to set: targets and their transition times."""
+        out = dict(self.targets)
+        for name in self.targets:
+            out[name.replace(".target", ".transitionTime")] = self.transition_time
+        return out
+
+
+@dataclass
+class TraversalPlan:
+    obstacle: Obstacle
+    speed: float  #: m/s, predicted walking speed
+    crouch_hip_height: float  #: m
+    crouch_knee: float  #: rad
+    crouch_hip: float  #: rad
+    stand_knee: float
+    stand_hip: float
+    phases: list = field(default_factory=list)
+    predicted_min_top_clearance: float = math.nan  #: m, trunk to the hole's top, by the plan's kinematics
+    side_margin: float = math.nan  #: m, each side, robot centred
+    duration: float = math.nan  #: s, predicted time until the trunk is 0.5 m past the wall
+    x_front0: float = 0.0  #: m, trunk front at the start
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["phases"] = [asdict(p) for p in self.phases]
+        return d
+
+
+def leg_length(l1: float, l2: float, knee: float) -> float:
+    """m, hip–foot distance for knee flexion ``knee`` (as the FMU computes L_cur)."""
+    return math.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(knee))
+
+
+def knee_for_length(l1: float, l2: float, length: float) -> float:
+    """rad, the knee flexion of leg length ``length``; PlanError if unreachable."""
+    c = (length * length - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+    if not -1.0 <= c <= 1.0:
+        raise PlanError(f"leg length {length:.3f} m is not reachable with thigh {l1} m and shank {l2} m")
+    return math.acos(c)
+
+
+def thigh_to_leg_angle(l1: float, l2: float, knee: float) -> float:
+    """rad, angle from the thigh to the hip–foot line (the foot is behind the thigh's line)."""
+    return math.atan2(l2 * math.sin(knee), l1 + l2 * math.cos(knee))
+
+
+def hip_for_knee(robot: RobotParams, knee: float) -> float:
+    """rad, the hip medium value that keeps the hip–foot line at the initial posture's
+    direction (foot 1.5 cm behind the hip at 0.632 m) for knee flexion ``knee``."""
+    l1, l2 = robot.thigh_length, robot.shank_length
+    direction0 = robot.hip0 - thigh_to_leg_angle(l1, l2, robot.knee0)
+    return direction0 + thigh_to_leg_angle(l1, l2, knee)
+
+
+def eq7_share(t: float, transition_time: float, tc: float = TC) -> float:
+    """Share of a medium-value step done after t s (eq. 7 as corrected): 0 before, → 1."""
+    if t <= 0:
+        return 0.0
+    lt = tc / transition_time * t
+    return 1.0 - math.exp(-lt) * (1.0 + lt)
+
+
+def walking_speed(mu: float, omega_stance: float, leg: float) -> float:
+    """m/s, 2·L·sin(√μ)/(π/ω_stance): kept by the amplitude adjustment whatever the posture."""
+    return 2.0 * leg * math.sin(math.sqrt(mu)) / (math.pi / omega_stance)
+
+
+def _pitch_rotation(pitch: float) -> np.ndarray:
+    """Trunk rotation for a nose-up pitch (rotation about −y)."""
+    c, s = math.cos(pitch), math.sin(pitch)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def trunk_pose(robot: RobotParams, x_centre: float, front_leg: float, hind_leg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Trunk centre (3) and rotation (3×3) when the front and hind hip axes stand
+    ``front_leg`` and ``hind_leg`` m above the ground (legs vertical, no roll)."""
+    s = (front_leg - hind_leg) / (2 * robot.hip_x)
+    pitch = math.asin(max(-1.0, min(1.0, s)))
+    z = 0.5 * (front_leg + hind_leg) - robot.hip_z * math.cos(pitch)
+    return np.array([x_centre, 0.0, z]), _pitch_rotation(pitch)
+
+
+def plan_traversal(
+    obstacle: Obstacle = Obstacle(),
+    robot: Optional[RobotParams] = None,
+    mu: float = 0.04,
+    omega_stance: float = 4 * math.pi / 3,
+    settings: PlannerSettings = PlannerSettings(),
+) -> TraversalPlan:
+    """The five-phase schedule for ``obstacle``, or PlanError with the reason.
+
+    ``mu`` and ``omega_stance`` are the FMU's (they set the walking speed).
+    """
+    robot = robot or RobotParams()
+    _check_obstacle(obstacle)
+    l1, l2 = robot.thigh_length, robot.shank_length
+    stand_leg = leg_length(l1, l2, robot.knee0)
+    top_above_hip = robot.trunk_height / 2 - robot.hip_z
+    robot_width = max(robot.trunk_width, 2 * (robot.hip_y + robot.link_radius))
+
+    side_margin = (obstacle.hole_width - robot_width) / 2
+    if side_margin < settings.min_side_margin:
+        raise PlanError(
+            f"the hole is {obstacle.hole_width:.3f} m wide but the robot is {robot_width:.3f} m wide "
+            f"(a side margin of at least {settings.min_side_margin:.3f} m is required): it cannot pass"
+        )
+    crouch_leg = min(stand_leg, obstacle.hole_height - settings.top_margin - top_above_hip)
+    lowest_leg = leg_length(l1, l2, settings.max_knee)
+    lowest_hole = lowest_leg + top_above_hip + settings.top_margin
+    if crouch_leg < lowest_leg:
+        raise PlanError(
+            f"the hole is {obstacle.hole_height:.3f} m high but the lowest crouch (knee {settings.max_knee:.2f} rad, "
+            f"hip height {lowest_leg:.3f} m) needs {lowest_hole:.3f} m with the trunk ({top_above_hip:.3f} m above "
+            f"the hips) and a {settings.top_margin:.3f} m margin: it cannot pass"
+        )
+    amplitude = math.asin(min(1.0, stand_leg * math.sin(math.sqrt(mu)) / crouch_leg))
+    if amplitude > settings.amplitude_limit - settings.min_foot_amplitude_margin:
+        raise PlanError(
+            f"crouched to {crouch_leg:.3f} m the legs would need a hip amplitude of {amplitude:.3f} rad (eq. 8) "
+            f"to keep the step length, above the limit {settings.amplitude_limit:.3f} rad less a margin: lower mu"
+        )
+    crouch_knee = knee_for_length(l1, l2, crouch_leg)
+    crouch_hip = hip_for_knee(robot, crouch_knee)
+    v = walking_speed(mu, omega_stance, stand_leg)
+
+    x_front0 = robot.trunk_length / 2
+    x_centre0 = 0.0
+    wall = obstacle.wall(robot, x_front0)
+    # The two staged crouches must fit in the approach: shorten T if needed.
+    approach = obstacle.wall_distance - settings.entry_margin
+    T = min(settings.crouch_time, approach / (2 * v))
+    dx_transition = v * T  # m travelled during one transition
+    res = settings.resolution
+
+    def legs_at(x: float, starts: dict) -> tuple[float, float]:
+        """Front and hind leg lengths at trunk-centre position x for phase starts (x positions)."""
+        def medium(start_down, start_up):
+            share_down = eq7_share((x - start_down) / v, T) if start_down is not None else 0.0
+            share_up = eq7_share((x - start_up) / v, T) if start_up is not None else 0.0
+            knee = robot.knee0 + (crouch_knee - robot.knee0) * share_down
+            knee = knee + (robot.knee0 - knee) * share_up if start_up is not None and x > start_up else knee
+            return leg_length(l1, l2, knee)
+        return medium(starts.get(1), starts.get(4)), medium(starts.get(2), starts.get(5))
+
+    def min_top_clearance(starts: dict, x_from: float, x_to: float) -> float:
+        worst = math.inf
+        for x in np.arange(x_from, x_to + 1e-9, res / 2):
+            front, hind = legs_at(x, starts)
+            pos, rot = trunk_pose(robot, x, front, hind)
+            c = trunk_clearance(wall, pos, rot, robot)
+            if c.in_wall:
+                worst = min(worst, c.top)
+        return worst
+
+    # Phase 2 (hind legs) ends entry_margin before the trunk front meets the wall, at 0.997.
+    x_entry = wall.x_face - robot.trunk_length / 2  # trunk centre when its front touches the face
+    s2 = x_entry - settings.entry_margin - dx_transition
+    # Phase 1 (front legs) ends when phase 2 begins: the staged crouch of the paper.
+    s1 = s2 - dx_transition
+    if T < settings.min_crouch_time or s1 < x_centre0 - 1e-9:
+        need = 2 * v * settings.min_crouch_time + settings.entry_margin
+        raise PlanError(
+            f"the wall is {obstacle.wall_distance:.3f} m away, but the two crouches need at least {need:.3f} m "
+            f"at {v:.3f} m/s with transitions of {settings.min_crouch_time} s: it is too close to crouch "
+            f"before reaching it"
+        )
+    x_exit = wall.x_back + robot.trunk_length / 2  # trunk centre when its rear leaves the back face
+    starts = {1: s1, 2: s2}
+    # Phase 4 (front legs up): the earliest start that keeps the trunk clear of the hole's top.
+    target_clearance = min(settings.top_margin / 2, max(0.0, min_top_clearance(starts, s1, x_exit + dx_transition)))
+    s4 = x_entry
+    while s4 < x_exit:
+        trial = {**starts, 4: s4}
+        if min_top_clearance(trial, x_entry, x_exit + 3 * dx_transition) >= target_clearance:
+            break
+        s4 += res
+    starts[4] = s4
+    # Phase 5 (hind legs up): the earliest start after phase 4 is done.
+    s5 = s4 + dx_transition
+    while s5 < x_exit + 3 * dx_transition:
+        trial = {**starts, 5: s5}
+        if min_top_clearance(trial, x_entry, x_exit + 4 * dx_transition) >= target_clearance:
+            break
+        s5 += res
+    starts[5] = s5
+    predicted = min_top_clearance(starts, x_centre0, x_exit + 4 * dx_transition)
+    if predicted < 0:
+        raise PlanError(f"no schedule keeps the trunk clear of the hole's top (best {predicted:.3f} m)")
+
+    def targets(legs: tuple[str, ...], hip: float, knee: float) -> dict:
+        out = {}
+        for leg in legs:
+            out[f"{leg}.hip.target"] = hip
+            out[f"{leg}.knee.target"] = knee
+        return out
+
+    front, hind = ("LF", "RF"), ("LH", "RH")
+    phases = [
+        Phase(1, "flex the front legs to approach", s1, T, targets(front, crouch_hip, crouch_knee)),
+        Phase(2, "flex the hind legs until the body squeezes in", s2, T, targets(hind, crouch_hip, crouch_knee)),
+        Phase(3, "crouched walking in the tight space", x_entry, T, {}),
+        Phase(4, "extend the front legs as the body goes out", s4, T, targets(front, robot.hip0, robot.knee0)),
+        Phase(5, "extend the hind legs back to the initial posture", s5, T, targets(hind, robot.hip0, robot.knee0)),
+    ]
+    for p in phases:
+        p.predicted_time = (p.trigger_x - x_centre0) / v
+    end_x = max(s5 + 2 * dx_transition, x_exit + 0.5)
+    return TraversalPlan(
+        obstacle=obstacle, speed=v, crouch_hip_height=crouch_leg, crouch_knee=crouch_knee, crouch_hip=crouch_hip,
+        stand_knee=robot.knee0, stand_hip=robot.hip0, phases=phases, predicted_min_top_clearance=predicted,
+        side_margin=side_margin, duration=(end_x - x_centre0) / v, x_front0=x_front0,
+    )
+
+
+def _check_obstacle(o: Obstacle) -> None:
+    for name, value, lo, hi in (
+        ("wall distance", o.wall_distance, 0.05, 50.0),
+        ("wall thickness", o.wall_thickness, 0.0, 5.0),
+        ("hole width", o.hole_width, 0.0, 10.0),
+        ("hole height", o.hole_height, 0.0, 5.0),
+    ):
+        if not (math.isfinite(value) and lo < value <= hi):
+            raise PlanError(f"{name} = {value} m is out of its valid range ({lo}, {hi}] m")

@@ -1,0 +1,170 @@
+"""PNG figures of co-simulation records (matplotlib, no display needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .records import Record  # noqa: E402
+
+
+def plot_walk(record: Record, path: Path | str, expected_speed: Optional[float] = None, title: str = "closed-loop walk") -> Path:
+    """COG, attitude, joint tracking and foot forces of a run, in one PNG."""
+    t = record.time
+    fig, ax = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    ax[0].plot(t, record["cog.x"], label="COG x")
+    if expected_speed is not None:
+        ax[0].plot(t, record["cog.x"][0] + expected_speed * (t - t[0]), "--", label=f"2·L·sin(A)/T_stance = {expected_speed:.3f} m/s")
+    ax[0].set_ylabel("forward position (m)")
+    ax[0].legend(loc="upper left")
+    ax[1].plot(t, record["cog.y"], label="COG y (lateral)")
+    ax[1].plot(t, record["cog.z"], label="COG z (height)")
+    ax[1].set_ylabel("m")
+    ax[1].legend(loc="best")
+    ax[2].plot(t, record["pitch"], label="pitch (nose up +)")
+    ax[2].plot(t, record["roll"], label="roll")
+    ax[2].plot(t, record["yaw"], label="yaw")
+    ax[2].set_ylabel("rad")
+    ax[2].legend(loc="best")
+    for name, style in (("LF.hip", "-"), ("LF.knee", "-")):
+        line, = ax[3].plot(t, record[f"{name}.commandIn"], style, label=f"{name} command")
+        ax[3].plot(t, record[f"{name}.angle"], ":", color=line.get_color(), label=f"{name} angle")
+    ax[3].set_ylabel("rad")
+    ax[3].set_xlabel("time (s)")
+    ax[3].legend(loc="best", ncol=2)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_foot_forces(record: Record, path: Path | str, window: tuple[float, float] | None = None) -> Path:
+    """Ground normal force per foot, and the CPG's stance signal."""
+    t = record.time
+    sel = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
+    fig, ax = plt.subplots(4, 1, figsize=(9, 7), sharex=True)
+    for i, leg in enumerate(("LF", "RF", "LH", "RH")):
+        ax[i].plot(t[sel], record[f"{leg}.footForce"][sel], label=f"{leg} foot force (N)")
+        ax2 = ax[i].twinx()
+        ax2.fill_between(t[sel], 0, record[f"{leg}.stance"][sel], alpha=0.15, color="gray", step="mid")
+        ax2.set_yticks([])
+        ax[i].legend(loc="upper right")
+    ax[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
+    """Fig. 4 (hip commands of LF and RH, basic vs complete, and the pitch) and
+    Fig. 5 (COG forward position and height against the preset reference)."""
+    out = Path(out_dir)
+    paths = []
+    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    for name, style in (("basic", "-"), ("complete", "-")):
+        if name not in records:
+            continue
+        rec, _ = records[name]
+        mark = "" if name == "basic" else "'"
+        ax[0].plot(rec.time, rec["LF.hip.commandIn"], style, label=f"LFH{mark} ({name})", alpha=0.85)
+        ax[1].plot(rec.time, rec["RH.hip.commandIn"], style, label=f"RHH{mark} ({name})", alpha=0.85)
+        ax[2].plot(rec.time, rec["pitch"], style, label=f"pitch ({name})")
+    for a, label in zip(ax, ("LF hip command (rad)", "RH hip command (rad)", "body pitch (rad)")):
+        a.set_ylabel(label)
+        a.legend(loc="best", fontsize=8)
+    ax[-1].set_xlabel("time (s)")
+    fig.suptitle("Fig. 4: hip control signals without and with bias compensation + amplitude adjustment")
+    fig.tight_layout()
+    paths.append(out / "fig4_hip_signals.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    first = True
+    for name, (rec, m) in records.items():
+        if first:
+            ax[0].plot(rec.time, m["_x_ref"], "k--", label="reference")
+            ax[1].plot(rec.time, m["_z_ref"], "k--", label="reference")
+            first = False
+        ax[0].plot(rec.time, rec["cog.x"], label=name)
+        ax[1].plot(rec.time, rec["cog.z"], label=name)
+    ax[0].set_ylabel("COG forward x (m)")
+    ax[1].set_ylabel("COG height z (m)")
+    ax[1].set_xlabel("time (s)")
+    for a in ax:
+        a.legend(loc="best", fontsize=8)
+    fig.suptitle("Fig. 5: COG trajectories of the three control structures")
+    fig.tight_layout()
+    paths.append(out / "fig5_cog.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def plot_traversal(record: Record, out_dir: Path | str, plan, wall) -> list[Path]:
+    """Fig. 8 (hip and knee commands), Fig. 9 (COG in the lateral and side planes)
+    and the trunk's clearance to the hole."""
+    out = Path(out_dir)
+    t = record.time
+    paths = []
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for leg in ("LF", "RF", "LH", "RH"):
+        ax[0].plot(t, record[f"{leg}.hip.commandIn"], label=leg)
+        ax[1].plot(t, record[f"{leg}.knee.commandIn"], label=leg)
+    for p in plan.phases:
+        for a in ax:
+            a.axvline(p.predicted_time, color="0.8", lw=0.8)
+    ax[0].set_ylabel("hip command (rad)")
+    ax[1].set_ylabel("knee command (rad)")
+    ax[1].set_xlabel("time (s)")
+    ax[0].legend(ncol=4, fontsize=8)
+    fig.suptitle("Fig. 8: output signals of the hip (top) and knee (bottom) joints")
+    fig.tight_layout()
+    paths.append(out / "fig8_joint_signals.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax[0].plot(record["cog.x"], record["cog.y"])
+    ax[0].axvspan(wall.x_face, wall.x_back, color="0.85")
+    ax[0].axhline(wall.hole_y[0] + 0.36, color="r", lw=0.6, ls=":")
+    ax[0].axhline(wall.hole_y[1] - 0.36, color="r", lw=0.6, ls=":", label="lateral limit of the trunk centre")
+    ax[0].set_ylabel("COG lateral y (m)")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(record["cog.x"], record["cog.z"], label="COG height")
+    ax[1].plot(record["trunk.x"], record["trunk.z"] + 0.075, label="trunk top at its centre")
+    ax[1].axvspan(wall.x_face, wall.x_back, color="0.85", label="wall")
+    ax[1].axhline(wall.hole_height, color="r", lw=0.8, label="hole top")
+    ax[1].set_ylabel("height (m)")
+    ax[1].set_xlabel("forward position x (m)")
+    ax[1].legend(fontsize=8)
+    fig.suptitle("Fig. 9: COG trajectory")
+    fig.tight_layout()
+    paths.append(out / "fig9_cog.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    if "clearance.top" in record:
+        fig, ax = plt.subplots(figsize=(9, 3.5))
+        for side in ("top", "left", "right"):
+            c = record[f"clearance.{side}"]
+            ax.plot(t, np.where(np.isfinite(c), c, np.nan), label=side)
+        ax.axhline(0.0, color="r", lw=0.8)
+        ax.set_ylabel("trunk clearance to the hole (m)")
+        ax.set_xlabel("time (s)")
+        ax.legend()
+        fig.tight_layout()
+        paths.append(out / "clearance.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    return paths

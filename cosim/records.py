@@ -1,0 +1,98 @@
+"""Time series of a co-simulation run, as named numpy columns and CSV.
+
+Columns (SI units, angles in rad): ``time``; ``cog.x/y/z`` (whole-robot centre
+of mass); ``trunk.x/y/z``, ``roll``, ``pitch`` (nose up positive), ``yaw``;
+per joint ``<joint>.angle``, ``<joint>.commandIn`` (the command the robot
+received), ``<joint>.torqueApplied``; ``<leg>.footForce`` (N, ground normal
+force); the FMU's diagnostic outputs by their FMI names (``<joint>.medium``,
+``<leg>.x``, ``<leg>.z``, ``<leg>.amplitude``, ``<leg>.legLength``,
+``<leg>.stance``); with a wall, ``clearance.top/left/right`` (m, trunk to the
+hole's edges, +inf while the trunk is outside the wall).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .fmu import JOINTS, LEGS
+
+
+@dataclass
+class Record:
+    """Named columns of equal length."""
+
+    columns: list[str]
+    data: np.ndarray  # (rows, columns)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[:, self.columns.index(name)]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.columns
+
+    def __len__(self) -> int:
+        return self.data.shape[0]
+
+    @property
+    def time(self) -> np.ndarray:
+        return self["time"]
+
+    def stack(self, names: Sequence[str]) -> np.ndarray:
+        """Several columns as a (rows, len(names)) array."""
+        return self.data[:, [self.columns.index(n) for n in names]]
+
+    def to_csv(self, path: Path | str) -> None:
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.columns)
+            for row in self.data:
+                w.writerow([f"{v:.6g}" for v in row])
+
+    @classmethod
+    def from_csv(cls, path: Path | str) -> "Record":
+        with open(path) as f:
+            columns = next(csv.reader(f))
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        return cls(columns=columns, data=data)
+
+
+class Recorder:
+    """Fills a :class:`Record` one communication point at a time."""
+
+    def __init__(self, capacity: int, fmu, walls: Sequence = ()):
+        self.walls = list(walls)
+        self.fmu_names = list(fmu.diagnostic_names) + [f"{leg}.stance" for leg in LEGS]
+        self.columns = (
+            ["time", "cog.x", "cog.y", "cog.z", "trunk.x", "trunk.y", "trunk.z", "roll", "pitch", "yaw"]
+            + [f"{j}.angle" for j in JOINTS]
+            + [f"{j}.commandIn" for j in JOINTS]
+            + [f"{j}.torqueApplied" for j in JOINTS]
+            + [f"{leg}.footForce" for leg in LEGS]
+            + [f"{leg}.foot.{a}" for leg in LEGS for a in "xz"]
+            + self.fmu_names
+            + (["clearance.top", "clearance.left", "clearance.right"] if self.walls else [])
+        )
+        self.data = np.zeros((capacity, len(self.columns)))
+        self.n = 0
+        self._model = None
+
+    def add(self, m, command: np.ndarray, torque: np.ndarray, fmu, clearance=None) -> None:
+        if self.n == self.data.shape[0]:
+            self.data = np.vstack([self.data, np.zeros_like(self.data)])
+        row = [m.time, *m.cog, *m.trunk_position, m.roll, m.pitch, m.yaw]
+        row += list(m.q) + list(command) + list(torque) + list(m.foot_forces)
+        row += [c for foot in m.feet for c in (foot[0], foot[2])]
+        row += list(fmu.diagnostics()) + list(fmu.stance().astype(float))
+        if self.walls:
+            c = clearance
+            row += [c.top, c.left, c.right] if c is not None else [np.inf] * 3
+        self.data[self.n] = row
+        self.n += 1
+
+    def finish(self) -> Record:
+        return Record(columns=list(self.columns), data=self.data[: self.n].copy())

@@ -1,0 +1,95 @@
+"""The Markdown report of the paper's experiments (``results/report.md``)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Optional
+
+
+def _fmt(v, digits: int = 4) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if math.isinf(v):
+            return "∞"
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+def _table(header: list[str], rows: list[list]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict], traversal: Optional[dict]) -> Path:
+    """Writes report.md with the figures and the metrics of both experiments."""
+    out = Path(out_dir)
+    parts = ["# QuadrupedCpg: the paper's experiments, reproduced",
+             "",
+             "Wu, Shao, Wang, *Stable Quadruped Walking with the Adjustment of the Center of Gravity*, section IV, "
+             "on this project's Exudyn model driven by the QuadrupedCpg FMU through fmpy. "
+             "Every figure below was measured in this run; the goals are the project's, "
+             "the paper shows curves only.",
+             ""]
+    if fig2 is not None:
+        parts += ["## Fig. 2: rhythmic medium value transition (FMU alone)", "",
+                  "![Fig. 2](fig2/fig2_transition.png)", "",
+                  _table(["step at (s)", "target (rad)", "T (s)", "y(t+T) / step"],
+                         [[s["time_s"], s["target_rad"], s["transition_time_s"], s["share_at_T"]] for s in fig2["steps"]]),
+                  "", f"Eq. (7) (corrected) gives 1 − 9·e⁻⁸ = {fig2['eq7_share_at_T']:.5f}.", ""]
+    if cog is not None:
+        parts += ["## Experiment 1: COG adjustment with the three control structures (Figs. 4–5)", "",
+                  "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again. "
+                  "Reference height: the initial COG height moved by the leg lengths the medium values ask for; "
+                  "reference forward position: the constant-speed line of the walk before the modulation. "
+                  "Errors from the start of the modulation to the end.", "",
+                  "![Fig. 4](cog_study/fig4_hip_signals.png)", "", "![Fig. 5](cog_study/fig5_cog.png)", "",
+                  _table(["structure", "height RMS (m)", "height max (m)", "forward RMS (m)", "forward max (m)",
+                          "pitch min (rad)", "pitch max (rad)", "completed"],
+                         [[name, m["height_rms_m"], m["height_max_m"], m["forward_rms_m"], m["forward_max_m"],
+                           m["pitch_min_rad"], m["pitch_max_rad"], m["completed"]] for name, m in cog.items()]), ""]
+        if "basic" in cog and "complete" in cog:
+            b, c = cog["basic"], cog["complete"]
+            goal_h = c["height_rms_m"] <= 0.01
+            goal_x = c["forward_max_m"] <= 0.02
+            ratio_h = b["height_rms_m"] / max(c["height_rms_m"], 1e-12)
+            ratio_x = b["forward_rms_m"] / max(c["forward_rms_m"], 1e-12)
+            parts += [f"- Goal: complete approach within 1 cm RMS of the reference height: "
+                      f"{'met' if goal_h else 'not met'} ({c['height_rms_m'] * 100:.2f} cm).",
+                      f"- Goal: forward position within 2 cm of the constant-speed line: "
+                      f"{'met' if goal_x else 'not met'} (max {c['forward_max_m'] * 100:.2f} cm, RMS {c['forward_rms_m'] * 100:.2f} cm).",
+                      f"- Basic / complete error ratio: height RMS {ratio_h:.2f}×, forward RMS {ratio_x:.2f}× "
+                      f"(goal ≥ 2×: {'met' if min(ratio_h, ratio_x) >= 2 else 'not met'}).", ""]
+            if "basic+RBC" in cog:
+                r = cog["basic+RBC"]
+                worse = r["forward_rms_m"] > b["forward_rms_m"]
+                parts += [f"- The paper reports basic + bias compensation *worse* than basic. Here it is "
+                          f"{'worse' if worse else 'better'} in forward error "
+                          f"({r['forward_rms_m'] * 100:.2f} vs {b['forward_rms_m'] * 100:.2f} cm RMS) and "
+                          f"{'worse' if r['height_rms_m'] > b['height_rms_m'] else 'better'} in height error "
+                          f"({r['height_rms_m'] * 100:.2f} vs {b['height_rms_m'] * 100:.2f} cm RMS).", ""]
+    if traversal is not None:
+        plan, m = traversal["plan"], traversal["metrics"]
+        o = plan.obstacle
+        parts += ["## Experiment 2: traversing a hole in a wall (Figs. 6–9)", "",
+                  f"Wall {o.wall_thickness} m thick, its face {o.wall_distance} m ahead of the robot, "
+                  f"hole {o.hole_width} m wide and {o.hole_height} m high at ground level. "
+                  f"Planned crouch: hip height {plan.crouch_hip_height:.3f} m (knee {plan.crouch_knee:.3f} rad, "
+                  f"hip {plan.crouch_hip:.3f} rad); predicted speed {plan.speed:.3f} m/s; side margin "
+                  f"{plan.side_margin * 100:.1f} cm each side.", "",
+                  _table(["phase", "trigger: trunk centre x (m)", "predicted time (s)", "transition time (s)"],
+                         [[f"{p.number}. {p.name}", p.trigger_x, p.predicted_time, p.transition_time] for p in plan.phases]),
+                  "", "![Fig. 7](traversal/fig7_snapshots.png)", "", "![traversal](traversal/traversal.gif)", "",
+                  "![Fig. 8](traversal/fig8_joint_signals.png)", "", "![Fig. 9](traversal/fig9_cog.png)", "",
+                  "![clearance](traversal/clearance.png)", "",
+                  _table(["metric", "value"], [[k, v] for k, v in m.items() if k != "events_fired"]), "",
+                  f"Result: **{'success' if m['success'] else 'not a success'}** (the trunk never touched the wall, "
+                  f"the robot came out and stands at 0.632 ± 0.02 m)." if m["success"] else
+                  f"Result: **not a success**: see the metrics above.", ""]
+    path = out / "report.md"
+    path.write_text("\n".join(parts))
+    return path

@@ -1,0 +1,238 @@
+"""The paper's experiments (section IV) on the Exudyn model with the FMU.
+
+- :func:`run_fig2`: the medium-value transition of the FMU alone (Fig. 2).
+- :func:`run_cog_study`: experiment 1, the "extreme case" of Figs. 4–5 with the
+  three control structures.
+- :func:`run_traversal`: experiment 2, the hole in the wall (Figs. 6–9), with
+  the schedule from :mod:`cosim.planner`.
+
+Each returns a dict of measured figures and writes its CSV and PNG files.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from .fmu import DEFAULT_FMU, JOINTS, LEGS, ControllerFmu, read_variables, start_value
+from .master import CosimConfig, Event, HeadingHold, run_cosim, save_result
+from .metrics import expected_speed, fit_speed, walk_summary
+from .model import RobotParams
+from .planner import Obstacle, PlannerSettings, hip_for_knee, leg_length, plan_traversal
+from .records import Record
+
+#: The three control structures of Fig. 5 (FMU switches).
+STRUCTURES = {
+    "basic": {"biasCompensation": False, "amplitudeAdjustment": False},
+    "basic+RBC": {"biasCompensation": True, "amplitudeAdjustment": False},
+    "complete": {"biasCompensation": True, "amplitudeAdjustment": True},
+}
+
+
+# --------------------------------------------------------------------------- Fig. 2
+def run_fig2(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU) -> dict:
+    """Target steps of one medium value with different transition times, through
+    fmpy (μ = 0: no oscillation, the command is the medium value).
+
+    Measures y at t_change + T as a share of the step: eq. (7) says 0.99698.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    steps = [(0.5, 0.8, 1.0), (3.0, -0.6, 2.0), (7.0, 0.3, 0.5), (9.0, 1.2, 3.0)]  # (time s, target rad, T s)
+    h, duration = 1e-3, 14.0
+    name = "LF.knee"
+    with ControllerFmu(fmu_path, parameters={"mu": 0.0, f"{name}.target": 0.0}) as fmu:
+        t = np.arange(0, int(round(duration / h)) + 1) * h
+        y = np.zeros_like(t)
+        target = np.zeros_like(t)
+        ttime = np.zeros_like(t)
+        current_target, current_T = 0.0, fmu.get([f"{name}.transitionTime"])[0]
+        k_step = 0
+        y[0] = fmu.get([f"{name}.medium"])[0]
+        for k in range(1, len(t)):
+            if k_step < len(steps) and t[k - 1] >= steps[k_step][0] - 1e-9:
+                _, current_target, current_T = steps[k_step]
+                fmu.set({f"{name}.target": current_target, f"{name}.transitionTime": current_T})
+                k_step += 1
+            fmu.do_step(h)
+            y[k] = fmu.get([f"{name}.medium"])[0]
+            target[k], ttime[k] = current_target, current_T
+    target[0], ttime[0] = 0.0, ttime[1]
+    shares = []
+    for i, (ts, o, T) in enumerate(steps):
+        k0 = int(round(ts / h))
+        k1 = int(round((ts + T) / h))
+        start = y[k0]
+        shares.append({"time_s": ts, "target_rad": o, "transition_time_s": T,
+                       "share_at_T": float((y[k1] - start) / (o - start)) if i + 1 == len(steps) or ts + T <= steps[i + 1][0] else None})
+    fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [1, 2]})
+    ax[0].step(t, ttime, where="post", color="tab:orange")
+    ax[0].set_ylabel("transition time T (s)")
+    ax[1].step(t, target, where="post", label="O (target)")
+    ax[1].plot(t, y, label="y (medium value)")
+    ax[1].set_ylabel("rad")
+    ax[1].set_xlabel("time (s)")
+    ax[1].legend()
+    fig.suptitle("Fig. 2: rhythmic medium value transition (FMU alone, fmpy)")
+    fig.tight_layout()
+    fig.savefig(out / "fig2_transition.png", dpi=110)
+    plt.close(fig)
+    Record(columns=["time", "transitionTime", "target", "medium"], data=np.column_stack([t, ttime, target, y])).to_csv(out / "fig2_transition.csv")
+    return {"steps": shares, "eq7_share_at_T": 1.0 - 9.0 * math.exp(-8.0)}
+
+
+# --------------------------------------------------------------------------- experiment 1
+def cog_study_events(robot: RobotParams, crouch_knee: float = 1.9, transition_time: float = 2.0,
+                     times=(4.0, 7.0, 10.0, 13.0)) -> list[Event]:
+    """Bend the front legs, then the hind legs, then extend the front, then the hind legs."""
+    crouch_hip = hip_for_knee(robot, crouch_knee)
+
+    def pair(legs, hip, knee):
+        v = {}
+        for leg in legs:
+            v.update({f"{leg}.hip.target": hip, f"{leg}.knee.target": knee,
+                      f"{leg}.hip.transitionTime": transition_time, f"{leg}.knee.transitionTime": transition_time})
+        return v
+
+    front, hind = ("LF", "RF"), ("LH", "RH")
+    return [
+        Event(times[0], pair(front, crouch_hip, crouch_knee), label="bend front legs"),
+        Event(times[1], pair(hind, crouch_hip, crouch_knee), label="bend hind legs"),
+        Event(times[2], pair(front, robot.hip0, robot.knee0), label="extend front legs"),
+        Event(times[3], pair(hind, robot.hip0, robot.knee0), label="extend hind legs"),
+    ]
+
+
+def cog_errors(record: Record, modulation_start: float, reference_window: tuple[float, float], l0: float) -> dict:
+    """COG errors against the preset reference of Fig. 5.
+
+    Height reference: the initial COG height moved by the mean of the front and
+    hind leg lengths that the medium values ask for (the FMU's ``legLength``),
+    less the initial leg length ``l0``. Forward reference: the constant-speed
+    line fitted to the COG over ``reference_window`` (before the modulation).
+    Errors over t ≥ ``modulation_start``.
+    """
+    t = record.time
+    z, x = record["cog.z"], record["cog.x"]
+    leg = record.stack([f"{leg}.legLength" for leg in LEGS])
+    z0 = float(np.mean(z[(t >= reference_window[0]) & (t <= reference_window[1])]))
+    z_ref = z0 + 0.5 * (leg[:, :2].mean(axis=1) + leg[:, 2:].mean(axis=1)) - l0
+    win = (t >= reference_window[0]) & (t <= reference_window[1])
+    v, c = np.polyfit(t[win], x[win], 1)
+    x_ref = c + v * t
+    sel = t >= modulation_start
+    ez, ex = (z - z_ref)[sel], (x - x_ref)[sel]
+    return {
+        "reference_speed_m_s": float(v),
+        "height_rms_m": float(np.sqrt(np.mean(ez ** 2))),
+        "height_max_m": float(np.max(np.abs(ez))),
+        "forward_rms_m": float(np.sqrt(np.mean(ex ** 2))),
+        "forward_max_m": float(np.max(np.abs(ex))),
+        "pitch_min_rad": float(np.min(record["pitch"][sel])),
+        "pitch_max_rad": float(np.max(record["pitch"][sel])),
+        "_z_ref": z_ref,
+        "_x_ref": x_ref,
+    }
+
+
+def run_cog_study(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU, duration: float = 18.0,
+                  mode: str = "position", progress: bool = True, structures=tuple(STRUCTURES),
+                  times=(4.0, 7.0, 10.0, 13.0)) -> dict:
+    """Experiment 1 with each control structure: COG errors, Figs. 4 and 5."""
+    from .plots import plot_cog_study
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    robot = RobotParams()
+    l0 = leg_length(robot.thigh_length, robot.shank_length, robot.knee0)
+    results, records = {}, {}
+    for name in structures:
+        config = CosimConfig(duration=duration, mode=mode, fmu_path=Path(fmu_path), parameters=dict(STRUCTURES[name]),
+                             events=cog_study_events(robot, times=times), robot=robot, heading=HeadingHold(), progress=progress)
+        result = run_cosim(config)
+        save_result(result, out / name)
+        metrics = cog_errors(result.record, times[0], (1.5, times[0]), l0)
+        records[name] = (result.record, metrics)
+        results[name] = {k: v for k, v in metrics.items() if not k.startswith("_")}
+        results[name].update(completed=result.completed, fell_at_s=result.fell_at,
+                             computing_s_per_simulated_s=result.seconds_per_simulated_second)
+    plot_cog_study(records, out)
+    with open(out / "cog_study.json", "w") as f:
+        json.dump(results, f, indent=2)
+    return results
+
+
+# --------------------------------------------------------------------------- experiment 2
+def traversal_events(plan) -> list[Event]:
+    return [Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}") for p in plan.phases if p.targets]
+
+
+def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path: Path | str = DEFAULT_FMU,
+                  mode: str = "position", progress: bool = True, settings: PlannerSettings = PlannerSettings(),
+                  extra_time: float = 2.0, animate: bool = True, parameters: Optional[dict] = None) -> dict:
+    """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
+
+    Raises PlanError before any simulation when the geometry cannot be passed.
+    """
+    from .drawing import animation_gif, snapshot_strip
+    from .plots import plot_traversal
+
+    robot = RobotParams()
+    params = dict(parameters or {})
+    variables = read_variables(fmu_path)
+    plan = plan_traversal(obstacle, robot, mu=start_value(variables, "mu", params),
+                          omega_stance=start_value(variables, "omegaStance", params), settings=settings)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "plan.json", "w") as f:
+        json.dump(plan.to_json(), f, indent=2)
+    wall = obstacle.wall(robot, plan.x_front0)
+    config = CosimConfig(duration=plan.duration + extra_time, mode=mode, fmu_path=Path(fmu_path),
+                         parameters={**STRUCTURES["complete"], **params}, events=traversal_events(plan),
+                         robot=robot, wall=wall, heading=HeadingHold(), progress=progress)
+    result = run_cosim(config)
+    save_result(result, out)
+    rec = result.record
+    summary = walk_summary(rec)
+    t = rec.time
+    tail = t >= t[-1] - 1.0
+    hip_height_end = float(np.mean(rec["trunk.z"][tail]) - robot.hip_z)
+    rear_x_end = float(rec["trunk.x"][-1] - robot.trunk_length / 2)
+    c = result.min_clearance or {}
+    metrics = {
+        "completed": result.completed,
+        "fell_at_s": result.fell_at,
+        "came_out": rear_x_end > wall.x_back,
+        "min_top_clearance_m": c.get("top"),
+        "min_left_clearance_m": c.get("left"),
+        "min_right_clearance_m": c.get("right"),
+        "trunk_touched_wall": bool(min(c.get("top", np.inf), c.get("left", np.inf), c.get("right", np.inf)) <= 0.0),
+        "final_hip_height_m": hip_height_end,
+        "max_abs_pitch_rad": summary["max_abs_pitch_rad"],
+        "max_abs_roll_rad": summary["max_abs_roll_rad"],
+        "lateral_drift_m": summary["lateral_drift_m"],
+        "max_abs_lateral_m": float(np.max(np.abs(rec["cog.y"]))),
+        "predicted_speed_m_s": plan.speed,
+        "measured_speed_m_s": fit_speed(t[t >= 1.0], rec["cog.x"][t >= 1.0]),
+        "computing_s_per_simulated_s": result.seconds_per_simulated_second,
+        "events_fired": [{"time_s": tt, "label": label} for tt, label in result.fired],
+    }
+    metrics["success"] = bool(result.completed and metrics["came_out"] and not metrics["trunk_touched_wall"]
+                              and abs(hip_height_end - 0.632) <= 0.02)
+    with open(out / "traversal.json", "w") as f:
+        json.dump(metrics, f, indent=2)
+    plot_traversal(rec, out, plan, wall)
+    snapshot_strip(rec, out / "fig7_snapshots.png", robot, wall, times=np.linspace(t[0], t[-1], 8))
+    if animate:
+        animation_gif(rec, out / "traversal.gif", robot, wall)
+    return {"plan": plan, "metrics": metrics, "result": result}

@@ -1,0 +1,103 @@
+"""The paper's experiments and the planning layer (issue 5), shortened for CI
+where the text says so."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from cosim.fmu import DEFAULT_FMU  # noqa: E402
+from cosim.model import RobotParams, trunk_clearance  # noqa: E402
+from cosim.planner import Obstacle, PlanError, leg_length, plan_traversal, trunk_pose  # noqa: E402
+from cosim.scenarios import run_cog_study, run_fig2, run_traversal  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def traversal(tmp_path_factory):
+    out = tmp_path_factory.mktemp("traversal")
+    return out, run_traversal(out, progress=False, animate=True)
+
+
+def test_planner_crouches_by_inverse_kinematics_below_the_hole():
+    plan = plan_traversal()
+    robot = RobotParams()
+    top = plan.crouch_hip_height + robot.trunk_height / 2
+    assert top == pytest.approx(0.4 - 0.05)
+    assert leg_length(0.35, 0.38, plan.crouch_knee) == pytest.approx(plan.crouch_hip_height, abs=1e-12)
+    assert [p.number for p in plan.phases] == [1, 2, 3, 4, 5]
+    triggers = [p.trigger_x for p in plan.phases]
+    assert triggers == sorted(triggers)
+    assert plan.predicted_min_top_clearance > 0
+    # Crouched and level inside the hole, the trunk top is the margin below its top.
+    wall = plan.obstacle.wall(robot, plan.x_front0)
+    pos, rot = trunk_pose(robot, plan.phases[2].trigger_x + 0.3, plan.crouch_hip_height, plan.crouch_hip_height)
+    c = trunk_clearance(wall, pos, rot, robot)
+    assert c.in_wall and c.top == pytest.approx(0.05) and c.side == pytest.approx(0.04)
+
+
+@pytest.mark.parametrize(
+    "obstacle, reason",
+    [
+        (Obstacle(hole_height=0.25), "the lowest crouch"),
+        (Obstacle(hole_width=0.70), "the robot is 0.720 m wide"),
+        (Obstacle(wall_distance=0.3), "too close"),
+        (Obstacle(hole_height=-0.1), "out of its valid range"),
+    ],
+)
+def test_planner_refuses_impossible_holes(obstacle, reason):
+    with pytest.raises(PlanError, match=reason):
+        plan_traversal(obstacle)
+
+
+def test_cli_refuses_an_impossible_hole_before_simulating(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "cosim", "traverse", "--hole-height", "0.25", "--out", str(tmp_path / "o")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "cannot pass" in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_traversal_passes_the_hole_without_touching_it(traversal):
+    out, r = traversal
+    m = r["metrics"]
+    print(json.dumps({k: v for k, v in m.items() if k != "events_fired"}, indent=1))
+    assert m["completed"] and m["came_out"]
+    assert m["min_top_clearance_m"] > 0 and m["min_left_clearance_m"] > 0 and m["min_right_clearance_m"] > 0
+    assert not m["trunk_touched_wall"]
+    assert abs(m["final_hip_height_m"] - 0.632) <= 0.02
+    assert m["max_abs_pitch_rad"] < 0.6 and m["max_abs_roll_rad"] < 0.2
+    assert [e["label"][:7] for e in m["events_fired"]] == ["phase 1", "phase 2", "phase 4", "phase 5"]
+
+
+def test_traversal_writes_its_figures(traversal):
+    out, _ = traversal
+    for name in ("fig7_snapshots.png", "fig8_joint_signals.png", "fig9_cog.png", "clearance.png", "traversal.gif",
+                 "record.csv", "settings.json", "plan.json", "traversal.json"):
+        assert (out / name).stat().st_size > 1000, name
+
+
+def test_fig2_transition_reaches_0_997_at_T(tmp_path):
+    r = run_fig2(tmp_path)
+    shares = [s["share_at_T"] for s in r["steps"] if s["share_at_T"] is not None]
+    assert len(shares) >= 3
+    for s in shares:
+        assert s == pytest.approx(1.0 - 9.0 * math.exp(-8.0), abs=1e-6)
+    assert (tmp_path / "fig2_transition.png").stat().st_size > 1000
+
+
+def test_complete_approach_beats_the_basic_structure_on_cog_error(tmp_path):
+    # Shortened for CI: bend and extend the legs faster than the report's run.
+    r = run_cog_study(tmp_path, duration=13.0, structures=("basic", "complete"), progress=False, times=(3.0, 5.0, 7.0, 9.0))
+    b, c = r["basic"], r["complete"]
+    print(json.dumps(r, indent=1))
+    assert b["completed"] and c["completed"]
+    assert c["forward_rms_m"] < b["forward_rms_m"]
+    assert c["height_rms_m"] <= b["height_rms_m"] * 1.1
+    for name in ("fig4_hip_signals.png", "fig5_cog.png", "cog_study.json"):
+        assert (tmp_path / name).stat().st_size > 100
