@@ -12,7 +12,7 @@ export BINDGEN_EXTRA_CLANG_ARGS := -I$(shell gcc -print-file-name=include)
 
 FMU := target/fmu/QuadrupedCpg.fmu
 
-.PHONY: setup demo test test-rust test-python fmu bench clean
+.PHONY: setup demo test test-rust test-python test-valgrind fmu model-description bench clean
 
 $(VENV)/.installed: requirements.txt
 	$(PYTHON_BOOT) -m venv $(VENV)
@@ -24,10 +24,26 @@ setup: $(VENV)/.installed
 demo: setup
 	cargo run --release --quiet --example demo
 
-test: test-rust
+test: test-rust test-python test-valgrind
 
-test-rust: setup
+# The Rust tests load the packaged FMU (tests/fmu.rs): build it first.
+test-rust: setup fmu
 	cargo test --release
+
+test-python: setup fmu
+	$(PY) -m pytest -q tests/python
+
+# valgrind memcheck of a short fmpy run of the FMU (about a minute).
+test-valgrind: setup fmu
+	tests/valgrind/run.sh
+
+# target/fmu/QuadrupedCpg.fmu: binary, the committed modelDescription.xml, documentation.
+fmu: setup
+	$(PY) fmu/package.py
+
+# Regenerates modelDescription.xml from the variable table in src/fmi2/variables.rs.
+model-description: setup
+	UPDATE_MODEL_DESCRIPTION=1 cargo test --release --lib model_description
 
 bench: setup
 	cargo bench --bench controller_step

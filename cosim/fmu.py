@@ -9,12 +9,14 @@ order (``LF.hip, LF.knee, RF.hip, ..., RH.knee``).
 
 from __future__ import annotations
 
+import itertools
 import math
 import shutil
+import sys
 from ctypes import byref
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping, Optional
+from typing import Callable, Iterable, Mapping, Optional
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -37,6 +39,44 @@ LEGS = ("LF", "RF", "LH", "RH")
 JOINTS = tuple(f"{leg}.{joint}" for leg in LEGS for joint in ("hip", "knee"))
 GAITS = {"walk": 1, "trot": 2, "pace": 3, "bound": 4}
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+# The FMI logger is variadic (a printf format and its arguments), which ctypes
+# cannot receive: fmpy's native proxy (addLoggerProxy) formats the message
+# first, but it keeps ONE Python logger for the whole process. So there is one
+# set of callbacks per process, and messages are routed by instance name.
+_log_sinks: dict[str, Callable[[int, str, str], None]] = {}
+
+
+def _dispatch(_env, instance_name, status, category, message) -> None:
+    name = (instance_name or b"").decode("utf-8", "replace")
+    sink = _log_sinks.get(name)
+    text = (message or b"").decode("utf-8", "replace")
+    cat = (category or b"").decode("utf-8", "replace")
+    if sink is not None:
+        sink(int(status), cat, text)
+    else:
+        label = STATUS[status] if 0 <= status < len(STATUS) else str(status)
+        print(f"[{label}] {name} {cat}: {text}", file=sys.stderr)
+
+
+LOG_CALLBACKS = fmi2CallbackFunctions()
+LOG_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_dispatch)
+LOG_CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_fmi2.calloc)
+LOG_CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE(_fmi2.free)
+addLoggerProxy(byref(LOG_CALLBACKS))
+
+
+def route_log(instance_name: str, sink: Optional[Callable[[int, str, str], None]]) -> None:
+    """Sends the log messages of FMU instance ``instance_name`` to ``sink(status, category, message)``
+    (None: print them to stderr). Use :data:`LOG_CALLBACKS` when instantiating."""
+    if sink is None:
+        _log_sinks.pop(instance_name, None)
+    else:
+        _log_sinks[instance_name] = sink
+
+
+_instance_count = itertools.count(1)
 
 
 class FmuError(RuntimeError):
@@ -147,12 +187,15 @@ class ControllerFmu:
         md = read_model_description(str(self.path))
         self._unzip = extract(str(self.path))
         self.messages: list[tuple[str, str, str]] = []  # (status, category, message)
-        self._callbacks = self._make_callbacks()
+        # A unique instance name routes this instance's log messages here.
+        self.instance_name = f"{instance_name}#{next(_instance_count)}"
+        route_log(self.instance_name, lambda st, cat, msg: self.messages.append(
+            (STATUS[st] if 0 <= st < len(STATUS) else str(st), cat, msg)))
         self.slave = FMU2Slave(
             guid=md.guid,
             unzipDirectory=self._unzip,
             modelIdentifier=md.coSimulation.modelIdentifier,
-            instanceName=instance_name,
+            instanceName=self.instance_name,
         )
         self.time = 0.0
         vr = lambda names: [self.variables[n].value_reference for n in names]  # noqa: E731
@@ -170,7 +213,7 @@ class ControllerFmu:
         self._vr_clamped = vr([f"{leg}.amplitudeClamped" for leg in LEGS])
         self._instantiated = False
         try:
-            self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging)
+            self.slave.instantiate(callbacks=LOG_CALLBACKS, loggingOn=logging)
             self._instantiated = True
             self.slave.setupExperiment(startTime=0.0)
             self._set_values(parameters)
@@ -184,27 +227,6 @@ class ControllerFmu:
             raise FmuError(self._explain(e)) from None
 
     # ---------------------------------------------------------------- plumbing
-    def _make_callbacks(self) -> fmi2CallbackFunctions:
-        messages = self.messages
-
-        def logger(component, instance_name, status, category, message):
-            messages.append(
-                (
-                    STATUS[status] if 0 <= status < len(STATUS) else str(status),
-                    (category or b"").decode("utf-8", "replace"),
-                    (message or b"").decode("utf-8", "replace"),
-                )
-            )
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_fmi2.calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(_fmi2.free)
-        # The FMI logger is variadic (a printf format and its arguments), which
-        # ctypes cannot receive: fmpy's native proxy formats the message first.
-        addLoggerProxy(byref(cb))
-        return cb
-
     def _explain(self, error: Exception) -> str:
         errors = [m for s, _, m in self.messages if s in ("Error", "Fatal")]
         detail = errors[-1] if errors else (self.messages[-1][2] if self.messages else "no message")
@@ -283,6 +305,7 @@ class ControllerFmu:
                 pass
             self.slave.freeInstance()
             self._instantiated = False
+        route_log(self.instance_name, None)
         if self._unzip:
             shutil.rmtree(self._unzip, ignore_errors=True)
             self._unzip = None

@@ -55,8 +55,8 @@ class HeadingHold:
     positive steer turning left. Gains in 1/rad, 1/m and s/rad.
     """
 
-    k_yaw: float = 1.5
-    k_lateral: float = 1.0
+    k_yaw: float = 2.0
+    k_lateral: float = 5.0
     limit: float = 0.3
     yaw_ref: float = 0.0
     y_ref: float = 0.0

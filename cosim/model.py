@@ -626,7 +626,8 @@ class QuadrupedModel:
                 cth[:, 0] - hips[:, 0]
             ) * p.thigh_mass * g
             tau = np.column_stack([tau_hip, tau_knee]).ravel()
-            qj = q_cmd - tau / p.kp if p.kp > 0 else q_cmd  # PD: tau = kp (q_cmd - q)
+            kp = np.broadcast_to(np.asarray(p.kp, dtype=float), q_cmd.shape)
+            qj = np.where(kp > 0, q_cmd - tau / np.where(kp > 0, kp, 1.0), q_cmd)  # PD: tau = kp (q_cmd - q)
         hips, knees, tips, cth, csh, cen = self._leg_points_local(qj)
         penetration = loads / p.contact_stiffness if p.start_in_equilibrium else np.zeros(4)
         # sphere bottoms at -penetration for front and hind legs: solve for trunk height z0 and

@@ -71,6 +71,7 @@ class PlannerSettings:
     amplitude_limit: float = math.pi / 3  #: rad, the FMU's amplitudeLimit
     resolution: float = 0.01  #: m, step of the search over trigger positions
     entry_margin: float = 0.05  #: m, phase 2 ends this far before the trunk's front meets the wall
+    stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and 4–5) overlap; 0 = strictly staged
 
 
 @dataclass
@@ -216,7 +217,8 @@ def plan_traversal(
     wall = obstacle.wall(robot, x_front0)
     # The two staged crouches must fit in the approach: shorten T if needed.
     approach = obstacle.wall_distance - settings.entry_margin
-    T = min(settings.crouch_time, approach / (2 * v))
+    stages = 2.0 - settings.stage_overlap  # transitions' worth of distance the two crouches need
+    T = min(settings.crouch_time, approach / (stages * v))
     dx_transition = v * T  # m travelled during one transition
     res = settings.resolution
 
@@ -243,10 +245,12 @@ def plan_traversal(
     # Phase 2 (hind legs) ends entry_margin before the trunk front meets the wall, at 0.997.
     x_entry = wall.x_face - robot.trunk_length / 2  # trunk centre when its front touches the face
     s2 = x_entry - settings.entry_margin - dx_transition
-    # Phase 1 (front legs) ends when phase 2 begins: the staged crouch of the paper.
-    s1 = s2 - dx_transition
+    # Phase 1 (front legs) before phase 2: the staged crouch of the paper. The
+    # stages overlap by stage_overlap of a transition, which halves the nose-down
+    # pitch of the strictly staged crouch (0.41 rad with the default hole).
+    s1 = s2 - (1.0 - settings.stage_overlap) * dx_transition
     if T < settings.min_crouch_time or s1 < x_centre0 - 1e-9:
-        need = 2 * v * settings.min_crouch_time + settings.entry_margin
+        need = stages * v * settings.min_crouch_time + settings.entry_margin
         raise PlanError(
             f"the wall is {obstacle.wall_distance:.3f} m away, but the two crouches need at least {need:.3f} m "
             f"at {v:.3f} m/s with transitions of {settings.min_crouch_time} s: it is too close to crouch "
@@ -263,8 +267,8 @@ def plan_traversal(
             break
         s4 += res
     starts[4] = s4
-    # Phase 5 (hind legs up): the earliest start after phase 4 is done.
-    s5 = s4 + dx_transition
+    # Phase 5 (hind legs up): the earliest start once phase 4 is far enough along.
+    s5 = s4 + (1.0 - settings.stage_overlap) * dx_transition
     while s5 < x_exit + 3 * dx_transition:
         trial = {**starts, 5: s5}
         if min_top_clearance(trial, x_entry, x_exit + 4 * dx_transition) >= target_clearance:

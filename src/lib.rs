@@ -7,5 +7,6 @@
 //!   `QuadrupedCpg` FMU, built as this crate's `cdylib`.
 
 pub mod controller;
+mod fmi2;
 
 pub use controller::{Controller, Gait, Inputs, Joint, Leg, Outputs, Params};

@@ -217,7 +217,8 @@ fn amplitude_adjustment_keeps_the_leg_step_length() {
     c.set_inputs(inputs).unwrap();
     run(&mut c, 8.0);
     let r = rhythm(&run(&mut c, 3.0), 0.0);
-    let wanted = l_org * 0.2f64.sin();
+    let a = Params::default().mu.sqrt();
+    let wanted = l_org * a.sin();
     for leg in 0..LEG_COUNT {
         let l_cur = c.outputs().leg_length_m[leg];
         let step = l_cur * r.amplitude[leg].sin();
@@ -225,7 +226,7 @@ fn amplitude_adjustment_keeps_the_leg_step_length() {
     }
     // Without adjustment the crouched legs would step 20 % shorter.
     let l_front = c.outputs().leg_length_m[0];
-    assert!(l_front * 0.2f64.sin() < 0.85 * wanted);
+    assert!(l_front * a.sin() < 0.85 * wanted);
 }
 
 #[test]
@@ -414,11 +415,12 @@ fn state_encoding_round_trips_bit_for_bit() {
 fn the_walk_starts_without_a_jump_and_grows_to_its_amplitude() {
     let mut c = controller(Params::default(), Inputs::default());
     let posture = Inputs::default().target_rad;
+    let a = Params::default().mu.sqrt();
     let o = c.outputs();
     for j in 0..JOINT_COUNT {
-        assert!((o.command_rad[j] - posture[j]).abs() <= 0.05 * 0.2 + 1e-12, "joint {j}: {}", o.command_rad[j]);
+        assert!((o.command_rad[j] - posture[j]).abs() <= 0.05 * a + 1e-12, "joint {j}: {}", o.command_rad[j]);
     }
     let record = run(&mut c, 7.0);
     let grown = rhythm(&record[3000..], 3.0);
-    assert!(grown.amplitude.iter().all(|a| (a / 0.2 - 1.0).abs() < 0.02), "{:?}", grown.amplitude);
+    assert!(grown.amplitude.iter().all(|g| (g / a - 1.0).abs() < 0.02), "{:?}", grown.amplitude);
 }

@@ -165,7 +165,7 @@ pub struct Params {
 impl Default for Params {
     fn default() -> Self {
         Self {
-            mu: 0.04,
+            mu: 0.0225,
             alpha: 100.0,
             b: 500.0,
             coupling_gain: 2.0,
@@ -295,12 +295,18 @@ impl Inputs {
     pub fn validate(&self) -> Result<(), ConfigError> {
         use ranges as r;
         r::PITCH.check("pitch", self.pitch_rad)?;
+        // Names are formatted only for an error: this runs at every step.
         for j in 0..JOINT_COUNT {
-            let name = super::joint_name(j);
-            r::JOINT_ANGLE.check(&format!("{name}.angle"), self.joint_angle_rad[j])?;
-            r::JOINT_VELOCITY.check(&format!("{name}.velocity"), self.joint_velocity_rad_s[j])?;
-            r::TARGET.check(&format!("{name}.target"), self.target_rad[j])?;
-            r::TRANSITION_TIME.check(&format!("{name}.transitionTime"), self.transition_time_s[j])?;
+            for (range, field, value) in [
+                (r::JOINT_ANGLE, "angle", self.joint_angle_rad[j]),
+                (r::JOINT_VELOCITY, "velocity", self.joint_velocity_rad_s[j]),
+                (r::TARGET, "target", self.target_rad[j]),
+                (r::TRANSITION_TIME, "transitionTime", self.transition_time_s[j]),
+            ] {
+                if !range.contains(value) {
+                    range.check(&format!("{}.{field}", super::joint_name(j)), value)?;
+                }
+            }
         }
         r::OMEGA.check("omegaSwing", self.omega_swing_rad_s)?;
         r::OMEGA.check("omegaStance", self.omega_stance_rad_s)?;

@@ -1,0 +1,272 @@
+#!/usr/bin/env python3
+"""Builds target/fmu/QuadrupedCpg.fmu (FMI 2.0 co-simulation), deterministically.
+
+    python fmu/package.py            # what `make fmu` runs
+
+0. Checks that modelDescription.xml is the one generated from the variable
+   table (a unit test of src/fmi2/model_description.rs).
+1. `cargo rustc --release --lib --crate-type staticlib`, then links
+   binaries/linux64/QuadrupedCpg.so from that archive with
+   src/fmi2/exports.map as the only version script (see its comment for why
+   the cdylib that cargo links is not used), RPATH $ORIGIN.
+2. Checks the binary: it exports exactly the FMI 2.0 common and co-simulation
+   functions, and needs nothing beyond libc, libm, libgcc_s and the loader.
+3. Writes documentation/index.html (variables table from modelDescription.xml,
+   conventions, an fmpy example) and documentation/licenses/.
+4. Zips modelDescription.xml (the committed one, as it is), binaries/ and
+   documentation/ with sorted entries and fixed timestamps, so the same sources
+   give the same bytes.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MODEL_IDENTIFIER = "QuadrupedCpg"
+OUT_DIR = ROOT / "target" / "fmu"
+FMU = OUT_DIR / f"{MODEL_IDENTIFIER}.fmu"
+STAGE = OUT_DIR / "stage"
+
+# FMI 2.0 standard, fmi2Functions.h: the common and co-simulation functions.
+FMI2_FUNCTIONS = sorted(
+    """fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance
+    fmi2SetupExperiment fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate fmi2Reset
+    fmi2GetReal fmi2GetInteger fmi2GetBoolean fmi2GetString fmi2SetReal fmi2SetInteger fmi2SetBoolean
+    fmi2SetString fmi2GetFMUstate fmi2SetFMUstate fmi2FreeFMUstate fmi2SerializedFMUstateSize
+    fmi2SerializeFMUstate fmi2DeSerializeFMUstate fmi2GetDirectionalDerivative
+    fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives fmi2DoStep fmi2CancelStep fmi2GetStatus
+    fmi2GetRealStatus fmi2GetIntegerStatus fmi2GetBooleanStatus fmi2GetStringStatus""".split()
+)
+ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-x86-64.so.2"}
+# What rustc links a std staticlib against (`--print native-static-libs`); --as-needed drops the unused.
+NATIVE_LIBS = ["-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc"]
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def run(*cmd: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(cmd, check=True, cwd=ROOT, text=True, **kw)
+
+
+def fail(message: str) -> None:
+    sys.exit(f"fmu/package.py: {message}")
+
+
+def build_binary(dest: Path) -> None:
+    run("cargo", "rustc", "--quiet", "--release", "--lib", "--crate-type", "staticlib")
+    archive = ROOT / "target" / "release" / "libquadruped_cpg.a"
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    # -u pulls each FMI function (and what it needs) out of the archive.
+    undefined = [f"-Wl,-u,{name}" for name in FMI2_FUNCTIONS]
+    run(
+        os.environ.get("CC", "cc"), "-shared", "-o", str(dest), *undefined, str(archive),
+        f"-Wl,--version-script={ROOT / 'src' / 'fmi2' / 'exports.map'}",
+        "-Wl,--gc-sections", "-Wl,-O1", "-Wl,-z,relro,-z,now", "-Wl,-z,noexecstack", "-Wl,--strip-debug",
+        "-Wl,-rpath,$ORIGIN", "-Wl,--disable-new-dtags", "-Wl,--as-needed", *NATIVE_LIBS,
+    )
+
+
+def check_binary(so: Path) -> None:
+    nm = run("nm", "-D", "--defined-only", str(so), capture_output=True).stdout
+    exported = sorted(line.split()[-1] for line in nm.splitlines() if line.strip())
+    if exported != FMI2_FUNCTIONS:
+        missing = sorted(set(FMI2_FUNCTIONS) - set(exported))
+        stray = sorted(set(exported) - set(FMI2_FUNCTIONS))
+        fail(f"{so.name} exports the wrong symbols: missing {missing}, stray {stray}")
+    dynamic = run("readelf", "-d", str(so), capture_output=True).stdout
+    needed = {line.split("[")[1].rstrip("]") for line in dynamic.splitlines() if "(NEEDED)" in line}
+    if not needed <= ALLOWED_NEEDED:
+        fail(f"{so.name} needs {sorted(needed - ALLOWED_NEEDED)} beyond {sorted(ALLOWED_NEEDED)}")
+    if "$ORIGIN" not in dynamic:
+        fail(f"{so.name} has no RPATH $ORIGIN")
+
+
+def third_party() -> str:
+    tree = run(
+        "cargo", "tree", "--quiet", "-e", "normal", "--prefix", "none", "-f", "{p}|{l}",
+        "--target", "x86_64-unknown-linux-gnu", capture_output=True,
+    ).stdout
+    rows = set()
+    for line in tree.splitlines():
+        package, _, licence = line.replace(" (*)", "").partition("|")
+        if licence and "proc-macro" not in package and not package.startswith("quadruped-cpg "):
+            rows.add(f"{package} | {licence}")
+    lines = [
+        "Rust crates linked into binaries/linux64/QuadrupedCpg.so (name version | license),",
+        "besides the Rust standard library (MIT OR Apache-2.0). Their texts: LICENSE-MIT,",
+        "LICENSE-APACHE here, and each crate's own repository. The FMI 2.0 headers",
+        "(BSD-2-Clause, Modelica Association) are used at compile time only.",
+        "",
+    ]
+    return "\n".join(lines + sorted(rows)) + "\n"
+
+
+def variables_table(md: ET.Element) -> str:
+    rows = []
+    for v in md.find("ModelVariables"):
+        t = next(iter(v))
+        start = t.get("start", "")
+        rng = f"[{t.get('min')}, {t.get('max')}]" if t.get("min") is not None else ""
+        kind = t.tag + (f" ({t.get('declaredType')})" if t.get("declaredType") else "")
+        cells = [v.get("name"), v.get("valueReference"), v.get("causality"), v.get("variability"), kind,
+                 t.get("unit", ""), start, rng, v.get("description", "")]
+        rows.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
+    return "\n".join(rows)
+
+
+def documentation(md: ET.Element) -> str:
+    guid = md.get("guid")
+    version = md.get("version")
+    return f"""<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>QuadrupedCpg {html.escape(version)}: FMI 2.0 co-simulation FMU</title>
+<style>
+body {{ font-family: sans-serif; max-width: 75em; margin: 2em auto; line-height: 1.4; }}
+table {{ border-collapse: collapse; font-size: 90%; }}
+td, th {{ border: 1px solid #bbb; padding: 0.2em 0.4em; vertical-align: top; }}
+th {{ background: #eee; }}
+code, pre {{ background: #f5f5f5; }}
+pre {{ padding: 0.6em; }}
+</style>
+</head>
+<body>
+<h1>QuadrupedCpg {html.escape(version)}</h1>
+<p>{html.escape(md.get("description", ""))}.</p>
+<p>FMI 2.0 co-simulation, <code>modelIdentifier="QuadrupedCpg"</code>, GUID <code>{html.escape(guid)}</code>,
+platform <code>linux64</code>. Tested with fmpy, libcosimpy (libcosim, Open Simulation Platform) and the Rust
+<code>fmi</code> crate; checked by <code>fmpy validate</code> and <code>fmutool -check</code>.</p>
+
+<h2>Usage with fmpy</h2>
+<pre>fmpy info QuadrupedCpg.fmu
+fmpy simulate QuadrupedCpg.fmu --stop-time 5 --output-interval 0.001 --output-file out.csv</pre>
+<pre>from fmpy import simulate_fmu
+import numpy as np
+
+# Open loop: every input has a start value (a walk of period 1 s, duty factor 0.75).
+result = simulate_fmu("QuadrupedCpg.fmu", stop_time=5.0, output_interval=1e-3,
+                      start_values={{"mu": 0.0225, "gait": 2}},      # 0.15 rad hip amplitude, trot
+                      output=["LF.hip.command", "LF.knee.command", "LF.stance"])
+t, hip = result["time"], result["LF.hip.command"]
+print("hip command range:", hip.min(), hip.max())
+
+# Closed loop: set the measured pitch, joint angles and velocities before each step,
+# read the commands (or torques) after it, with fmpy.fmi2.FMU2Slave.</pre>
+
+<h2>Conventions</h2>
+<ul>
+<li>SI units, angles in radians. World frame x forward, y left, z up.</li>
+<li>Legs <code>LF RF LH RH</code>, joints <code>hip</code> (pitch) and <code>knee</code>; names are
+<code>&lt;leg&gt;.&lt;joint&gt;.&lt;quantity&gt;</code> (structured naming).</li>
+<li><code>hip</code>: thigh angle from the trunk's downward normal, positive when the foot moves forward.
+<code>knee</code>: flexion from a straight leg. The initial posture is hip = &pi;/6, knee = &pi;/3.</li>
+<li><code>pitch</code>: body pitch, nose up positive. With <code>biasCompensation</code> on, hip command =
+medium + x &minus; pitch.</li>
+<li>Oscillator z &gt; 0 is stance, z &lt; 0 swing; the period is &pi;/&omega;<sub>swing</sub> + &pi;/&omega;<sub>stance</sub>.</li>
+<li>Gaits (lag of each leg behind LF as a fraction of the period, legs LF RF LH RH): walk (1) 0 0.5 0.75 0.25,
+trot (2) 0 0.5 0.5 0, pace (3) 0 0.5 0 0.5, bound (4) 0 0 0.5 0.5. A change of <code>gait</code> is a smooth
+transition over <code>gaitTransitionTime</code>.</li>
+<li><code>steer</code>: left hip amplitudes &times;(1 &minus; steer), right &times;(1 + steer); positive turns left.</li>
+</ul>
+
+<h2>Behaviour at the FMI interface</h2>
+<ul>
+<li>Inputs and tunable parameters set between steps take effect at the next <code>fmi2DoStep</code> (they are
+held over the step). Outputs are those of the last communication point: after <code>fmi2SetReal</code> of an
+input and before the next <code>fmi2DoStep</code>, <code>fmi2GetReal</code> returns the outputs computed at the
+end of the last step. No output depends directly on an input (<code>dependencies=""</code>).</li>
+<li>A communication step is split into equal internal RK4 substeps of at most <code>maxStep</code>; the variable
+communication step size is supported. <code>currentCommunicationPoint</code> must equal the FMU's time within a
+relative 1e-9; steps must be &gt; 0 and not pass a defined stop time.</li>
+<li>A value that is not finite or outside its <code>[min, max]</code> (or a Boolean other than 0/1, a gait other than
+1&ndash;4) is rejected: the call returns <code>fmi2Error</code>, logs the variable's name, the value and the valid
+range, applies none of the values of that call, and the instance stays usable (stricter than the standard).
+Fixed parameters can be set only before <code>fmi2ExitInitializationMode</code>; <code>biasCompensation</code> and
+<code>amplitudeAdjustment</code> also between steps. Invalid combinations of parameters (e.g. sqrt(mu) &gt;
+amplitudeLimit) are reported by <code>fmi2ExitInitializationMode</code>, which then stays in Initialization Mode.</li>
+<li>A call in the wrong state returns <code>fmi2Error</code> and logs the call and the state; unknown value
+references are errors. A panic inside the FMU is caught and returned as <code>fmi2Fatal</code>.</li>
+<li>When the amplitude adjustment of eq. (8) (or steering) becomes clamped at <code>amplitudeLimit</code> during a
+step, <code>fmi2DoStep</code> returns <code>fmi2Warning</code> and logs it in <code>logStatusWarning</code>;
+<code>&lt;leg&gt;.amplitudeClamped</code> shows the clamp.</li>
+<li>Logging: <code>logStatusError</code> and <code>logStatusFatal</code> are on by default; all categories are on
+with <code>loggingOn=true</code>; <code>fmi2SetDebugLogging</code> switches any of them (<code>logAll</code> adds a
+trace of every call). Nothing is logged on the normal path unless asked.</li>
+<li>FMU state: get/set/free/serialize/deserialize are supported. The serialized state is a versioned,
+checksummed, platform-independent byte format (never a memory dump); a corrupt or foreign buffer is rejected.
+Restoring a state and stepping reproduces the outputs bit for bit, in the same or another instance.</li>
+<li><code>fmi2GetDirectionalDerivative</code>, <code>fmi2SetRealInputDerivatives</code>,
+<code>fmi2GetRealOutputDerivatives</code> and <code>fmi2CancelStep</code> return <code>fmi2Error</code>
+(not supported); <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> and
+<code>fmi2GetBooleanStatus(fmi2Terminated)</code> are answered, other status kinds return <code>fmi2Discard</code>.</li>
+</ul>
+
+<h2>Variables</h2>
+<table>
+<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th>
+<th>range</th><th>description</th></tr>
+{variables_table(md)}
+</table>
+
+<h2>Licence</h2>
+<p>{html.escape(md.get("license", ""))}: see <code>licenses/</code>, with the licences of the linked crates in
+<code>licenses/THIRD-PARTY.txt</code>.</p>
+</body>
+</html>
+"""
+
+
+def zip_dir(stage: Path, dest: Path) -> None:
+    tmp = dest.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED, compresslevel=9) as z:
+        for path in sorted(p for p in stage.rglob("*") if p.is_file()):
+            info = zipfile.ZipInfo(path.relative_to(stage).as_posix(), ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if os.access(path, os.X_OK) else 0o644) << 16
+            z.writestr(info, path.read_bytes())
+    tmp.replace(dest)
+
+
+def check_model_description() -> None:
+    """The committed modelDescription.xml must be the one generated from src/fmi2/variables.rs."""
+    test = subprocess.run(
+        ["cargo", "test", "--quiet", "--release", "--lib", "fmi2::model_description"], cwd=ROOT, text=True,
+        capture_output=True,
+    )
+    if test.returncode != 0:
+        sys.stderr.write(test.stdout[-3000:] + test.stderr[-3000:])
+        fail("modelDescription.xml is not the generated one: run `make model-description` and commit it")
+
+
+def main() -> None:
+    check_model_description()
+    md_path = ROOT / "modelDescription.xml"
+    md = ET.parse(md_path).getroot()
+    if md.find("CoSimulation").get("modelIdentifier") != MODEL_IDENTIFIER:
+        fail("modelDescription.xml has another modelIdentifier")
+    if STAGE.exists():
+        shutil.rmtree(STAGE)
+    so = STAGE / "binaries" / "linux64" / f"{MODEL_IDENTIFIER}.so"
+    build_binary(so)
+    check_binary(so)
+    shutil.copyfile(md_path, STAGE / "modelDescription.xml")
+    doc = STAGE / "documentation"
+    (doc / "licenses").mkdir(parents=True)
+    (doc / "index.html").write_text(documentation(md), encoding="utf-8")
+    for name in ("LICENSE-MIT", "LICENSE-APACHE"):
+        shutil.copyfile(ROOT / "fmu" / "licenses" / name, doc / "licenses" / name)
+    (doc / "licenses" / "THIRD-PARTY.txt").write_text(third_party(), encoding="utf-8")
+    zip_dir(STAGE, FMU)
+    print(f"{FMU.relative_to(ROOT)}: {FMU.stat().st_size} bytes (binary {so.stat().st_size} bytes)")
+
+
+if __name__ == "__main__":
+    main()
