@@ -21,8 +21,10 @@ $(VENV)/.installed: requirements.txt
 
 setup: $(VENV)/.installed
 
-demo: setup
-	cargo run --release --quiet --example demo
+# The main job: Fig. 2, experiment 1 (COG study) and the traversal of the hole,
+# with the figures, CSVs, a GIF and results/report.md.
+demo: setup fmu
+	$(PY) -m cosim report --out results
 
 test: test-rust test-python test-valgrind
 
@@ -45,8 +47,9 @@ fmu: setup
 model-description: setup
 	UPDATE_MODEL_DESCRIPTION=1 cargo test --release --lib model_description
 
-bench: setup
+bench: setup fmu
 	cargo bench --bench controller_step
+	$(PY) -m cosim bench --out results/bench.json
 
 clean:
 	cargo clean

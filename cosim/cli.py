@@ -87,6 +87,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     _add_common(tr, "results/traversal")
 
+    bench = sub.add_parser("bench", help="computing time of the closed loop against replayed commands without the FMU",
+                           description="Times the closed-loop walk (and its FMU/fmpy calls), then the same model "
+                                       "replaying the recorded commands with no FMU: the physical floor.")
+    bench.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
+    bench.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU")
+    bench.add_argument("--out", type=Path, default=Path("results/bench.json"), help="JSON file for the figures")
+
     rep = sub.add_parser("report", help="the main job: Fig. 2, experiment 1 and the traversal, with report.md",
                          description="Runs Fig. 2, experiment 1 (three structures) and experiment 2 with the paper's "
                                      "defaults, writes every figure, CSV and results/report.md.")
@@ -162,7 +169,9 @@ def _plan_or_fail(args, params: dict):
     """The plan, or PlanError: checked before any simulation."""
     from .fmu import read_variables, start_value
     from .planner import plan_traversal
+    from .scenarios import TRAVERSAL_PARAMETERS
 
+    params = {**TRAVERSAL_PARAMETERS, **params}
     variables = read_variables(args.fmu)
     return plan_traversal(_obstacle(args), mu=start_value(variables, "mu", params),
                           omega_stance=start_value(variables, "omegaStance", params))
@@ -244,7 +253,20 @@ def cmd_report(args) -> int:
     return 0
 
 
-COMMANDS = {"walk": cmd_walk, "fig2": cmd_fig2, "cog-study": cmd_cog_study, "traverse": cmd_traverse, "report": cmd_report}
+def cmd_bench(args) -> int:
+    from .bench import run_bench
+
+    if not args.fmu.is_file():
+        return _fail(f"FMU not found: {args.fmu} (build it with `make fmu`)")
+    r = run_bench(args.duration, args.fmu, args.out)
+    from .metrics import format_summary
+
+    print(format_summary(r))
+    print(f"wrote {args.out}")
+    return 0
+
+
+COMMANDS = {"bench": cmd_bench, "walk": cmd_walk, "fig2": cmd_fig2, "cog-study": cmd_cog_study, "traverse": cmd_traverse, "report": cmd_report}
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

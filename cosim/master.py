@@ -51,8 +51,10 @@ class HeadingHold:
     """Holds the heading and the lateral line the CPG way: through the FMU's
     ``steer`` input, which shortens the hip amplitudes of one side.
 
-    steer = clip(k_yaw·(yaw_ref − yaw) + k_lateral·(y_ref − y) − k_rate·yaw_rate, ±limit),
-    positive steer turning left. Gains in 1/rad, 1/m and s/rad.
+    steer = clip(k_yaw·(yaw_ref − ȳaw) + k_lateral·(y_ref − ȳ), ±limit), positive
+    turning left, where ȳaw and ȳ are the measured yaw and COG lateral position
+    low-passed over ``filter_time`` (s): the hold acts on the mean heading, not
+    on the rocking of every stride. Gains in 1/rad and 1/m.
     """
 
     k_yaw: float = 2.0
@@ -60,9 +62,23 @@ class HeadingHold:
     limit: float = 0.3
     yaw_ref: float = 0.0
     y_ref: float = 0.0
+    filter_time: float = 0.5
 
-    def steer(self, yaw: float, y: float) -> float:
-        s = self.k_yaw * (self.yaw_ref - yaw) + self.k_lateral * (self.y_ref - y)
+    def __post_init__(self) -> None:
+        self._filtered: Optional[tuple[float, float]] = None
+
+    def reset(self) -> None:
+        self._filtered = None
+
+    def steer(self, yaw: float, y: float, dt: float = 1e-3) -> float:
+        if self._filtered is None or self.filter_time <= 0:
+            self._filtered = (yaw, y)
+        else:
+            a = 1.0 - math.exp(-dt / self.filter_time)
+            fy, fl = self._filtered
+            self._filtered = (fy + a * (yaw - fy), fl + a * (y - fl))
+        fyaw, fy = self._filtered
+        s = self.k_yaw * (self.yaw_ref - fyaw) + self.k_lateral * (self.y_ref - fy)
         return float(np.clip(s, -self.limit, self.limit))
 
 
@@ -80,6 +96,8 @@ class CosimConfig:
     wall: Optional[Wall] = None
     heading: Optional[HeadingHold] = None
     record_every: int = 5  #: record one communication point in this many
+    #: if set, the run ends this many s after the last event fired (``duration`` is then a limit)
+    end_after_last_event: Optional[float] = None
     stop_on_fall: bool = True
     progress: bool = True
 
@@ -159,6 +177,8 @@ def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None) -> Cosi
     (e.g. to take snapshots).
     """
     config.validate()
+    if config.heading is not None:
+        config.heading.reset()
     model = QuadrupedModel(config.robot, obstacles=config.wall)
     params = dict(config.parameters)
     # In torque mode the FMU's PD (kp, kd, torqueLimit) is the robot's servo. Its
@@ -184,6 +204,10 @@ def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None) -> Cosi
         k = state["k"]
         if k >= n_steps:
             return False
+        if config.end_after_last_event is not None and events and state["event"] == len(events) \
+                and t >= fired[-1][0] + config.end_after_last_event:
+            state["ended_early"] = True
+            return False
         m = model.measure()
         if config.stop_on_fall and has_fallen(m):
             state["fell_at"] = t
@@ -197,7 +221,7 @@ def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None) -> Cosi
             fired.append((t, e.label))
             state["event"] += 1
         if config.heading is not None:
-            fmu.set({"steer": config.heading.steer(m.yaw, float(m.cog[1]))})
+            fmu.set({"steer": config.heading.steer(m.yaw, float(m.cog[1]), h)})
         fmu.set_measurements(m.pitch, m.q, m.qd)
         state["last_status"] = fmu.do_step(h)
         cmd, rate, tau = fmu.commands()
@@ -234,7 +258,7 @@ def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None) -> Cosi
     record = recorder.finish()
     return CosimResult(
         record=record,
-        completed=state["fell_at"] is None and state["k"] >= n_steps,
+        completed=state["fell_at"] is None and (state["k"] >= n_steps or state.get("ended_early", False)),
         fell_at=state["fell_at"],
         wall_time=wall,
         fmu_time=state["fmu_time"],

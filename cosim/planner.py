@@ -64,7 +64,7 @@ class PlannerSettings:
 
     top_margin: float = 0.05  #: m, trunk top below the hole's top, for bobbing and pitch
     min_side_margin: float = 0.0  #: m, each side, below which a hole is refused
-    crouch_time: float = 2.0  #: s, transition time T of eq. (6) for a crouch or an extension, at most
+    crouch_time: float = 3.0  #: s, transition time T of eq. (6) for a crouch or an extension, at most
     min_crouch_time: float = 0.8  #: s, the shortest T the plan may use when the wall is close
     max_knee: float = 2.6  #: rad, deepest knee flexion the plan may ask for
     min_foot_amplitude_margin: float = 0.1  #: rad, eq. (8)'s amplitude must stay this far below amplitudeLimit
@@ -259,7 +259,9 @@ def plan_traversal(
     x_exit = wall.x_back + robot.trunk_length / 2  # trunk centre when its rear leaves the back face
     starts = {1: s1, 2: s2}
     # Phase 4 (front legs up): the earliest start that keeps the trunk clear of the hole's top.
-    target_clearance = min(settings.top_margin / 2, max(0.0, min_top_clearance(starts, s1, x_exit + dx_transition)))
+    # The extensions may not eat more of the top margin than the crouch leaves
+    # for the walk's own bobbing and pitch: keep 80 % of it.
+    target_clearance = min(0.8 * settings.top_margin, max(0.0, min_top_clearance(starts, s1, x_exit + dx_transition)))
     s4 = x_entry
     while s4 < x_exit:
         trial = {**starts, 4: s4}

@@ -14,6 +14,16 @@ import numpy as np  # noqa: E402
 from .records import Record  # noqa: E402
 
 
+def _save(fig, path: Path, title: Optional[str] = None) -> Path:
+    """Titles, lays out, writes and closes ``fig``."""
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_walk(record: Record, path: Path | str, expected_speed: Optional[float] = None, title: str = "closed-loop walk") -> Path:
     """COG, attitude, joint tracking and foot forces of a run, in one PNG."""
     t = record.time
@@ -83,11 +93,7 @@ def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
         a.set_ylabel(label)
         a.legend(loc="best", fontsize=8)
     ax[-1].set_xlabel("time (s)")
-    fig.suptitle("Fig. 4: hip control signals without and with bias compensation + amplitude adjustment")
-    fig.tight_layout()
-    paths.append(out / "fig4_hip_signals.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "fig4_hip_signals.png", "Fig. 4: hip control signals without and with bias compensation + amplitude adjustment"))
 
     fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
     first = True
@@ -103,11 +109,7 @@ def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
     ax[1].set_xlabel("time (s)")
     for a in ax:
         a.legend(loc="best", fontsize=8)
-    fig.suptitle("Fig. 5: COG trajectories of the three control structures")
-    fig.tight_layout()
-    paths.append(out / "fig5_cog.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "fig5_cog.png", "Fig. 5: COG trajectories of the three control structures"))
     return paths
 
 
@@ -128,11 +130,7 @@ def plot_traversal(record: Record, out_dir: Path | str, plan, wall) -> list[Path
     ax[1].set_ylabel("knee command (rad)")
     ax[1].set_xlabel("time (s)")
     ax[0].legend(ncol=4, fontsize=8)
-    fig.suptitle("Fig. 8: output signals of the hip (top) and knee (bottom) joints")
-    fig.tight_layout()
-    paths.append(out / "fig8_joint_signals.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "fig8_joint_signals.png", "Fig. 8: output signals of the hip (top) and knee (bottom) joints"))
 
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     ax[0].plot(record["cog.x"], record["cog.y"])
@@ -148,11 +146,7 @@ def plot_traversal(record: Record, out_dir: Path | str, plan, wall) -> list[Path
     ax[1].set_ylabel("height (m)")
     ax[1].set_xlabel("forward position x (m)")
     ax[1].legend(fontsize=8)
-    fig.suptitle("Fig. 9: COG trajectory")
-    fig.tight_layout()
-    paths.append(out / "fig9_cog.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(fig, out / "fig9_cog.png", "Fig. 9: COG trajectory"))
 
     if "clearance.top" in record:
         fig, ax = plt.subplots(figsize=(9, 3.5))
@@ -163,8 +157,5 @@ def plot_traversal(record: Record, out_dir: Path | str, plan, wall) -> list[Path
         ax.set_ylabel("trunk clearance to the hole (m)")
         ax.set_xlabel("time (s)")
         ax.legend()
-        fig.tight_layout()
-        paths.append(out / "clearance.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(_save(fig, out / "clearance.png"))
     return paths

@@ -44,14 +44,14 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
     if cog is not None:
         parts += ["## Experiment 1: COG adjustment with the three control structures (Figs. 4–5)", "",
                   "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again. "
-                  "Reference height: the initial COG height moved by the leg lengths the medium values ask for; "
+                  "Reference height: the COG height of the posture the medium values ask for (leg kinematics and masses); "
                   "reference forward position: the constant-speed line of the walk before the modulation. "
                   "Errors from the start of the modulation to the end.", "",
                   "![Fig. 4](cog_study/fig4_hip_signals.png)", "", "![Fig. 5](cog_study/fig5_cog.png)", "",
                   _table(["structure", "height RMS (m)", "height max (m)", "forward RMS (m)", "forward max (m)",
-                          "pitch min (rad)", "pitch max (rad)", "completed"],
+                          "COG RMS (m)", "pitch min (rad)", "pitch max (rad)", "completed"],
                          [[name, m["height_rms_m"], m["height_max_m"], m["forward_rms_m"], m["forward_max_m"],
-                           m["pitch_min_rad"], m["pitch_max_rad"], m["completed"]] for name, m in cog.items()]), ""]
+                           m["cog_rms_m"], m["pitch_min_rad"], m["pitch_max_rad"], m["completed"]] for name, m in cog.items()]), ""]
         if "basic" in cog and "complete" in cog:
             b, c = cog["basic"], cog["complete"]
             goal_h = c["height_rms_m"] <= 0.01

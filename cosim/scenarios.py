@@ -26,6 +26,12 @@ from .model import RobotParams
 from .planner import Obstacle, PlannerSettings, hip_for_knee, leg_length, plan_traversal
 from .records import Record
 
+#: FMU settings of the traversal beside the defaults. A hip amplitude of 0.1 rad
+#: (μ = 0.01): crouched, eq. (8) raises it to 0.23 rad instead of 0.35 rad from
+#: 0.15 rad, and the stride's yaw rocking, which eats into the 4 cm side
+#: margin, shrinks with it (see the README for the measured figures).
+TRAVERSAL_PARAMETERS = {"mu": 0.01}
+
 #: The three control structures of Fig. 5 (FMU switches).
 STRUCTURES = {
     "basic": {"biasCompensation": False, "amplitudeAdjustment": False},
@@ -113,21 +119,36 @@ def cog_study_events(robot: RobotParams, crouch_knee: float = 1.9, transition_ti
     ]
 
 
-def cog_errors(record: Record, modulation_start: float, reference_window: tuple[float, float], l0: float) -> dict:
+def posture_cog_height(robot: RobotParams, hip: np.ndarray, knee: np.ndarray) -> np.ndarray:
+    """m, the robot's COG height in the posture of the medium values: each leg's
+    hip and knee medium angles (rows: samples; columns: LF, RF, LH, RH) taken as
+    the leg's angles to the vertical, the feet on the ground, the trunk's centre
+    at the mean hip height (its pitch neglected). The "preset" height of Fig. 5."""
+    l1, l2 = robot.thigh_length, robot.shank_length
+    hip_height = l1 * np.cos(hip) + l2 * np.cos(hip - knee)  # per leg, above its foot
+    thigh = hip_height - 0.5 * l1 * np.cos(hip)
+    shank = hip_height - l1 * np.cos(hip) - 0.5 * l2 * np.cos(hip - knee)
+    trunk = hip_height.mean(axis=1) - robot.hip_z
+    total = robot.trunk_mass * trunk + robot.thigh_mass * thigh.sum(axis=1) + robot.shank_mass * shank.sum(axis=1)
+    return total / robot.total_mass
+
+
+def cog_errors(record: Record, modulation_start: float, reference_window: tuple[float, float], robot: RobotParams) -> dict:
     """COG errors against the preset reference of Fig. 5.
 
-    Height reference: the initial COG height moved by the mean of the front and
-    hind leg lengths that the medium values ask for (the FMU's ``legLength``),
-    less the initial leg length ``l0``. Forward reference: the constant-speed
-    line fitted to the COG over ``reference_window`` (before the modulation).
-    Errors over t ≥ ``modulation_start``.
+    Height reference: the COG height of the posture the medium values ask for
+    (:func:`posture_cog_height`), offset to the measured COG height over
+    ``reference_window``. Forward reference: the constant-speed line fitted to
+    the COG over ``reference_window`` (walking, before the modulation). Errors
+    over t ≥ ``modulation_start``; ``cog_rms_m`` combines both directions.
     """
     t = record.time
     z, x = record["cog.z"], record["cog.x"]
-    leg = record.stack([f"{leg}.legLength" for leg in LEGS])
-    z0 = float(np.mean(z[(t >= reference_window[0]) & (t <= reference_window[1])]))
-    z_ref = z0 + 0.5 * (leg[:, :2].mean(axis=1) + leg[:, 2:].mean(axis=1)) - l0
+    hip = record.stack([f"{leg}.hip.medium" for leg in LEGS])
+    knee = record.stack([f"{leg}.knee.medium" for leg in LEGS])
+    preset = posture_cog_height(robot, hip, knee)
     win = (t >= reference_window[0]) & (t <= reference_window[1])
+    z_ref = preset + float(np.mean(z[win] - preset[win]))
     v, c = np.polyfit(t[win], x[win], 1)
     x_ref = c + v * t
     sel = t >= modulation_start
@@ -138,6 +159,7 @@ def cog_errors(record: Record, modulation_start: float, reference_window: tuple[
         "height_max_m": float(np.max(np.abs(ez))),
         "forward_rms_m": float(np.sqrt(np.mean(ex ** 2))),
         "forward_max_m": float(np.max(np.abs(ex))),
+        "cog_rms_m": float(np.sqrt(np.mean(ex ** 2 + ez ** 2))),
         "pitch_min_rad": float(np.min(record["pitch"][sel])),
         "pitch_max_rad": float(np.max(record["pitch"][sel])),
         "_z_ref": z_ref,
@@ -154,14 +176,14 @@ def run_cog_study(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU, durat
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     robot = RobotParams()
-    l0 = leg_length(robot.thigh_length, robot.shank_length, robot.knee0)
     results, records = {}, {}
     for name in structures:
         config = CosimConfig(duration=duration, mode=mode, fmu_path=Path(fmu_path), parameters=dict(STRUCTURES[name]),
                              events=cog_study_events(robot, times=times), robot=robot, heading=HeadingHold(), progress=progress)
         result = run_cosim(config)
         save_result(result, out / name)
-        metrics = cog_errors(result.record, times[0], (1.5, times[0]), l0)
+        # The speed before the modulation: from when the gait has grown to its amplitude.
+        metrics = cog_errors(result.record, times[0], (times[0] - 1.5, times[0]), robot)
         records[name] = (result.record, metrics)
         results[name] = {k: v for k, v in metrics.items() if not k.startswith("_")}
         results[name].update(completed=result.completed, fell_at_s=result.fell_at,
@@ -179,7 +201,7 @@ def traversal_events(plan) -> list[Event]:
 
 def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path: Path | str = DEFAULT_FMU,
                   mode: str = "position", progress: bool = True, settings: PlannerSettings = PlannerSettings(),
-                  extra_time: float = 2.0, animate: bool = True, parameters: Optional[dict] = None) -> dict:
+                  settle_time: float = 3.0, animate: bool = True, parameters: Optional[dict] = None) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 
     Raises PlanError before any simulation when the geometry cannot be passed.
@@ -188,7 +210,7 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
     from .plots import plot_traversal
 
     robot = RobotParams()
-    params = dict(parameters or {})
+    params = {**TRAVERSAL_PARAMETERS, **(parameters or {})}
     variables = read_variables(fmu_path)
     plan = plan_traversal(obstacle, robot, mu=start_value(variables, "mu", params),
                           omega_stance=start_value(variables, "omegaStance", params), settings=settings)
@@ -197,9 +219,13 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
     with open(out / "plan.json", "w") as f:
         json.dump(plan.to_json(), f, indent=2)
     wall = obstacle.wall(robot, plan.x_front0)
-    config = CosimConfig(duration=plan.duration + extra_time, mode=mode, fmu_path=Path(fmu_path),
+    # The phases fire on the measured position: run until the last one is
+    # ``settle_time`` beyond its transition, within twice the predicted time.
+    last_T = plan.phases[-1].transition_time
+    config = CosimConfig(duration=2.0 * plan.duration, mode=mode, fmu_path=Path(fmu_path),
                          parameters={**STRUCTURES["complete"], **params}, events=traversal_events(plan),
-                         robot=robot, wall=wall, heading=HeadingHold(), progress=progress)
+                         robot=robot, wall=wall, heading=HeadingHold(), progress=progress,
+                         end_after_last_event=last_T + settle_time)
     result = run_cosim(config)
     save_result(result, out)
     rec = result.record

@@ -188,7 +188,7 @@ fn a_new_target_mid_transition_continues_from_the_current_value_and_rate() {
 fn bias_compensation_subtracts_the_pitch_from_every_hip_command() {
     let pitch = 0.17;
     let inputs = Inputs { pitch_rad: pitch, ..Inputs::default() };
-    let mut on = controller(Params { bias_compensation: true, ..Params::default() }, inputs.clone());
+    let mut on = controller(Params { bias_compensation: true, ..Params::default() }, inputs.clone()); // constant pitch: the filter is at rest on it
     let mut off = controller(Params { bias_compensation: false, ..Params::default() }, inputs);
     for (a, b) in run(&mut on, 2.0).iter().zip(run(&mut off, 2.0).iter()) {
         for leg in Leg::ALL {
@@ -423,4 +423,31 @@ fn the_walk_starts_without_a_jump_and_grows_to_its_amplitude() {
     let record = run(&mut c, 7.0);
     let grown = rhythm(&record[3000..], 3.0);
     assert!(grown.amplitude.iter().all(|g| (g / a - 1.0).abs() < 0.02), "{:?}", grown.amplitude);
+}
+
+#[test]
+fn the_compensated_pitch_is_the_raw_pitch_or_its_two_stage_low_pass() {
+    // τ = 0: the paper's compensation, the measured pitch as it is, at once.
+    let raw = Params { pitch_filter_time_s: 0.0, ..Params::default() };
+    let mut c = controller(raw, Inputs::default());
+    let mut inputs = c.inputs().clone();
+    inputs.pitch_rad = 0.2;
+    c.set_inputs(inputs.clone()).unwrap();
+    assert_eq!(c.outputs().compensation_pitch_rad, 0.2);
+    // τ > 0: a pitch step is followed as two cascaded first-order stages,
+    // 1 − e^{−t/τ}(1 + t/τ), which passes the posture's slow pitch and damps
+    // the stride's rocking (1 Hz: |H| = 1/(1 + (ωτ)²) = 0.22 at τ = 0.3 s).
+    let tau = 0.3;
+    let mut c = controller(Params { pitch_filter_time_s: tau, ..Params::default() }, Inputs::default());
+    c.set_inputs(inputs).unwrap();
+    for k in 1..=1500 {
+        c.step(H).unwrap();
+        let t = k as f64 * H;
+        let want = 0.2 * (1.0 - (-t / tau).exp() * (1.0 + t / tau));
+        assert!((c.outputs().compensation_pitch_rad - want).abs() < 2e-3 * 0.2, "t = {t}");
+    }
+    let mut p = c.params().clone();
+    p.bias_compensation = false;
+    c.set_params(p).unwrap();
+    assert_eq!(c.outputs().compensation_pitch_rad, 0.0);
 }

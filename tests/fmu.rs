@@ -80,6 +80,7 @@ fn library_outputs(o: &Outputs, names: &[String]) -> Vec<f64> {
         by_name.insert(format!("{l}.amplitude"), o.amplitude_rad[i]);
         by_name.insert(format!("{l}.legLength"), o.leg_length_m[i]);
     }
+    by_name.insert("compensationPitch".to_owned(), o.compensation_pitch_rad);
     names.iter().map(|n| *by_name.get(n).unwrap_or_else(|| panic!("no library value for output {n}"))).collect()
 }
 
@@ -102,7 +103,7 @@ fn outputs_equal_the_controller_library_bit_for_bit() {
     let import = import();
     let vr = value_references(&import);
     let names = real_output_names(&import);
-    assert_eq!(names.len(), 8 * 4 + 4 * 4, "Real outputs: 4 per joint, 4 per leg");
+    assert_eq!(names.len(), 8 * 4 + 4 * 4 + 1, "Real outputs: 4 per joint, 4 per leg, compensationPitch");
     let mut inst = initialized(&import, "inst1", &vr, 0.0225, Gait::Trot);
 
     let params = Params { mu: 0.0225, ..Params::default() };

@@ -138,7 +138,8 @@ pub fn encode(p: &Params, i: &Inputs, s: &State) -> Vec<u8> {
     w.f64s(&[p.mu, p.alpha, p.b, p.coupling_gain, p.tc, p.thigh_length_m, p.shank_length_m, p.knee_swing_rad]);
     w.bool(p.bias_compensation);
     w.bool(p.amplitude_adjustment);
-    w.f64s(&[p.kp, p.kd, p.torque_limit_nm, p.max_step_s, p.gait_transition_time_s, p.amplitude_limit_rad]);
+    w.f64s(&[p.kp, p.kd, p.torque_limit_nm, p.max_step_s, p.gait_transition_time_s, p.amplitude_limit_rad, p.pitch_filter_time_s,
+        p.knee_swing_exponent]);
     // Inputs.
     w.f64(i.pitch_rad);
     w.f64s(&i.joint_angle_rad);
@@ -162,6 +163,7 @@ pub fn encode(p: &Params, i: &Inputs, s: &State) -> Vec<u8> {
     w.u8(s.gait as u8);
     w.f64s(&s.l_org_m);
     s.amplitude_clamped.iter().for_each(|&c| w.bool(c));
+    w.f64s(&s.pitch_filter);
 
     let payload_len = u32::try_from(w.0.len() - HEADER_LEN).expect("payload fits in u32");
     w.0[12..16].copy_from_slice(&payload_len.to_le_bytes());
@@ -196,11 +198,12 @@ pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), DecodeError> {
     let [mu, alpha, b, coupling_gain, tc, thigh_length_m, shank_length_m, knee_swing_rad] = r.f64s("params")?;
     let bias_compensation = r.bool("biasCompensation")?;
     let amplitude_adjustment = r.bool("amplitudeAdjustment")?;
-    let [kp, kd, torque_limit_nm, max_step_s, gait_transition_time_s, amplitude_limit_rad] = r.f64s("params")?;
+    let [kp, kd, torque_limit_nm, max_step_s, gait_transition_time_s, amplitude_limit_rad, pitch_filter_time_s, knee_swing_exponent] =
+        r.f64s("params")?;
     let params = Params {
         mu, alpha, b, coupling_gain, tc, thigh_length_m, shank_length_m, knee_swing_rad,
         bias_compensation, amplitude_adjustment, kp, kd, torque_limit_nm, max_step_s,
-        gait_transition_time_s, amplitude_limit_rad,
+        gait_transition_time_s, amplitude_limit_rad, pitch_filter_time_s, knee_swing_exponent,
     };
     let pitch_rad = r.f64("pitch")?;
     let joint_angle_rad = r.f64s::<JOINT_COUNT>("angle")?;
@@ -237,6 +240,7 @@ pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), DecodeError> {
     for c in &mut amplitude_clamped {
         *c = r.bool("amplitudeClamped")?;
     }
+    let pitch_filter = r.f64s::<2>("pitchFilter")?;
     if r.pos != body.len() {
         return Err(DecodeError::BadLength);
     }
@@ -247,6 +251,7 @@ pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), DecodeError> {
         gait: state_gait,
         l_org_m,
         amplitude_clamped,
+        pitch_filter,
     };
     Ok((params, inputs, state))
 }

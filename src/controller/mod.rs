@@ -151,6 +151,8 @@ pub struct State {
     pub l_org_m: [f64; LEG_COUNT],
     /// Whether eq. (8) was clamped for each leg in the last internal step.
     pub amplitude_clamped: [bool; LEG_COUNT],
+    /// The two stages of the pitch low-pass filter of the bias compensation, rad.
+    pub pitch_filter: [f64; 2],
 }
 
 /// What the controller puts out after a step.
@@ -158,7 +160,7 @@ pub struct State {
 pub struct Outputs {
     /// Joint angle commands, rad.
     pub command_rad: [f64; JOINT_COUNT],
-    /// Their time derivatives (with the pitch held constant), rad/s.
+    /// Their time derivatives (with the measured pitch held constant), rad/s.
     pub command_rate_rad_s: [f64; JOINT_COUNT],
     /// PD torques toward the commands, saturated at the torque limit, N·m.
     pub torque_nm: [f64; JOINT_COUNT],
@@ -175,6 +177,9 @@ pub struct Outputs {
     pub stance: [bool; LEG_COUNT],
     /// Eq. (8) was clamped (see [`kinematics::AdjustedAmplitude::clamped`]).
     pub amplitude_clamped: [bool; LEG_COUNT],
+    /// The pitch the bias compensation subtracts from the hip commands (the
+    /// filtered measured pitch; 0 with the compensation off), rad.
+    pub compensation_pitch_rad: f64,
 }
 
 /// What happened during a step that a caller may want to report.
@@ -211,6 +216,8 @@ impl std::error::Error for StepError {}
 struct Cache {
     /// (λ, h, e^{−λh}) per joint.
     decay: [(f64, f64, f64); JOINT_COUNT],
+    /// (τ, h, 1 − e^{−h/τ}) of the pitch filter.
+    pitch_gain: (f64, f64, f64),
     /// What depends on the current state alone, computed once per internal
     /// step and shared by the next step and by [`Controller::outputs`].
     derived: Option<Derived>,
@@ -228,6 +235,7 @@ impl Cache {
     fn invalid() -> Self {
         Self {
             decay: [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT],
+            pitch_gain: (f64::NAN, f64::NAN, f64::NAN),
             derived: None,
         }
     }
@@ -274,6 +282,7 @@ impl Controller {
                 gait: inputs.gait,
                 l_org_m,
                 amplitude_clamped: [false; LEG_COUNT],
+                pitch_filter: [inputs.pitch_rad; 2],
             },
             params,
             inputs,
@@ -443,14 +452,30 @@ impl Controller {
             }
             self.state.medium[j] = self.state.medium[j].advanced(self.inputs.target_rad[j], lambda, h, cached.2);
         }
+        // The pitch filter: two cascaded first-order stages, each exact for a
+        // pitch held over the substep.
+        let tau = self.params.pitch_filter_time_s;
+        if tau > 0.0 {
+            let g = &mut self.cache.pitch_gain;
+            if g.0 != tau || g.1 != h {
+                *g = (tau, h, -(-h / tau).exp_m1());
+            }
+            let k = g.2;
+            let f = &mut self.state.pitch_filter;
+            f[0] += k * (self.inputs.pitch_rad - f[0]);
+            f[1] += k * (f[0] - f[1]);
+        } else {
+            self.state.pitch_filter = [self.inputs.pitch_rad; 2];
+        }
         self.cache.derived = Some(self.derived());
     }
 
     /// Joint commands, their rates and the PD torques from the current state
     /// and inputs.
     ///
-    /// hip = y_hip + x_i − pitch (the pitch term with bias compensation on);
-    /// knee = y_knee + kneeSwing·min(1, max(0, −z_i/A_i))²: flexed in swing
+    /// hip = y_hip + x_i − pitch (the pitch term with bias compensation on,
+    /// low-passed over `pitch_filter_time_s`);
+    /// knee = y_knee + kneeSwing·min(1, max(0, −z_i/A_i))ⁿ: flexed in swing
     /// (z < 0), at its medium value in stance. Torque = clamp(kp·(q_cmd − q) +
     /// kd·(q̇_cmd − q̇), ±torqueLimit).
     #[must_use]
@@ -475,7 +500,20 @@ impl Controller {
         };
         let dq = Network::derivative(&self.state.network.q, coupling, &net);
         let mut out = Outputs { amplitude_rad: amplitude, amplitude_clamped: clamped, ..Outputs::default() };
-        let pitch = if p.bias_compensation { self.inputs.pitch_rad } else { 0.0 };
+        // Rhythmic bias compensation (section III-B) subtracts the body pitch.
+        // The paper subtracts the measured pitch as it is (pitchFilterTime = 0);
+        // by default it is low-passed first, so that the compensation follows the
+        // posture's pitch but not the gait's own rocking at the stride frequency,
+        // which it would otherwise feed back into every hip (see the README).
+        let (pitch, pitch_rate) = if !p.bias_compensation {
+            (0.0, 0.0)
+        } else if p.pitch_filter_time_s > 0.0 {
+            let f = self.state.pitch_filter;
+            (f[1], (f[0] - f[1]) / p.pitch_filter_time_s)
+        } else {
+            (self.inputs.pitch_rad, 0.0)
+        };
+        out.compensation_pitch_rad = pitch;
         for leg in Leg::ALL {
             let i = leg as usize;
             let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));
@@ -487,13 +525,13 @@ impl Controller {
             out.medium_rad[hip] = self.state.medium[hip].y;
             out.medium_rad[knee] = self.state.medium[knee].y;
             out.command_rad[hip] = self.state.medium[hip].y + q.x - pitch;
-            out.command_rate_rad_s[hip] = self.state.medium[hip].v + dq[i].x;
+            out.command_rate_rad_s[hip] = self.state.medium[hip].v + dq[i].x - pitch_rate;
             // s = −z/A rises from 0 at lift-off to 1 at mid-swing and back to 0 at
-            // touch-down; s² gives the knee zero rate at both ends, so it is not
-            // still extending fast when the foot lands.
+            // touch-down; the flexion is sⁿ (n = kneeSwingExponent).
             let (flex, flex_rate) = if amplitude[i] > 0.0 && q.y < 0.0 {
                 let s = -q.y / amplitude[i];
-                if s < 1.0 { (s * s, -2.0 * s * dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
+                let n = p.knee_swing_exponent;
+                if s < 1.0 { (s.powf(n), -n * s.powf(n - 1.0) * dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
             } else {
                 (0.0, 0.0)
             };

@@ -113,6 +113,8 @@ pub mod ranges {
     pub const MAX_STEP: Range = Range::new(1e-5, 1e-2, "s");
     pub const GAIT_TRANSITION_TIME: Range = Range::new(0.0, 60.0, "s");
     pub const AMPLITUDE_LIMIT: Range = Range::new(1e-3, FRAC_PI_2, "rad");
+    pub const PITCH_FILTER_TIME: Range = Range::new(0.0, 10.0, "s");
+    pub const KNEE_SWING_EXPONENT: Range = Range::new(1.0, 4.0, "");
 
     pub const PITCH: Range = Range::new(-FRAC_PI_2, FRAC_PI_2, "rad");
     pub const JOINT_ANGLE: Range = Range::new(-2.0 * PI, 2.0 * PI, "rad");
@@ -160,6 +162,14 @@ pub struct Params {
     pub gait_transition_time_s: f64,
     /// Largest hip amplitude the amplitude adjustment may ask for, rad.
     pub amplitude_limit_rad: f64,
+    /// Time constant τ of the low-pass filter of the pitch that the bias
+    /// compensation subtracts (two cascaded first-order stages), s; 0 = the
+    /// raw measured pitch, as the paper has it. See [`super::Controller::outputs`].
+    pub pitch_filter_time_s: f64,
+    /// Shape n of the knee's swing flexion kneeSwing·sⁿ, with s = −z/A rising
+    /// from 0 at lift-off to 1 at mid-swing: 1 lifts and lands fast (a half
+    /// sine), 2 lifts and lands with zero knee rate (sin²). Dimensionless.
+    pub knee_swing_exponent: f64,
 }
 
 impl Default for Params {
@@ -175,14 +185,17 @@ impl Default for Params {
             knee_swing_rad: 0.35,
             bias_compensation: true,
             amplitude_adjustment: true,
-            // Tuned on the Exudyn model in torque mode: a PD held over a 1 ms
-            // communication step needs kd below about 50 N·m·s/rad there.
-            kp: 3000.0,
-            kd: 30.0,
+            // Measured on the Exudyn model in torque mode (the PD held over each
+            // 1 ms step): 5000/40 walked at 1.03× the kinematic speed, while
+            // 3000/30, 3000/20, 2000/40 and 4000/30 drifted into walking backwards.
+            kp: 5000.0,
+            kd: 40.0,
             torque_limit_nm: 300.0,
             max_step_s: 5e-4,
             gait_transition_time_s: 1.0,
             amplitude_limit_rad: FRAC_PI_3,
+            pitch_filter_time_s: 0.25,
+            knee_swing_exponent: 2.0,
         }
     }
 }
@@ -205,6 +218,8 @@ impl Params {
         r::MAX_STEP.check("maxStep", self.max_step_s)?;
         r::GAIT_TRANSITION_TIME.check("gaitTransitionTime", self.gait_transition_time_s)?;
         r::AMPLITUDE_LIMIT.check("amplitudeLimit", self.amplitude_limit_rad)?;
+        r::PITCH_FILTER_TIME.check("pitchFilterTime", self.pitch_filter_time_s)?;
+        r::KNEE_SWING_EXPONENT.check("kneeSwingExponent", self.knee_swing_exponent)?;
         if self.mu.sqrt() > self.amplitude_limit_rad {
             return Err(ConfigError::Combination(format!(
                 "the hip amplitude sqrt(mu) = {:.4} rad exceeds amplitudeLimit = {:.4} rad: \

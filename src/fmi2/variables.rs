@@ -88,6 +88,7 @@ field_enum! {
         ThighLength => thigh_length_m, ShankLength => shank_length_m, KneeSwing => knee_swing_rad,
         Kp => kp, Kd => kd, TorqueLimit => torque_limit_nm, MaxStep => max_step_s,
         GaitTransitionTime => gait_transition_time_s, AmplitudeLimit => amplitude_limit_rad,
+        PitchFilterTime => pitch_filter_time_s, KneeSwingExponent => knee_swing_exponent,
     }
 }
 
@@ -153,6 +154,7 @@ pub enum OutputReal {
     Z(usize),
     Amplitude(usize),
     LegLength(usize),
+    CompensationPitch,
 }
 
 impl OutputReal {
@@ -168,6 +170,7 @@ impl OutputReal {
             Self::Z(l) => o.z[l],
             Self::Amplitude(l) => o.amplitude_rad[l],
             Self::LegLength(l) => o.leg_length_m[l],
+            Self::CompensationPitch => o.compensation_pitch_rad,
         }
     }
 }
@@ -300,6 +303,11 @@ impl Builder {
         self.push(name, Causality::Parameter, Variability::Fixed, kind, description);
     }
 
+    /// A tunable Boolean parameter.
+    fn switch(&mut self, name: &str, f: ParamBool, description: &str) {
+        self.push(name, Causality::Parameter, Variability::Tunable, Kind::Boolean(BoolSlot::Param(f)), description);
+    }
+
     fn input(&mut self, name: impl Into<String>, f: InputReal, range: Range, description: impl Into<String>) {
         let kind = Kind::Real { slot: RealSlot::Input(f), unit: range.unit, range: Some(range) };
         self.push(name, Causality::Input, Variability::Continuous, kind, description);
@@ -334,26 +342,16 @@ fn build() -> Vec<Variable> {
     b.param("thighLength", P::ThighLength, ranges::SEGMENT_LENGTH, "l1, thigh length (hip to knee)");
     b.param("shankLength", P::ShankLength, ranges::SEGMENT_LENGTH, "l2, shank length (knee to foot)");
     b.param("kneeSwing", P::KneeSwing, ranges::KNEE_SWING, "knee flexion added at mid-swing (the knee holds its medium value in stance)");
-    b.push(
-        "biasCompensation",
-        Causality::Parameter,
-        Variability::Tunable,
-        Kind::Boolean(BoolSlot::Param(ParamBool::BiasCompensation)),
-        "rhythmic bias compensation (section III-B) on/off: the pitch is subtracted from every hip command",
-    );
-    b.push(
-        "amplitudeAdjustment",
-        Causality::Parameter,
-        Variability::Tunable,
-        Kind::Boolean(BoolSlot::Param(ParamBool::AmplitudeAdjustment)),
-        "hip motion amplitude adjustment of eq. (8) on/off",
-    );
+    b.switch("biasCompensation", ParamBool::BiasCompensation, "rhythmic bias compensation (section III-B) on/off: the pitch is subtracted from every hip command");
+    b.switch("amplitudeAdjustment", ParamBool::AmplitudeAdjustment, "hip motion amplitude adjustment of eq. (8) on/off");
     b.param("kp", P::Kp, ranges::KP, "PD servo gain on the angle error, for the torque outputs");
     b.param("kd", P::Kd, ranges::KD, "PD servo gain on the velocity error, for the torque outputs");
     b.param("torqueLimit", P::TorqueLimit, ranges::TORQUE_LIMIT, "saturation of the PD torque outputs");
     b.param("maxStep", P::MaxStep, ranges::MAX_STEP, "largest internal integration step; a communication step is split into equal substeps");
     b.param("gaitTransitionTime", P::GaitTransitionTime, ranges::GAIT_TRANSITION_TIME, "duration of the smooth blend of phase lags after a gait change (0 = at once)");
     b.param("amplitudeLimit", P::AmplitudeLimit, ranges::AMPLITUDE_LIMIT, "largest hip amplitude that eq. (8) and steering may ask for");
+    b.param("pitchFilterTime", P::PitchFilterTime, ranges::PITCH_FILTER_TIME, "time constant of the two-stage low-pass filter of the pitch that the bias compensation subtracts (0 = the raw pitch, as in the paper)");
+    b.param("kneeSwingExponent", P::KneeSwingExponent, ranges::KNEE_SWING_EXPONENT, "shape n of the swing flexion kneeSwing*s^n, s = -z/amplitude: 1 lifts and lands fast (half sine), 2 with zero knee rate (sin^2)");
 
     b.block(VR_INPUTS);
     b.input("pitch", I::Pitch, ranges::PITCH, "measured body pitch, nose up positive");
@@ -438,6 +436,12 @@ fn build() -> Vec<Variable> {
             format!("the hip amplitude of {} is limited at amplitudeLimit (eq. 8 or steering asked for more)", leg_name(l)),
         );
     }
+    b.output(
+        "compensationPitch",
+        O::CompensationPitch,
+        angle,
+        "the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime; 0 with biasCompensation off)",
+    );
     b.vars
 }
 

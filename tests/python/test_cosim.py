@@ -97,7 +97,7 @@ def _cli(*args, timeout=120):
 
 
 def test_cli_help_for_every_command():
-    for cmd in ("walk", "fig2", "cog-study", "traverse", "report"):
+    for cmd in ("walk", "fig2", "cog-study", "traverse", "report", "bench"):
         r = _cli(cmd, "--help")
         assert r.returncode == 0 and "usage:" in r.stdout, cmd
 

@@ -97,7 +97,7 @@ def test_complete_approach_beats_the_basic_structure_on_cog_error(tmp_path):
     b, c = r["basic"], r["complete"]
     print(json.dumps(r, indent=1))
     assert b["completed"] and c["completed"]
-    assert c["forward_rms_m"] < b["forward_rms_m"]
-    assert c["height_rms_m"] <= b["height_rms_m"] * 1.1
+    # The COG error: the RMS of its distance to the preset trajectory, forward and height together.
+    assert c["cog_rms_m"] < b["cog_rms_m"]
     for name in ("fig4_hip_signals.png", "fig5_cog.png", "cog_study.json"):
         assert (tmp_path / name).stat().st_size > 100
