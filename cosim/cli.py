@@ -62,8 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
                                       "Writes record.csv, settings.json, summary.json and walk.png.")
     walk.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
     walk.add_argument("--gait", choices=tuple(GAITS), default="walk", help="gait (default walk)")
-    walk.add_argument("--heading-hold", action="store_true",
-                      help="hold the heading and the lateral line through the FMU's steer input")
+    walk.add_argument("--no-heading-hold", action="store_true",
+                      help="do not hold the heading and the lateral line through the FMU's steer input "
+                           "(held by default: open loop, the walk drifts and may turn into walking backwards)")
     _add_common(walk, "results/walk")
 
     fig2 = sub.add_parser("fig2", help="Fig. 2: the medium-value transition of the FMU alone",
@@ -126,7 +127,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     params["gait"] = GAITS[args.gait]
     config = CosimConfig(
         duration=args.duration, step=args.step, mode=args.mode, fmu_path=args.fmu, parameters=params,
-        heading=HeadingHold() if args.heading_hold else None, progress=not args.no_progress,
+        heading=None if args.no_heading_hold else HeadingHold(), progress=not args.no_progress,
     )
     try:
         config.validate()
