@@ -25,12 +25,11 @@ from .model import QuadrupedModel, RobotParams
 def run_bench(duration: float = 20.0, fmu_path: Path | str = DEFAULT_FMU, out: Optional[Path] = None) -> dict:
     commands: list[np.ndarray] = []
 
-    def capture(model, fmu, t):
-        cmd, rate, _ = fmu.commands()
+    def capture(t, cmd, rate, tau):
         commands.append(np.concatenate([cmd, rate]))
 
-    config = CosimConfig(duration=duration, fmu_path=Path(fmu_path), record_every=1, progress=False)
-    closed = run_cosim(config, on_record=capture)
+    config = CosimConfig(duration=duration, fmu_path=Path(fmu_path), progress=False)
+    closed = run_cosim(config, on_step=capture)
     table = np.asarray(commands)
 
     model = QuadrupedModel(RobotParams())

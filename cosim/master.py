@@ -170,11 +170,13 @@ def has_fallen(m) -> bool:
     return m.trunk_position[2] < 0.25 or abs(m.roll) > 0.6 or abs(m.pitch) > 0.6
 
 
-def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None) -> CosimResult:
+def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None,
+              on_step: Optional[Callable] = None) -> CosimResult:
     """Runs the closed loop of ``config`` and returns its record.
 
     ``on_record(model, fmu, t)``, if given, is called at every recorded point
-    (e.g. to take snapshots).
+    (e.g. to take snapshots); ``on_step(t, command, rate, torque)`` at every
+    communication point with what the FMU put out.
     """
     config.validate()
     if config.heading is not None:
@@ -226,6 +228,8 @@ def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None) -> Cosi
         state["last_status"] = fmu.do_step(h)
         cmd, rate, tau = fmu.commands()
         state["fmu_time"] += _time.perf_counter() - t0
+        if on_step is not None:
+            on_step(t, cmd, rate, tau)
         if config.mode == "position":
             model.set_position_targets(cmd, rate)
         else:

@@ -531,7 +531,9 @@ impl Controller {
             let (flex, flex_rate) = if amplitude[i] > 0.0 && q.y < 0.0 {
                 let s = -q.y / amplitude[i];
                 let n = p.knee_swing_exponent;
-                if s < 1.0 { (s.powf(n), -n * s.powf(n - 1.0) * dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
+                // s^(n−1), with the default n = 2 spared a powf.
+                let s_n1 = if n == 2.0 { s } else { s.powf(n - 1.0) };
+                if s < 1.0 { (s * s_n1, -n * s_n1 * dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
             } else {
                 (0.0, 0.0)
             };
