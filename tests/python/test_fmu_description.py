@@ -2,7 +2,7 @@
 
 - `fmpy validate` and `fmutool -check` (fmu-manipulation-toolbox) report no problem: each catches
   defects the other misses.
-- Every name of the contract table in ../shared/DESIGN.md ("The FMU contract") is in the model
+- Every name of the contract table (fmu/contract.md, a copy of ../shared/DESIGN.md's "The FMU contract") is in the model
   description with the contract's causality, type and unit, plus the additions of issue 3.
 """
 
@@ -18,6 +18,7 @@ from fmu_support import ROOT, model_description, require_fmu
 
 BIN = Path(sys.executable).parent
 DESIGN = ROOT.parent / "shared" / "DESIGN.md"
+CONTRACT = ROOT / "fmu" / "contract.md"  # the contract section of DESIGN.md, copied into the repository
 LEGS = ["LF", "RF", "LH", "RH"]
 JOINTS = ["hip", "knee"]
 # The contract writes units with · and ²; the model description with . and 2.
@@ -48,11 +49,21 @@ def test_archive_layout():
         assert z.read("modelDescription.xml") == (ROOT / "modelDescription.xml").read_bytes()
 
 
-def contract_rows():
-    """(names, causality, type, unit) of each row of the contract table in DESIGN.md."""
+def _contract_section(text: str) -> str:
+    return text.split("## The FMU contract", 1)[1].split("\n## ", 1)[0]
+
+
+def test_the_contract_copy_is_the_shared_design():
     if not DESIGN.exists():
-        pytest.fail(f"{DESIGN} is missing: the contract lives in the shared folder beside the repository")
-    text = DESIGN.read_text(encoding="utf-8").split("## The FMU contract", 1)[1]
+        pytest.skip(f"{DESIGN} is not beside the repository (only the project's own machines have it)")
+    assert _contract_section(CONTRACT.read_text(encoding="utf-8")) == _contract_section(DESIGN.read_text(encoding="utf-8")), (
+        "fmu/contract.md differs from the contract section of DESIGN.md: copy it again"
+    )
+
+
+def contract_rows():
+    """(names, causality, type, unit) of each row of the contract table (fmu/contract.md)."""
+    text = _contract_section(CONTRACT.read_text(encoding="utf-8"))
     rows = []
     for line in text.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -72,7 +83,7 @@ def contract_rows():
 
 def test_every_contract_name_has_its_causality_type_and_unit():
     rows = contract_rows()
-    assert len(rows) >= 20, "the contract table was not found in DESIGN.md"
+    assert len(rows) >= 20, "the contract table was not found in fmu/contract.md"
     variables = {v.name: v for v in model_description().modelVariables}
     checked = 0
     for names, causality, type_, unit_cell in rows:
