@@ -5,7 +5,7 @@ without global state: every :class:`QuadrupedModel` owns its own Exudyn
 ``SystemContainer``; a master loop (or a notebook) drives it through
 :meth:`QuadrupedModel.run` and a communication-point callback.
 
-Conventions (``/work/shared/DESIGN.md``)
+Conventions (the project's DESIGN.md)
 ----------------------------------------
 * World frame x forward, y left, z up, gravity -z, ground plane z = 0. SI units,
   angles in radians.
