@@ -101,10 +101,19 @@ class Variable:
 
 def read_variables(fmu_path: Path | str = DEFAULT_FMU) -> dict[str, Variable]:
     """The FMU's variables by name, from its modelDescription.xml."""
+    return variables_of(_model_description(fmu_path))
+
+
+def _model_description(fmu_path: Path | str):
     path = Path(fmu_path)
     if not path.is_file():
         raise FmuError(f"FMU not found: {path} (build it with `make fmu`)")
-    md = read_model_description(str(path))
+    return read_model_description(str(path))
+
+
+def variables_of(md) -> dict[str, Variable]:
+    """The variables of an fmpy ModelDescription by name, with units and ranges
+    from their declared types where they have none of their own."""
     out = {}
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
@@ -181,10 +190,10 @@ class ControllerFmu:
         logging: bool = False,
     ):
         self.path = Path(fmu_path)
-        self.variables = read_variables(self.path)
+        md = _model_description(self.path)
+        self.variables = variables_of(md)
         parameters = dict(parameters or {})
         check_values(self.variables, parameters)
-        md = read_model_description(str(self.path))
         self._unzip = extract(str(self.path))
         self.messages: list[tuple[str, str, str]] = []  # (status, category, message)
         # A unique instance name routes this instance's log messages here.

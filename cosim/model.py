@@ -136,7 +136,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Callable, Optional, Sequence
 
 if "exudyn" not in sys.modules:
@@ -551,7 +551,7 @@ class QuadrupedModel:
             params: robot parameters (default RobotParams()).
             obstacles: None (no obstacle), a Wall or a list of Walls.
         """
-        self.params = p = replace(params) if params is not None else RobotParams()
+        self.params = replace(params) if params is not None else RobotParams()
         if isinstance(obstacles, Wall):
             obstacles = [obstacles]
         self.walls: list[Wall] = list(obstacles or [])

@@ -34,6 +34,7 @@ from typing import Optional
 
 import numpy as np
 
+from .metrics import expected_speed
 from .model import RobotParams, Wall, trunk_clearance
 
 TC = 8.0  # T_c of eq. (6), the FMU's default
@@ -149,11 +150,6 @@ def eq7_share(t: float, transition_time: float, tc: float = TC) -> float:
     return 1.0 - math.exp(-lt) * (1.0 + lt)
 
 
-def walking_speed(mu: float, omega_stance: float, leg: float) -> float:
-    """m/s, 2·L·sin(√μ)/(π/ω_stance): kept by the amplitude adjustment whatever the posture."""
-    return 2.0 * leg * math.sin(math.sqrt(mu)) / (math.pi / omega_stance)
-
-
 def _pitch_rotation(pitch: float) -> np.ndarray:
     """Trunk rotation for a nose-up pitch (rotation about −y)."""
     c, s = math.cos(pitch), math.sin(pitch)
@@ -210,7 +206,7 @@ def plan_traversal(
         )
     crouch_knee = knee_for_length(l1, l2, crouch_leg)
     crouch_hip = hip_for_knee(robot, crouch_knee)
-    v = walking_speed(mu, omega_stance, stand_leg)
+    v = expected_speed(mu, omega_stance, stand_leg)
 
     x_front0 = robot.trunk_length / 2
     x_centre0 = 0.0
@@ -228,7 +224,7 @@ def plan_traversal(
             share_down = eq7_share((x - start_down) / v, T) if start_down is not None else 0.0
             share_up = eq7_share((x - start_up) / v, T) if start_up is not None else 0.0
             knee = robot.knee0 + (crouch_knee - robot.knee0) * share_down
-            knee = knee + (robot.knee0 - knee) * share_up if start_up is not None and x > start_up else knee
+            knee += (robot.knee0 - knee) * share_up  # share_up is 0 until the extension starts
             return leg_length(l1, l2, knee)
         return medium(starts.get(1), starts.get(4)), medium(starts.get(2), starts.get(5))
 

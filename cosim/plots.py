@@ -113,10 +113,11 @@ def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
     return paths
 
 
-def plot_traversal(record: Record, out_dir: Path | str, plan, wall) -> list[Path]:
+def plot_traversal(record: Record, out_dir: Path | str, plan, wall, robot) -> list[Path]:
     """Fig. 8 (hip and knee commands), Fig. 9 (COG in the lateral and side planes)
     and the trunk's clearance to the hole."""
     out = Path(out_dir)
+    half_width, top = robot.trunk_width / 2, robot.trunk_height / 2
     t = record.time
     paths = []
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
@@ -135,12 +136,12 @@ def plot_traversal(record: Record, out_dir: Path | str, plan, wall) -> list[Path
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     ax[0].plot(record["cog.x"], record["cog.y"])
     ax[0].axvspan(wall.x_face, wall.x_back, color="0.85")
-    ax[0].axhline(wall.hole_y[0] + 0.36, color="r", lw=0.6, ls=":")
-    ax[0].axhline(wall.hole_y[1] - 0.36, color="r", lw=0.6, ls=":", label="lateral limit of the trunk centre")
+    ax[0].axhline(wall.hole_y[0] + half_width, color="r", lw=0.6, ls=":")
+    ax[0].axhline(wall.hole_y[1] - half_width, color="r", lw=0.6, ls=":", label="lateral limit of the trunk centre")
     ax[0].set_ylabel("COG lateral y (m)")
     ax[0].legend(fontsize=8)
     ax[1].plot(record["cog.x"], record["cog.z"], label="COG height")
-    ax[1].plot(record["trunk.x"], record["trunk.z"] + 0.075, label="trunk top at its centre")
+    ax[1].plot(record["trunk.x"], record["trunk.z"] + top, label="trunk top at its centre")
     ax[1].axvspan(wall.x_face, wall.x_back, color="0.85", label="wall")
     ax[1].axhline(wall.hole_height, color="r", lw=0.8, label="hole top")
     ax[1].set_ylabel("height (m)")

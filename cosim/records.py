@@ -15,7 +15,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -79,7 +79,6 @@ class Recorder:
         )
         self.data = np.zeros((capacity, len(self.columns)))
         self.n = 0
-        self._model = None
 
     def add(self, m, command: np.ndarray, torque: np.ndarray, fmu, clearance=None) -> None:
         if self.n == self.data.shape[0]:

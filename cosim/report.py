@@ -87,9 +87,8 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   "![Fig. 8](traversal/fig8_joint_signals.png)", "", "![Fig. 9](traversal/fig9_cog.png)", "",
                   "![clearance](traversal/clearance.png)", "",
                   _table(["metric", "value"], [[k, v] for k, v in m.items() if k != "events_fired"]), "",
-                  f"Result: **{'success' if m['success'] else 'not a success'}** (the trunk never touched the wall, "
-                  f"the robot came out and stands at 0.632 ± 0.02 m)." if m["success"] else
-                  f"Result: **not a success**: see the metrics above.", ""]
+                  "Result: **success** (the trunk never touched the wall, the robot came out and stands at "
+                  "0.632 ± 0.02 m)." if m["success"] else "Result: **not a success**: see the metrics above.", ""]
     path = out / "report.md"
     path.write_text("\n".join(parts))
     return path

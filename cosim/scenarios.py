@@ -13,17 +13,16 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-from .fmu import DEFAULT_FMU, JOINTS, LEGS, ControllerFmu, read_variables, start_value
+from .fmu import DEFAULT_FMU, LEGS, ControllerFmu, read_variables, start_value
 from .master import CosimConfig, Event, HeadingHold, run_cosim, save_result
-from .metrics import expected_speed, fit_speed, walk_summary
+from .metrics import fit_speed, walk_summary
 from .model import RobotParams
-from .planner import Obstacle, PlannerSettings, hip_for_knee, leg_length, plan_traversal
+from .planner import Obstacle, PlannerSettings, hip_for_knee, plan_traversal
 from .records import Record
 
 #: FMU settings of the traversal beside the defaults. A hip amplitude of 0.1 rad
@@ -257,7 +256,7 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
                               and abs(hip_height_end - 0.632) <= 0.02)
     with open(out / "traversal.json", "w") as f:
         json.dump(metrics, f, indent=2)
-    plot_traversal(rec, out, plan, wall)
+    plot_traversal(rec, out, plan, wall, robot)
     snapshot_strip(rec, out / "fig7_snapshots.png", robot, wall, times=np.linspace(t[0], t[-1], 8))
     if animate:
         animation_gif(rec, out / "traversal.gif", robot, wall)

@@ -4,7 +4,6 @@ Real parts only: the FMU built by `make fmu`, loaded through the FMI C ABI by
 fmpy, and Exudyn's dynamics with contact.
 """
 
-import math
 import subprocess
 import sys
 from pathlib import Path

@@ -7,13 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from cosim.fmu import DEFAULT_FMU  # noqa: E402
 from cosim.model import RobotParams, trunk_clearance  # noqa: E402
 from cosim.planner import Obstacle, PlanError, leg_length, plan_traversal, trunk_pose  # noqa: E402
 from cosim.scenarios import run_cog_study, run_fig2, run_traversal  # noqa: E402

@@ -14,10 +14,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from cosim.model import (  # noqa: E402
-    JOINT_SIGN,
     QuadrupedModel,
     RobotParams,
-    Wall,
     contract_foot_offset,
     default_wall,
     trunk_clearance,
