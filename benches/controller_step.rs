@@ -6,7 +6,8 @@ use quadruped_cpg::{Controller, Inputs, Params};
 use std::hint::black_box;
 
 fn step_1ms(c: &mut Criterion) {
-    let mut ctl = Controller::new(Params::default(), Inputs::default()).expect("defaults are valid");
+    let mut ctl =
+        Controller::new(Params::default(), Inputs::default()).expect("defaults are valid");
     // Leave the start-up behind, and keep a medium-value transition running.
     ctl.step(2.0).expect("step");
     let mut inputs = ctl.inputs().clone();

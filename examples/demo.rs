@@ -28,13 +28,16 @@ fn main() {
             let mut row = vec![format!("{:.3}", c.time_s())];
             for leg in Leg::ALL {
                 let i = leg as usize;
-                row.extend([
-                    o.command_rad[joint_index(leg, Joint::Hip)],
-                    o.command_rad[joint_index(leg, Joint::Knee)],
-                    o.x[i],
-                    o.z[i],
-                    o.amplitude_rad[i],
-                ].map(|v| format!("{v:.5}")));
+                row.extend(
+                    [
+                        o.command_rad[joint_index(leg, Joint::Hip)],
+                        o.command_rad[joint_index(leg, Joint::Knee)],
+                        o.x[i],
+                        o.z[i],
+                        o.amplitude_rad[i],
+                    ]
+                    .map(|v| format!("{v:.5}")),
+                );
             }
             println!("{}", row.join(","));
         }

@@ -56,18 +56,32 @@ fn rhythm(record: &[Outputs], t0: f64) -> Rhythm {
     let reference = lf[1];
     let lags = std::array::from_fn(|leg| {
         let m = maxima(&x(leg), t0);
-        let next = m.iter().copied().find(|&t| t >= reference - 1e-9).expect("a maximum");
+        let next = m
+            .iter()
+            .copied()
+            .find(|&t| t >= reference - 1e-9)
+            .expect("a maximum");
         (((next - reference) / period) + 1e-9).rem_euclid(1.0) - 1e-9
     });
     // Over a whole number of periods, from LF's first hip maximum to its last.
-    let whole = &record[((lf[0] - t0) / H).round() as usize..((lf[lf.len() - 1] - t0) / H).round() as usize];
-    let duty = std::array::from_fn(|leg| whole.iter().filter(|o| o.stance[leg]).count() as f64 / whole.len() as f64);
+    let whole = &record
+        [((lf[0] - t0) / H).round() as usize..((lf[lf.len() - 1] - t0) / H).round() as usize];
+    let duty = std::array::from_fn(|leg| {
+        whole.iter().filter(|o| o.stance[leg]).count() as f64 / whole.len() as f64
+    });
     let amplitude = std::array::from_fn(|leg| {
         let v = x(leg);
-        let (lo, hi) = v.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &s| (lo.min(s), hi.max(s)));
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &s| (lo.min(s), hi.max(s)));
         0.5 * (hi - lo)
     });
-    Rhythm { period, duty, lags, amplitude }
+    Rhythm {
+        period,
+        duty,
+        lags,
+        amplitude,
+    }
 }
 
 /// Distance between two lags on the circle of one cycle.
@@ -77,22 +91,45 @@ fn lag_error(a: f64, b: f64) -> f64 {
 }
 
 fn inputs_with_gait(gait: Gait) -> Inputs {
-    Inputs { gait, ..Inputs::default() }
+    Inputs {
+        gait,
+        ..Inputs::default()
+    }
 }
 
 #[test]
 fn period_and_duty_factor_follow_eq_3_for_large_b() {
-    let params = Params { b: 2000.0, amplitude_limit_rad: 0.3, ..Params::default() };
-    for (omega_swing, omega_stance) in [(4.0 * PI, 4.0 * PI / 3.0), (2.0 * PI, 2.0 * PI), (3.0 * PI, PI)] {
-        let inputs = Inputs { omega_swing_rad_s: omega_swing, omega_stance_rad_s: omega_stance, ..Inputs::default() };
+    let params = Params {
+        b: 2000.0,
+        amplitude_limit_rad: 0.3,
+        ..Params::default()
+    };
+    for (omega_swing, omega_stance) in [
+        (4.0 * PI, 4.0 * PI / 3.0),
+        (2.0 * PI, 2.0 * PI),
+        (3.0 * PI, PI),
+    ] {
+        let inputs = Inputs {
+            omega_swing_rad_s: omega_swing,
+            omega_stance_rad_s: omega_stance,
+            ..Inputs::default()
+        };
         let mut c = controller(params.clone(), inputs);
         run(&mut c, 5.0);
         let r = rhythm(&run(&mut c, 10.0), 0.0);
         let period = PI / omega_swing + PI / omega_stance;
         let duty = (PI / omega_stance) / period;
-        assert!((r.period / period - 1.0).abs() < 0.02, "period {} vs π/ω_swing + π/ω_stance = {period}", r.period);
+        assert!(
+            (r.period / period - 1.0).abs() < 0.02,
+            "period {} vs π/ω_swing + π/ω_stance = {period}",
+            r.period
+        );
         for leg in 0..LEG_COUNT {
-            assert!((r.duty[leg] / duty - 1.0).abs() < 0.02, "leg {leg}: duty {} vs {duty}", r.duty[leg]);
+            assert!(
+                (r.duty[leg] / duty - 1.0).abs() < 0.02,
+                "leg {leg}: duty {} vs {duty}",
+                r.duty[leg]
+            );
         }
     }
 }
@@ -101,7 +138,11 @@ fn period_and_duty_factor_follow_eq_3_for_large_b() {
 fn every_gait_converges_to_its_phase_lags() {
     for gait in Gait::ALL {
         // Start from another gait's phases so the coupling has work to do.
-        let start = if gait == Gait::Walk { Gait::Bound } else { Gait::Walk };
+        let start = if gait == Gait::Walk {
+            Gait::Bound
+        } else {
+            Gait::Walk
+        };
         let mut c = controller(Params::default(), inputs_with_gait(start));
         c.set_inputs(inputs_with_gait(gait)).expect("valid");
         run(&mut c, 15.0);
@@ -122,13 +163,20 @@ fn every_gait_converges_to_its_phase_lags() {
 fn hip_amplitude_is_sqrt_mu_despite_the_coupling() {
     for (mu, coupling_gain) in [(0.04, 2.0), (0.01, 5.0), (0.09, 0.5)] {
         for gait in Gait::ALL {
-            let params = Params { mu, coupling_gain, ..Params::default() };
+            let params = Params {
+                mu,
+                coupling_gain,
+                ..Params::default()
+            };
             let mut c = controller(params, inputs_with_gait(gait));
             run(&mut c, 5.0);
             let r = rhythm(&run(&mut c, 3.0), 0.0);
             for leg in 0..LEG_COUNT {
                 let a = r.amplitude[leg];
-                assert!((a / mu.sqrt() - 1.0).abs() < 0.02, "μ {mu}, K {coupling_gain}, {gait:?} leg {leg}: amplitude {a}");
+                assert!(
+                    (a / mu.sqrt() - 1.0).abs() < 0.02,
+                    "μ {mu}, K {coupling_gain}, {gait:?} leg {leg}: amplitude {a}"
+                );
                 // The hip command is the medium value plus x (no pitch here).
                 let o = c.outputs();
                 let hip = joint_index(Leg::ALL[leg], Joint::Hip);
@@ -141,7 +189,10 @@ fn hip_amplitude_is_sqrt_mu_despite_the_coupling() {
 #[test]
 fn medium_value_follows_eq_7_and_reaches_0_997_at_t_equal_transition_time() {
     // Amplitude 0 so the hip command is the medium value alone.
-    let params = Params { mu: 0.0, ..Params::default() };
+    let params = Params {
+        mu: 0.0,
+        ..Params::default()
+    };
     for transition_time in [0.5, 1.0, 2.5] {
         let mut c = controller(params.clone(), Inputs::default());
         let start = c.outputs().medium_rad[1];
@@ -155,17 +206,27 @@ fn medium_value_follows_eq_7_and_reaches_0_997_at_t_equal_transition_time() {
             c.step(H).unwrap();
             let y = c.outputs().medium_rad[1] - start;
             let eq7 = step_response(target - start, 8.0, transition_time, k as f64 * H);
-            assert!((y - eq7).abs() < 1e-12, "t = {}: y {y} vs eq. (7) {eq7}", k as f64 * H);
+            assert!(
+                (y - eq7).abs() < 1e-12,
+                "t = {}: y {y} vs eq. (7) {eq7}",
+                k as f64 * H
+            );
         }
         let share: f64 = (c.outputs().medium_rad[1] - start) / (target - start);
-        assert!((share - (1.0 - 9.0 * (-8.0f64).exp())).abs() < 1e-6, "y(T)/O = {share}");
+        assert!(
+            (share - (1.0 - 9.0 * (-8.0f64).exp())).abs() < 1e-6,
+            "y(T)/O = {share}"
+        );
         assert_eq!((share * 1000.0).round() / 1000.0, 0.997);
     }
 }
 
 #[test]
 fn a_new_target_mid_transition_continues_from_the_current_value_and_rate() {
-    let params = Params { mu: 0.0, ..Params::default() };
+    let params = Params {
+        mu: 0.0,
+        ..Params::default()
+    };
     let mut c = controller(params, Inputs::default());
     let mut inputs = c.inputs().clone();
     inputs.target_rad[0] = 0.9;
@@ -187,9 +248,24 @@ fn a_new_target_mid_transition_continues_from_the_current_value_and_rate() {
 #[test]
 fn bias_compensation_subtracts_the_pitch_from_every_hip_command() {
     let pitch = 0.17;
-    let inputs = Inputs { pitch_rad: pitch, ..Inputs::default() };
-    let mut on = controller(Params { bias_compensation: true, ..Params::default() }, inputs.clone()); // constant pitch: the filter is at rest on it
-    let mut off = controller(Params { bias_compensation: false, ..Params::default() }, inputs);
+    let inputs = Inputs {
+        pitch_rad: pitch,
+        ..Inputs::default()
+    };
+    let mut on = controller(
+        Params {
+            bias_compensation: true,
+            ..Params::default()
+        },
+        inputs.clone(),
+    ); // constant pitch: the filter is at rest on it
+    let mut off = controller(
+        Params {
+            bias_compensation: false,
+            ..Params::default()
+        },
+        inputs,
+    );
     for (a, b) in run(&mut on, 2.0).iter().zip(run(&mut off, 2.0).iter()) {
         for leg in Leg::ALL {
             let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));
@@ -222,7 +298,10 @@ fn amplitude_adjustment_keeps_the_leg_step_length() {
     for leg in 0..LEG_COUNT {
         let l_cur = c.outputs().leg_length_m[leg];
         let step = l_cur * r.amplitude[leg].sin();
-        assert!((step / wanted - 1.0).abs() < 0.01, "leg {leg}: L·sin A = {step} vs {wanted} (L = {l_cur})");
+        assert!(
+            (step / wanted - 1.0).abs() < 0.01,
+            "leg {leg}: L·sin A = {step} vs {wanted} (L = {l_cur})"
+        );
     }
     // Without adjustment the crouched legs would step 20 % shorter.
     let l_front = c.outputs().leg_length_m[0];
@@ -231,7 +310,11 @@ fn amplitude_adjustment_keeps_the_leg_step_length() {
 
 #[test]
 fn impossible_amplitude_is_clamped_and_reported_never_nan() {
-    let params = Params { mu: 0.25, amplitude_limit_rad: 0.6, ..Params::default() };
+    let params = Params {
+        mu: 0.25,
+        amplitude_limit_rad: 0.6,
+        ..Params::default()
+    };
     let mut c = controller(params, Inputs::default());
     let mut inputs = c.inputs().clone();
     inputs.target_rad[joint_index(Leg::LF, Joint::Knee)] = 2.8; // a leg of 0.11 m
@@ -240,7 +323,12 @@ fn impossible_amplitude_is_clamped_and_reported_never_nan() {
     for _ in 0..3000 {
         started |= c.step(H).unwrap().clamp_started[0];
         let o = c.outputs();
-        assert!(o.command_rad.iter().chain(o.torque_nm.iter()).all(|v| v.is_finite()));
+        assert!(
+            o.command_rad
+                .iter()
+                .chain(o.torque_nm.iter())
+                .all(|v| v.is_finite())
+        );
     }
     assert!(started, "the clamp was reported");
     let o = c.outputs();
@@ -281,7 +369,12 @@ fn pd_torque_tracks_the_command_and_saturates() {
     c.set_inputs(inputs).unwrap();
     let o = c.outputs();
     let kp = c.params().kp;
-    assert!((o.torque_nm[0] - kp * 0.01).abs() < 1e-9, "{} vs kp·0.01 = {}", o.torque_nm[0], kp * 0.01);
+    assert!(
+        (o.torque_nm[0] - kp * 0.01).abs() < 1e-9,
+        "{} vs kp·0.01 = {}",
+        o.torque_nm[0],
+        kp * 0.01
+    );
     assert_eq!(o.torque_nm[3], -300.0);
     assert!(o.torque_nm[1].abs() < 1e-9);
 }
@@ -304,11 +397,20 @@ fn results_do_not_depend_on_the_callers_step() {
         .collect();
     for o in &finals[1..] {
         for j in 0..JOINT_COUNT {
-            assert!((o.command_rad[j] - finals[0].command_rad[j]).abs() < 1e-9, "joint {j}");
-            assert!((o.torque_nm[j] - finals[0].torque_nm[j]).abs() < 1e-6, "joint {j}");
+            assert!(
+                (o.command_rad[j] - finals[0].command_rad[j]).abs() < 1e-9,
+                "joint {j}"
+            );
+            assert!(
+                (o.torque_nm[j] - finals[0].torque_nm[j]).abs() < 1e-6,
+                "joint {j}"
+            );
         }
         for leg in 0..LEG_COUNT {
-            assert!((o.x[leg] - finals[0].x[leg]).abs() < 1e-9 && (o.z[leg] - finals[0].z[leg]).abs() < 1e-9);
+            assert!(
+                (o.x[leg] - finals[0].x[leg]).abs() < 1e-9
+                    && (o.z[leg] - finals[0].z[leg]).abs() < 1e-9
+            );
         }
     }
 }
@@ -320,7 +422,10 @@ fn gait_transition_is_smooth_and_ends_in_the_new_gait() {
     let steady = run(&mut c, 2.0);
     let rate = |rec: &[Outputs]| {
         rec.windows(2)
-            .flat_map(|w| (0..JOINT_COUNT).map(move |j| ((w[1].command_rad[j] - w[0].command_rad[j]) / H).abs()))
+            .flat_map(|w| {
+                (0..JOINT_COUNT)
+                    .map(move |j| ((w[1].command_rad[j] - w[0].command_rad[j]) / H).abs())
+            })
             .fold(0.0, f64::max)
     };
     let steady_rate = rate(&steady);
@@ -337,28 +442,98 @@ fn gait_transition_is_smooth_and_ends_in_the_new_gait() {
     run(&mut c, 10.0);
     let r = rhythm(&run(&mut c, 5.0), 0.0);
     for leg in 0..LEG_COUNT {
-        assert!(lag_error(r.lags[leg], Gait::Trot.lags()[leg]) < 0.01, "leg {leg}: {}", r.lags[leg]);
+        assert!(
+            lag_error(r.lags[leg], Gait::Trot.lags()[leg]) < 0.01,
+            "leg {leg}: {}",
+            r.lags[leg]
+        );
     }
 }
 
 #[test]
 fn invalid_parameters_and_inputs_are_rejected_with_name_and_range() {
     let cases: Vec<(Params, &str)> = vec![
-        (Params { mu: -0.1, ..Params::default() }, "`mu` = -0.1 is out of its valid range [0, 1]"),
-        (Params { alpha: f64::NAN, ..Params::default() }, "`alpha` = NaN"),
-        (Params { tc: 0.0, ..Params::default() }, "`Tc` = 0"),
-        (Params { torque_limit_nm: 0.0, ..Params::default() }, "`torqueLimit`"),
-        (Params { max_step_s: 1.0, ..Params::default() }, "`maxStep`"),
-        (Params { mu: 0.5, amplitude_limit_rad: 0.5, ..Params::default() }, "exceeds amplitudeLimit"),
-        (Params { alpha: 1000.0, max_step_s: 0.01, ..Params::default() }, "too stiff"),
-        (Params { b: 5000.0, ..Params::default() }, "too stiff"),
+        (
+            Params {
+                mu: -0.1,
+                ..Params::default()
+            },
+            "`mu` = -0.1 is out of its valid range [0, 1]",
+        ),
+        (
+            Params {
+                alpha: f64::NAN,
+                ..Params::default()
+            },
+            "`alpha` = NaN",
+        ),
+        (
+            Params {
+                tc: 0.0,
+                ..Params::default()
+            },
+            "`Tc` = 0",
+        ),
+        (
+            Params {
+                torque_limit_nm: 0.0,
+                ..Params::default()
+            },
+            "`torqueLimit`",
+        ),
+        (
+            Params {
+                max_step_s: 1.0,
+                ..Params::default()
+            },
+            "`maxStep`",
+        ),
+        (
+            Params {
+                mu: 0.5,
+                amplitude_limit_rad: 0.5,
+                ..Params::default()
+            },
+            "exceeds amplitudeLimit",
+        ),
+        (
+            Params {
+                alpha: 1000.0,
+                max_step_s: 0.01,
+                ..Params::default()
+            },
+            "too stiff",
+        ),
+        (
+            Params {
+                b: 5000.0,
+                ..Params::default()
+            },
+            "too stiff",
+        ),
     ];
     for (params, text) in cases {
-        let e = Controller::new(params, Inputs::default()).expect_err("must be rejected").to_string();
+        let e = Controller::new(params, Inputs::default())
+            .expect_err("must be rejected")
+            .to_string();
         assert!(e.contains(text), "{e:?} should contain {text:?}");
     }
-    let e = Controller::new(Params::default(), Inputs { omega_stance_rad_s: 0.0, ..Inputs::default() }).unwrap_err();
-    assert_eq!(e.to_string(), format!("`omegaStance` = 0 is out of its valid range [{}, {}] rad/s", ranges::OMEGA.min, ranges::OMEGA.max));
+    let e = Controller::new(
+        Params::default(),
+        Inputs {
+            omega_stance_rad_s: 0.0,
+            ..Inputs::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "`omegaStance` = 0 is out of its valid range [{}, {}] rad/s",
+            ranges::OMEGA.min,
+            ranges::OMEGA.max
+        )
+    );
     assert_eq!(Gait::from_value(7), Err(ConfigError::Gait(7)));
 
     // A rejected change leaves the controller as it was, and usable.
@@ -369,7 +544,13 @@ fn invalid_parameters_and_inputs_are_rejected_with_name_and_range() {
     bad.target_rad[3] = f64::INFINITY;
     let e = c.set_inputs(bad).unwrap_err().to_string();
     assert!(e.contains("`RF.knee.target` = inf"), "{e}");
-    assert!(c.set_params(Params { kd: -1.0, ..Params::default() }).is_err());
+    assert!(
+        c.set_params(Params {
+            kd: -1.0,
+            ..Params::default()
+        })
+        .is_err()
+    );
     assert!(c.step(0.0).is_err() && c.step(f64::NAN).is_err());
     assert_eq!(c.encode(), snapshot);
     c.step(H).unwrap();
@@ -402,13 +583,28 @@ fn state_encoding_round_trips_bit_for_bit() {
     // Damaged, truncated and foreign buffers are refused.
     let mut flipped = bytes.clone();
     flipped[100] ^= 0x01;
-    assert_eq!(Controller::decode(&flipped).unwrap_err(), DecodeError::Corrupt);
-    assert!(matches!(Controller::decode(&bytes[..bytes.len() - 3]), Err(DecodeError::Truncated { .. })));
-    assert_eq!(Controller::decode(b"definitely not a controller state").unwrap_err(), DecodeError::BadMagic);
+    assert_eq!(
+        Controller::decode(&flipped).unwrap_err(),
+        DecodeError::Corrupt
+    );
+    assert!(matches!(
+        Controller::decode(&bytes[..bytes.len() - 3]),
+        Err(DecodeError::Truncated { .. })
+    ));
+    assert_eq!(
+        Controller::decode(b"definitely not a controller state").unwrap_err(),
+        DecodeError::BadMagic
+    );
     let mut future = bytes.clone();
     future[8] = 2;
-    assert_eq!(Controller::decode(&future).unwrap_err(), DecodeError::UnsupportedVersion(2));
-    assert!(matches!(Controller::decode(&[]), Err(DecodeError::Truncated { .. })));
+    assert_eq!(
+        Controller::decode(&future).unwrap_err(),
+        DecodeError::UnsupportedVersion(2)
+    );
+    assert!(matches!(
+        Controller::decode(&[]),
+        Err(DecodeError::Truncated { .. })
+    ));
 }
 
 #[test]
@@ -418,17 +614,28 @@ fn the_walk_starts_without_a_jump_and_grows_to_its_amplitude() {
     let a = Params::default().mu.sqrt();
     let o = c.outputs();
     for j in 0..JOINT_COUNT {
-        assert!((o.command_rad[j] - posture[j]).abs() <= 0.05 * a + 1e-12, "joint {j}: {}", o.command_rad[j]);
+        assert!(
+            (o.command_rad[j] - posture[j]).abs() <= 0.05 * a + 1e-12,
+            "joint {j}: {}",
+            o.command_rad[j]
+        );
     }
     let record = run(&mut c, 7.0);
     let grown = rhythm(&record[3000..], 3.0);
-    assert!(grown.amplitude.iter().all(|g| (g / a - 1.0).abs() < 0.02), "{:?}", grown.amplitude);
+    assert!(
+        grown.amplitude.iter().all(|g| (g / a - 1.0).abs() < 0.02),
+        "{:?}",
+        grown.amplitude
+    );
 }
 
 #[test]
 fn the_compensated_pitch_is_the_raw_pitch_or_its_two_stage_low_pass() {
     // τ = 0: the paper's compensation, the measured pitch as it is, at once.
-    let raw = Params { pitch_filter_time_s: 0.0, ..Params::default() };
+    let raw = Params {
+        pitch_filter_time_s: 0.0,
+        ..Params::default()
+    };
     let mut c = controller(raw, Inputs::default());
     let mut inputs = c.inputs().clone();
     inputs.pitch_rad = 0.2;
@@ -438,13 +645,22 @@ fn the_compensated_pitch_is_the_raw_pitch_or_its_two_stage_low_pass() {
     // 1 − e^{−t/τ}(1 + t/τ), which passes the posture's slow pitch and damps
     // the stride's rocking (1 Hz: |H| = 1/(1 + (ωτ)²) = 0.22 at τ = 0.3 s).
     let tau = 0.3;
-    let mut c = controller(Params { pitch_filter_time_s: tau, ..Params::default() }, Inputs::default());
+    let mut c = controller(
+        Params {
+            pitch_filter_time_s: tau,
+            ..Params::default()
+        },
+        Inputs::default(),
+    );
     c.set_inputs(inputs).unwrap();
     for k in 1..=1500 {
         c.step(H).unwrap();
         let t = k as f64 * H;
         let want = 0.2 * (1.0 - (-t / tau).exp() * (1.0 + t / tau));
-        assert!((c.outputs().compensation_pitch_rad - want).abs() < 2e-3 * 0.2, "t = {t}");
+        assert!(
+            (c.outputs().compensation_pitch_rad - want).abs() < 2e-3 * 0.2,
+            "t = {t}"
+        );
     }
     let mut p = c.params().clone();
     p.bias_compensation = false;

@@ -17,17 +17,33 @@ const H: f64 = 1e-3;
 
 fn import() -> Fmi2Import {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu/QuadrupedCpg.fmu");
-    assert!(path.exists(), "{} is missing: run `make fmu` (or `make test`, which builds it first)", path.display());
+    assert!(
+        path.exists(),
+        "{} is missing: run `make fmu` (or `make test`, which builds it first)",
+        path.display()
+    );
     fmi::import::from_path(&path).expect("the fmi crate imports the FMU")
 }
 
 fn value_references(import: &Fmi2Import) -> HashMap<String, u32> {
-    import.model_description().get_model_variables().map(|v| (v.name.clone(), v.value_reference)).collect()
+    import
+        .model_description()
+        .get_model_variables()
+        .map(|v| (v.name.clone(), v.value_reference))
+        .collect()
 }
 
 /// Instantiated, initialized with `mu` and `gait` set, in Step Complete.
-fn initialized(import: &Fmi2Import, name: &str, vr: &HashMap<String, u32>, mu: f64, gait: Gait) -> InstanceCS {
-    let mut inst = import.instantiate_cs(name, false, false).expect("instantiate");
+fn initialized(
+    import: &Fmi2Import,
+    name: &str,
+    vr: &HashMap<String, u32>,
+    mu: f64,
+    gait: Gait,
+) -> InstanceCS {
+    let mut inst = import
+        .instantiate_cs(name, false, false)
+        .expect("instantiate");
     Common::setup_experiment(&mut inst, None, 0.0, None).expect("setup");
     Common::enter_initialization_mode(&mut inst).expect("enter init");
     Common::set_real(&mut inst, &[vr["mu"]], &[mu]).expect("set mu");
@@ -81,7 +97,14 @@ fn library_outputs(o: &Outputs, names: &[String]) -> Vec<f64> {
         by_name.insert(format!("{l}.legLength"), o.leg_length_m[i]);
     }
     by_name.insert("compensationPitch".to_owned(), o.compensation_pitch_rad);
-    names.iter().map(|n| *by_name.get(n).unwrap_or_else(|| panic!("no library value for output {n}"))).collect()
+    names
+        .iter()
+        .map(|n| {
+            *by_name
+                .get(n)
+                .unwrap_or_else(|| panic!("no library value for output {n}"))
+        })
+        .collect()
 }
 
 fn real_output_names(import: &Fmi2Import) -> Vec<String> {
@@ -89,7 +112,9 @@ fn real_output_names(import: &Fmi2Import) -> Vec<String> {
     import
         .model_description()
         .get_model_variables()
-        .filter(|v| v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_)))
+        .filter(|v| {
+            v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_))
+        })
         .map(|v| v.name.clone())
         .collect()
 }
@@ -103,13 +128,31 @@ fn outputs_equal_the_controller_library_bit_for_bit() {
     let import = import();
     let vr = value_references(&import);
     let names = real_output_names(&import);
-    assert_eq!(names.len(), 8 * 4 + 4 * 4 + 1, "Real outputs: 4 per joint, 4 per leg, compensationPitch");
+    assert_eq!(
+        names.len(),
+        8 * 4 + 4 * 4 + 1,
+        "Real outputs: 4 per joint, 4 per leg, compensationPitch"
+    );
     let mut inst = initialized(&import, "inst1", &vr, 0.0225, Gait::Trot);
 
-    let params = Params { mu: 0.0225, ..Params::default() };
-    let mut inputs = Inputs { gait: Gait::Trot, ..Inputs::default() };
-    let mut ctl = Controller::new(std::hint::black_box(params), std::hint::black_box(inputs.clone())).expect("valid");
-    assert_eq!(bits(&real_outputs(&mut inst, &names, &vr)), bits(&library_outputs(&ctl.outputs(), &names)), "at t = 0");
+    let params = Params {
+        mu: 0.0225,
+        ..Params::default()
+    };
+    let mut inputs = Inputs {
+        gait: Gait::Trot,
+        ..Inputs::default()
+    };
+    let mut ctl = Controller::new(
+        std::hint::black_box(params),
+        std::hint::black_box(inputs.clone()),
+    )
+    .expect("valid");
+    assert_eq!(
+        bits(&real_outputs(&mut inst, &names, &vr)),
+        bits(&library_outputs(&ctl.outputs(), &names)),
+        "at t = 0"
+    );
 
     for k in 0..1500 {
         set_measured(&mut inst, &vr, k);
@@ -122,12 +165,22 @@ fn outputs_equal_the_controller_library_bit_for_bit() {
         let fmu = real_outputs(&mut inst, &names, &vr);
         let lib = library_outputs(&ctl.outputs(), &names);
         if bits(&fmu) != bits(&lib) {
-            let i = fmu.iter().zip(&lib).position(|(a, b)| a.to_bits() != b.to_bits()).unwrap_or(0);
-            panic!("step {k}: {} = {} from the FMU, {} from the library", names[i], fmu[i], lib[i]);
+            let i = fmu
+                .iter()
+                .zip(&lib)
+                .position(|(a, b)| a.to_bits() != b.to_bits())
+                .unwrap_or(0);
+            panic!(
+                "step {k}: {} = {} from the FMU, {} from the library",
+                names[i], fmu[i], lib[i]
+            );
         }
     }
     // Booleans too.
-    let stance: Vec<u32> = Leg::ALL.iter().map(|l| vr[&format!("{}.stance", l.name())]).collect();
+    let stance: Vec<u32> = Leg::ALL
+        .iter()
+        .map(|l| vr[&format!("{}.stance", l.name())])
+        .collect();
     let mut got = vec![0; 4];
     Common::get_boolean(&mut inst, &stance, &mut got).expect("get stance");
     let o = ctl.outputs();
@@ -151,7 +204,8 @@ fn serialized_state_restores_bit_for_bit_in_another_instance() {
         (700..1000)
             .map(|k| {
                 set_measured(inst, &vr, k);
-                inst.do_step(k as f64 * H, H, true).expect("do_step after restore");
+                inst.do_step(k as f64 * H, H, true)
+                    .expect("do_step after restore");
                 bits(&real_outputs(inst, &names, &vr))
             })
             .collect()
@@ -163,7 +217,9 @@ fn serialized_state_restores_bit_for_bit_in_another_instance() {
     assert_eq!(run(&mut a), first, "same instance");
 
     // Another instance, only instantiated, from the bytes.
-    let mut b = import.instantiate_cs("b", false, false).expect("instantiate b");
+    let mut b = import
+        .instantiate_cs("b", false, false)
+        .expect("instantiate b");
     let restored = b.deserialize_fmu_state(&bytes).expect("deserialize");
     b.set_fmu_state(&restored).ok().expect("set state in b");
     assert_eq!(run(&mut b), first, "another instance");
@@ -172,7 +228,13 @@ fn serialized_state_restores_bit_for_bit_in_another_instance() {
     let mut corrupt = bytes.clone();
     let mid = corrupt.len() / 2;
     corrupt[mid] ^= 0x40;
-    assert!(b.deserialize_fmu_state(&corrupt).is_err(), "corrupt state accepted");
-    assert!(b.deserialize_fmu_state(&bytes[..bytes.len() - 1]).is_err(), "truncated state accepted");
+    assert!(
+        b.deserialize_fmu_state(&corrupt).is_err(),
+        "corrupt state accepted"
+    );
+    assert!(
+        b.deserialize_fmu_state(&bytes[..bytes.len() - 1]).is_err(),
+        "truncated state accepted"
+    );
     b.do_step(1.0, H, true).expect("b still steps");
 }

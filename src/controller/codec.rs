@@ -53,9 +53,14 @@ pub enum DecodeError {
 impl fmt::Display for DecodeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Truncated { len, needed } => write!(f, "state buffer too short: {len} bytes, {needed} needed"),
+            Self::Truncated { len, needed } => {
+                write!(f, "state buffer too short: {len} bytes, {needed} needed")
+            }
             Self::BadMagic => write!(f, "not a QuadrupedCpg state (bad magic bytes)"),
-            Self::UnsupportedVersion(v) => write!(f, "state format version {v} is not supported (this build reads {VERSION})"),
+            Self::UnsupportedVersion(v) => write!(
+                f,
+                "state format version {v} is not supported (this build reads {VERSION})"
+            ),
             Self::Corrupt => write!(f, "state buffer is corrupt (checksum mismatch)"),
             Self::BadLength => write!(f, "state payload length does not match its content"),
             Self::BadField(name) => write!(f, "state field `{name}` holds an invalid value"),
@@ -69,7 +74,9 @@ impl std::error::Error for DecodeError {}
 /// FNV-1a, 64 bit.
 #[must_use]
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 struct Writer(Vec<u8>);
@@ -96,13 +103,20 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn take(&mut self, n: usize) -> Result<&[u8], DecodeError> {
-        let s = self.bytes.get(self.pos..self.pos + n).ok_or(DecodeError::BadLength)?;
+        let s = self
+            .bytes
+            .get(self.pos..self.pos + n)
+            .ok_or(DecodeError::BadLength)?;
         self.pos += n;
         Ok(s)
     }
     fn f64(&mut self, name: &'static str) -> Result<f64, DecodeError> {
         let v = f64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes"));
-        if v.is_finite() { Ok(v) } else { Err(DecodeError::BadField(name)) }
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(DecodeError::BadField(name))
+        }
     }
     fn f64s<const N: usize>(&mut self, name: &'static str) -> Result<[f64; N], DecodeError> {
         let mut out = [0.0; N];
@@ -135,11 +149,28 @@ pub fn encode(p: &Params, i: &Inputs, s: &State) -> Vec<u8> {
     w.0.extend_from_slice(&0u16.to_le_bytes());
     w.0.extend_from_slice(&0u32.to_le_bytes()); // payload length, patched below
     // Parameters.
-    w.f64s(&[p.mu, p.alpha, p.b, p.coupling_gain, p.tc, p.thigh_length_m, p.shank_length_m, p.knee_swing_rad]);
+    w.f64s(&[
+        p.mu,
+        p.alpha,
+        p.b,
+        p.coupling_gain,
+        p.tc,
+        p.thigh_length_m,
+        p.shank_length_m,
+        p.knee_swing_rad,
+    ]);
     w.bool(p.bias_compensation);
     w.bool(p.amplitude_adjustment);
-    w.f64s(&[p.kp, p.kd, p.torque_limit_nm, p.max_step_s, p.gait_transition_time_s, p.amplitude_limit_rad, p.pitch_filter_time_s,
-        p.knee_swing_exponent]);
+    w.f64s(&[
+        p.kp,
+        p.kd,
+        p.torque_limit_nm,
+        p.max_step_s,
+        p.gait_transition_time_s,
+        p.amplitude_limit_rad,
+        p.pitch_filter_time_s,
+        p.knee_swing_exponent,
+    ]);
     // Inputs.
     w.f64(i.pitch_rad);
     w.f64s(&i.joint_angle_rad);
@@ -175,7 +206,10 @@ pub fn encode(p: &Params, i: &Inputs, s: &State) -> Vec<u8> {
 /// Decodes what [`encode`] wrote; ranges are checked by the caller.
 pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), DecodeError> {
     if bytes.len() < HEADER_LEN + HASH_LEN {
-        return Err(DecodeError::Truncated { len: bytes.len(), needed: HEADER_LEN + HASH_LEN });
+        return Err(DecodeError::Truncated {
+            len: bytes.len(),
+            needed: HEADER_LEN + HASH_LEN,
+        });
     }
     if &bytes[0..8] != MAGIC {
         return Err(DecodeError::BadMagic);
@@ -187,23 +221,65 @@ pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), DecodeError> {
     let payload_len = u32::from_le_bytes(bytes[12..16].try_into().expect("4 bytes")) as usize;
     let needed = HEADER_LEN + payload_len + HASH_LEN;
     if bytes.len() < needed {
-        return Err(DecodeError::Truncated { len: bytes.len(), needed });
+        return Err(DecodeError::Truncated {
+            len: bytes.len(),
+            needed,
+        });
     }
     let body = &bytes[..HEADER_LEN + payload_len];
-    let stored = u64::from_le_bytes(bytes[HEADER_LEN + payload_len..needed].try_into().expect("8 bytes"));
+    let stored = u64::from_le_bytes(
+        bytes[HEADER_LEN + payload_len..needed]
+            .try_into()
+            .expect("8 bytes"),
+    );
     if fnv1a64(body) != stored {
         return Err(DecodeError::Corrupt);
     }
-    let mut r = Reader { bytes: body, pos: HEADER_LEN };
-    let [mu, alpha, b, coupling_gain, tc, thigh_length_m, shank_length_m, knee_swing_rad] = r.f64s("params")?;
+    let mut r = Reader {
+        bytes: body,
+        pos: HEADER_LEN,
+    };
+    let [
+        mu,
+        alpha,
+        b,
+        coupling_gain,
+        tc,
+        thigh_length_m,
+        shank_length_m,
+        knee_swing_rad,
+    ] = r.f64s("params")?;
     let bias_compensation = r.bool("biasCompensation")?;
     let amplitude_adjustment = r.bool("amplitudeAdjustment")?;
-    let [kp, kd, torque_limit_nm, max_step_s, gait_transition_time_s, amplitude_limit_rad, pitch_filter_time_s, knee_swing_exponent] =
-        r.f64s("params")?;
+    let [
+        kp,
+        kd,
+        torque_limit_nm,
+        max_step_s,
+        gait_transition_time_s,
+        amplitude_limit_rad,
+        pitch_filter_time_s,
+        knee_swing_exponent,
+    ] = r.f64s("params")?;
     let params = Params {
-        mu, alpha, b, coupling_gain, tc, thigh_length_m, shank_length_m, knee_swing_rad,
-        bias_compensation, amplitude_adjustment, kp, kd, torque_limit_nm, max_step_s,
-        gait_transition_time_s, amplitude_limit_rad, pitch_filter_time_s, knee_swing_exponent,
+        mu,
+        alpha,
+        b,
+        coupling_gain,
+        tc,
+        thigh_length_m,
+        shank_length_m,
+        knee_swing_rad,
+        bias_compensation,
+        amplitude_adjustment,
+        kp,
+        kd,
+        torque_limit_nm,
+        max_step_s,
+        gait_transition_time_s,
+        amplitude_limit_rad,
+        pitch_filter_time_s,
+        knee_swing_exponent,
     };
     let pitch_rad = r.f64("pitch")?;
     let joint_angle_rad = r.f64s::<JOINT_COUNT>("angle")?;
@@ -214,8 +290,15 @@ pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), DecodeError> {
     let gait = r.gait("gait")?;
     let steer = r.f64("steer")?;
     let inputs = Inputs {
-        pitch_rad, joint_angle_rad, joint_velocity_rad_s, target_rad, transition_time_s,
-        omega_swing_rad_s, omega_stance_rad_s, gait, steer,
+        pitch_rad,
+        joint_angle_rad,
+        joint_velocity_rad_s,
+        target_rad,
+        transition_time_s,
+        omega_swing_rad_s,
+        omega_stance_rad_s,
+        gait,
+        steer,
     };
     let time_s = r.f64("time")?;
     let mut q = [Vector2::zeros(); LEG_COUNT];
@@ -246,7 +329,12 @@ pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), DecodeError> {
     }
     let state = State {
         time_s,
-        network: Network { q, offsets_from, offsets_to, blend },
+        network: Network {
+            q,
+            offsets_from,
+            offsets_to,
+            blend,
+        },
         medium,
         gait: state_gait,
         l_org_m,

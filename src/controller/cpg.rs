@@ -90,7 +90,11 @@ impl PhaseMap {
     #[inline]
     pub fn time_phase(&self, phi: f64) -> f64 {
         let phi = wrap_positive(phi);
-        if phi <= PI { phi * self.stance_scale } else { self.psi_at_pi + (phi - PI) * self.swing_scale }
+        if phi <= PI {
+            phi * self.stance_scale
+        } else {
+            self.psi_at_pi + (phi - PI) * self.swing_scale
+        }
     }
 
     /// Φ(ψ): angle of time phase ψ, the inverse of [`PhaseMap::time_phase`].
@@ -98,7 +102,11 @@ impl PhaseMap {
     #[inline]
     pub fn angle(&self, psi: f64) -> f64 {
         let psi = wrap_positive(psi);
-        if psi <= self.psi_at_pi { psi / self.stance_scale } else { PI + (psi - self.psi_at_pi) / self.swing_scale }
+        if psi <= self.psi_at_pi {
+            psi / self.stance_scale
+        } else {
+            PI + (psi - self.psi_at_pi) / self.swing_scale
+        }
     }
 }
 
@@ -169,14 +177,25 @@ impl Network {
     /// dynamics grow the amplitude smoothly (radial rate αμ), so the robot
     /// starts walking without a jump in its commands.
     #[must_use]
-    pub fn new(gait: Gait, amplitude: [f64; LEG_COUNT], omega_swing: f64, omega_stance: f64, start_share: f64) -> Self {
+    pub fn new(
+        gait: Gait,
+        amplitude: [f64; LEG_COUNT],
+        omega_swing: f64,
+        omega_stance: f64,
+        start_share: f64,
+    ) -> Self {
         let lags = gait.lags();
         let q = std::array::from_fn(|i| {
             let phi = lagging_phase(lags[i], omega_swing, omega_stance);
             Vector2::new(phi.cos(), phi.sin()) * (amplitude[i] * start_share)
         });
         let offsets = phase_offsets(gait);
-        Self { q, offsets_from: offsets, offsets_to: offsets, blend: 1.0 }
+        Self {
+            q,
+            offsets_from: offsets,
+            offsets_to: offsets,
+            blend: 1.0,
+        }
     }
 
     /// Starts a smooth transition from the offsets in effect now to `gait`'s.
@@ -193,7 +212,9 @@ impl Network {
     #[must_use]
     pub fn offsets(&self) -> [f64; LEG_COUNT] {
         let s = smoothstep(self.blend);
-        std::array::from_fn(|i| self.offsets_from[i] + s * (self.offsets_to[i] - self.offsets_from[i]))
+        std::array::from_fn(|i| {
+            self.offsets_from[i] + s * (self.offsets_to[i] - self.offsets_from[i])
+        })
     }
 
     /// Coupling of eqs. (4)–(5) for the current state: the rotations R(θ_ij).
@@ -279,7 +300,11 @@ impl Network {
             self.q[i] = q0[i] + (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
         }
         if self.blend < 1.0 {
-            self.blend = if gait_transition_time > 0.0 { (self.blend + h / gait_transition_time).min(1.0) } else { 1.0 };
+            self.blend = if gait_transition_time > 0.0 {
+                (self.blend + h / gait_transition_time).min(1.0)
+            } else {
+                1.0
+            };
         }
     }
 }

@@ -6,14 +6,17 @@
 #[must_use]
 #[inline]
 pub fn leg_length(thigh_m: f64, shank_m: f64, knee_rad: f64) -> f64 {
-    (thigh_m * thigh_m + shank_m * shank_m + 2.0 * thigh_m * shank_m * knee_rad.cos()).max(0.0).sqrt()
+    (thigh_m * thigh_m + shank_m * shank_m + 2.0 * thigh_m * shank_m * knee_rad.cos())
+        .max(0.0)
+        .sqrt()
 }
 
 /// The knee flexion that gives the leg length `length_m`: the inverse of
 /// [`leg_length`] on knee ∈ [0, π]. `None` when the length cannot be reached.
 #[must_use]
 pub fn knee_for_length(thigh_m: f64, shank_m: f64, length_m: f64) -> Option<f64> {
-    let c = (length_m * length_m - thigh_m * thigh_m - shank_m * shank_m) / (2.0 * thigh_m * shank_m);
+    let c =
+        (length_m * length_m - thigh_m * thigh_m - shank_m * shank_m) / (2.0 * thigh_m * shank_m);
     (-1.0..=1.0).contains(&c).then(|| c.acos())
 }
 
@@ -31,13 +34,24 @@ pub struct AdjustedAmplitude {
 /// keeps the leg step length L·sin(A) of the initial posture when the leg
 /// length is now `l_cur_m`. Limited to `limit_rad` (≤ π/2), never NaN.
 #[must_use]
-pub fn adjusted_amplitude(amplitude_rad: f64, l_org_m: f64, l_cur_m: f64, limit_rad: f64) -> AdjustedAmplitude {
+pub fn adjusted_amplitude(
+    amplitude_rad: f64,
+    l_org_m: f64,
+    l_cur_m: f64,
+    limit_rad: f64,
+) -> AdjustedAmplitude {
     let wanted = l_org_m * amplitude_rad.sin();
     let reachable = l_cur_m * limit_rad.sin();
     if wanted > reachable || l_cur_m <= 0.0 {
-        AdjustedAmplitude { amplitude_rad: limit_rad, clamped: true }
+        AdjustedAmplitude {
+            amplitude_rad: limit_rad,
+            clamped: true,
+        }
     } else {
-        AdjustedAmplitude { amplitude_rad: (wanted / l_cur_m).asin(), clamped: false }
+        AdjustedAmplitude {
+            amplitude_rad: (wanted / l_cur_m).asin(),
+            clamped: false,
+        }
     }
 }
 

@@ -16,7 +16,7 @@ use std::fmt;
 
 pub use codec::DecodeError;
 pub use cpg::Network;
-pub use params::{ConfigError, InvalidValue, Inputs, Params, Range, ranges};
+pub use params::{ConfigError, Inputs, InvalidValue, Params, Range, ranges};
 pub use transition::MediumValue;
 
 use nalgebra::Matrix2;
@@ -86,7 +86,11 @@ pub const fn joint_index(leg: Leg, joint: Joint) -> usize {
 /// The contract's name of joint `index`, e.g. `"RF.knee"`.
 #[must_use]
 pub fn joint_name(index: usize) -> String {
-    format!("{}.{}", Leg::ALL[index / 2].name(), Joint::ALL[index % 2].name())
+    format!(
+        "{}.{}",
+        Leg::ALL[index / 2].name(),
+        Joint::ALL[index % 2].name()
+    )
 }
 
 /// A gait, by the FMU's enumeration values.
@@ -202,8 +206,13 @@ pub enum StepError {
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::BadStepSize(h) => write!(f, "step size {h} s is invalid: it must be finite and > 0"),
-            Self::NonFinite { time_s } => write!(f, "the controller state became non-finite at t = {time_s} s"),
+            Self::BadStepSize(h) => {
+                write!(f, "step size {h} s is invalid: it must be finite and > 0")
+            }
+            Self::NonFinite { time_s } => write!(
+                f,
+                "the controller state became non-finite at t = {time_s} s"
+            ),
         }
     }
 }
@@ -277,7 +286,13 @@ impl Controller {
         let mut controller = Self {
             state: State {
                 time_s: 0.0,
-                network: Network::new(inputs.gait, [0.0; LEG_COUNT], inputs.omega_swing_rad_s, inputs.omega_stance_rad_s, 0.0),
+                network: Network::new(
+                    inputs.gait,
+                    [0.0; LEG_COUNT],
+                    inputs.omega_swing_rad_s,
+                    inputs.omega_stance_rad_s,
+                    0.0,
+                ),
                 medium,
                 gait: inputs.gait,
                 l_org_m,
@@ -289,14 +304,13 @@ impl Controller {
             cache: Cache::invalid(),
         };
         let (amplitude, clamped) = controller.amplitudes();
-        controller.state.network =
-            Network::new(
-                controller.inputs.gait,
-                amplitude,
-                controller.inputs.omega_swing_rad_s,
-                controller.inputs.omega_stance_rad_s,
-                START_RADIUS_SHARE,
-            );
+        controller.state.network = Network::new(
+            controller.inputs.gait,
+            amplitude,
+            controller.inputs.omega_swing_rad_s,
+            controller.inputs.omega_stance_rad_s,
+            START_RADIUS_SHARE,
+        );
         controller.state.amplitude_clamped = clamped;
         Ok(controller)
     }
@@ -367,11 +381,20 @@ impl Controller {
             let mut a = base;
             if p.amplitude_adjustment {
                 let l_cur = self.leg_length(i);
-                let adj = kinematics::adjusted_amplitude(base, self.state.l_org_m[i], l_cur, p.amplitude_limit_rad);
+                let adj = kinematics::adjusted_amplitude(
+                    base,
+                    self.state.l_org_m[i],
+                    l_cur,
+                    p.amplitude_limit_rad,
+                );
                 a = adj.amplitude_rad;
                 clamped[i] = adj.clamped;
             }
-            let steer = if leg.is_left() { 1.0 - self.inputs.steer } else { 1.0 + self.inputs.steer };
+            let steer = if leg.is_left() {
+                1.0 - self.inputs.steer
+            } else {
+                1.0 + self.inputs.steer
+            };
             a *= steer;
             if a > p.amplitude_limit_rad {
                 a = p.amplitude_limit_rad;
@@ -412,24 +435,46 @@ impl Controller {
             }
         }
         self.state.time_s = before.time_s + h;
-        let finite = self.state.network.q.iter().all(|q| q.x.is_finite() && q.y.is_finite())
-            && self.state.medium.iter().all(|m| m.y.is_finite() && m.v.is_finite());
+        let finite = self
+            .state
+            .network
+            .q
+            .iter()
+            .all(|q| q.x.is_finite() && q.y.is_finite())
+            && self
+                .state
+                .medium
+                .iter()
+                .all(|m| m.y.is_finite() && m.v.is_finite());
         if !finite {
             self.state = before;
-            return Err(StepError::NonFinite { time_s: self.state.time_s });
+            return Err(StepError::NonFinite {
+                time_s: self.state.time_s,
+            });
         }
         Ok(report)
     }
 
     fn derived(&self) -> Derived {
         let (amplitude, clamped) = self.amplitudes();
-        let coupling =
-            self.state.network.coupling_matrices(&amplitude, self.inputs.omega_swing_rad_s, self.inputs.omega_stance_rad_s);
-        Derived { amplitude, clamped, coupling }
+        let coupling = self.state.network.coupling_matrices(
+            &amplitude,
+            self.inputs.omega_swing_rad_s,
+            self.inputs.omega_stance_rad_s,
+        );
+        Derived {
+            amplitude,
+            clamped,
+            coupling,
+        }
     }
 
     fn substep(&mut self, h: f64) {
-        let Derived { amplitude, clamped, coupling } = match self.cache.derived.take() {
+        let Derived {
+            amplitude,
+            clamped,
+            coupling,
+        } = match self.cache.derived.take() {
             Some(d) => d,
             None => self.derived(),
         };
@@ -443,14 +488,17 @@ impl Controller {
             amplitude,
         };
         // θ_ij from the state at the start of the substep, held over its RK4 stages.
-        self.state.network.step(h, &p, &coupling, self.params.gait_transition_time_s);
+        self.state
+            .network
+            .step(h, &p, &coupling, self.params.gait_transition_time_s);
         for j in 0..JOINT_COUNT {
             let lambda = transition::rate(self.params.tc, self.inputs.transition_time_s[j]);
             let cached = &mut self.cache.decay[j];
             if cached.0 != lambda || cached.1 != h {
                 *cached = (lambda, h, transition::decay(lambda, h));
             }
-            self.state.medium[j] = self.state.medium[j].advanced(self.inputs.target_rad[j], lambda, h, cached.2);
+            self.state.medium[j] =
+                self.state.medium[j].advanced(self.inputs.target_rad[j], lambda, h, cached.2);
         }
         // The pitch filter: two cascaded first-order stages, each exact for a
         // pitch held over the substep.
@@ -482,7 +530,11 @@ impl Controller {
     pub fn outputs(&self) -> Outputs {
         let p = &self.params;
         let computed;
-        let Derived { amplitude, clamped, coupling } = match &self.cache.derived {
+        let Derived {
+            amplitude,
+            clamped,
+            coupling,
+        } = match &self.cache.derived {
             Some(d) => d,
             None => {
                 computed = self.derived();
@@ -499,7 +551,11 @@ impl Controller {
             amplitude,
         };
         let dq = Network::derivative(&self.state.network.q, coupling, &net);
-        let mut out = Outputs { amplitude_rad: amplitude, amplitude_clamped: clamped, ..Outputs::default() };
+        let mut out = Outputs {
+            amplitude_rad: amplitude,
+            amplitude_clamped: clamped,
+            ..Outputs::default()
+        };
         // Rhythmic bias compensation (section III-B) subtracts the body pitch.
         // The paper subtracts the measured pitch as it is (pitchFilterTime = 0);
         // by default it is low-passed first, so that the compensation follows the
@@ -533,7 +589,11 @@ impl Controller {
                 let n = p.knee_swing_exponent;
                 // s^(n−1), with the default n = 2 spared a powf.
                 let s_n1 = if n == 2.0 { s } else { s.powf(n - 1.0) };
-                if s < 1.0 { (s * s_n1, -n * s_n1 * dq[i].y / amplitude[i]) } else { (1.0, 0.0) }
+                if s < 1.0 {
+                    (s * s_n1, -n * s_n1 * dq[i].y / amplitude[i])
+                } else {
+                    (1.0, 0.0)
+                }
             } else {
                 (0.0, 0.0)
             };
@@ -563,6 +623,11 @@ impl Controller {
         params.validate().map_err(DecodeError::Invalid)?;
         inputs.validate().map_err(DecodeError::Invalid)?;
         params::check_stiffness(&params, &inputs).map_err(DecodeError::Invalid)?;
-        Ok(Self { params, inputs, state, cache: Cache::invalid() })
+        Ok(Self {
+            params,
+            inputs,
+            state,
+            cache: Cache::invalid(),
+        })
     }
 }

@@ -35,7 +35,11 @@ impl Range {
         if self.contains(value) {
             Ok(value)
         } else {
-            Err(InvalidValue { name: name.to_owned(), value, range: *self })
+            Err(InvalidValue {
+                name: name.to_owned(),
+                value,
+                range: *self,
+            })
         }
     }
 }
@@ -241,7 +245,10 @@ impl Params {
 pub fn check_stiffness(p: &Params, i: &Inputs) -> Result<(), ConfigError> {
     let a = p.amplitude_limit_rad;
     let (ws, wt) = (i.omega_swing_rad_s, i.omega_stance_rad_s);
-    let stiffness = 2.0 * p.alpha * a * a + 3.0 * p.coupling_gain + ws.max(wt) + 0.25 * p.b * (wt - ws).abs() * a;
+    let stiffness = 2.0 * p.alpha * a * a
+        + 3.0 * p.coupling_gain
+        + ws.max(wt)
+        + 0.25 * p.b * (wt - ws).abs() * a;
     if stiffness * p.max_step_s > 1.0 {
         return Err(ConfigError::Combination(format!(
             "the oscillator network is too stiff for the internal step: (2*alpha*amplitudeLimit^2 + \
@@ -287,8 +294,14 @@ pub const INITIAL_KNEE_RAD: f64 = FRAC_PI_3;
 impl Default for Inputs {
     fn default() -> Self {
         let posture = [
-            INITIAL_HIP_RAD, INITIAL_KNEE_RAD, INITIAL_HIP_RAD, INITIAL_KNEE_RAD,
-            INITIAL_HIP_RAD, INITIAL_KNEE_RAD, INITIAL_HIP_RAD, INITIAL_KNEE_RAD,
+            INITIAL_HIP_RAD,
+            INITIAL_KNEE_RAD,
+            INITIAL_HIP_RAD,
+            INITIAL_KNEE_RAD,
+            INITIAL_HIP_RAD,
+            INITIAL_KNEE_RAD,
+            INITIAL_HIP_RAD,
+            INITIAL_KNEE_RAD,
         ];
         Self {
             pitch_rad: 0.0,
@@ -316,7 +329,11 @@ impl Inputs {
                 (r::JOINT_ANGLE, "angle", self.joint_angle_rad[j]),
                 (r::JOINT_VELOCITY, "velocity", self.joint_velocity_rad_s[j]),
                 (r::TARGET, "target", self.target_rad[j]),
-                (r::TRANSITION_TIME, "transitionTime", self.transition_time_s[j]),
+                (
+                    r::TRANSITION_TIME,
+                    "transitionTime",
+                    self.transition_time_s[j],
+                ),
             ] {
                 if !range.contains(value) {
                     range.check(&format!("{}.{field}", super::joint_name(j)), value)?;

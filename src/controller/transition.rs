@@ -39,7 +39,10 @@ impl MediumValue {
     pub fn advanced(self, target: f64, lambda: f64, h: f64, decay: f64) -> Self {
         let e0 = self.y - target;
         let c = self.v + lambda * e0;
-        Self { y: target + (e0 + c * h) * decay, v: (self.v - lambda * c * h) * decay }
+        Self {
+            y: target + (e0 + c * h) * decay,
+            v: (self.v - lambda * c * h) * decay,
+        }
     }
 }
 

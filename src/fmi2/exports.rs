@@ -43,7 +43,12 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 ///
 /// # Safety
 /// `c` must be null or a pointer returned by [`fmi2Instantiate`] and not yet freed.
-unsafe fn with_instance(c: fmi2Component, call: &str, allowed: Phases, f: impl FnOnce(&mut Instance) -> fmi2Status) -> fmi2Status {
+unsafe fn with_instance(
+    c: fmi2Component,
+    call: &str,
+    allowed: Phases,
+    f: impl FnOnce(&mut Instance) -> fmi2Status,
+) -> fmi2Status {
     // SAFETY: by the contract of this function; the magic check catches some misuse.
     let Some(instance) = (unsafe { (c as *mut Instance).as_mut() }) else {
         return fmi2Status_fmi2Error;
@@ -53,7 +58,10 @@ unsafe fn with_instance(c: fmi2Component, call: &str, allowed: Phases, f: impl F
     }
     let result = catch_unwind(AssertUnwindSafe(|| {
         if instance.phase == Phase::Fatal && !allowed.contains(Phase::Fatal) {
-            return instance.error(call, "the instance had a fatal error: only fmi2FreeInstance is allowed");
+            return instance.error(
+                call,
+                "the instance had a fatal error: only fmi2FreeInstance is allowed",
+            );
         }
         if let Err(status) = instance.check_phase(call, allowed) {
             return status;
@@ -68,7 +76,9 @@ unsafe fn with_instance(c: fmi2Component, call: &str, allowed: Phases, f: impl F
             // SAFETY: the closure that borrowed the instance has ended.
             if let Some(instance) = unsafe { (c as *mut Instance).as_mut() } {
                 instance.phase = Phase::Fatal;
-                instance.logger.status(fmi2Status_fmi2Fatal, || format!("{call}: internal error (panic): {message}"));
+                instance.logger.status(fmi2Status_fmi2Fatal, || {
+                    format!("{call}: internal error (panic): {message}")
+                });
             }
             fmi2Status_fmi2Fatal
         }
@@ -164,9 +174,18 @@ pub unsafe extern "C" fn fmi2Instantiate(
         // SAFETY: the importer passes a valid callbacks struct or null.
         let functions = unsafe { functions.as_ref() }?;
         // SAFETY: NUL-terminated strings or null, as the standard requires.
-        let name = (!instanceName.is_null()).then(|| unsafe { CStr::from_ptr(instanceName) }.to_owned());
-        let logger_name = name.clone().filter(|n| !n.is_empty()).unwrap_or_else(|| c"(unnamed)".to_owned());
-        let logger = Logger::new(functions.logger, functions.componentEnvironment, logger_name, loggingOn != 0);
+        let name =
+            (!instanceName.is_null()).then(|| unsafe { CStr::from_ptr(instanceName) }.to_owned());
+        let logger_name = name
+            .clone()
+            .filter(|n| !n.is_empty())
+            .unwrap_or_else(|| c"(unnamed)".to_owned());
+        let logger = Logger::new(
+            functions.logger,
+            functions.componentEnvironment,
+            logger_name,
+            loggingOn != 0,
+        );
         let instance = Instance::new(logger);
         const CALL: &str = "fmi2Instantiate";
         if name.as_ref().is_none_or(|n| n.is_empty()) {
@@ -193,7 +212,12 @@ pub unsafe extern "C" fn fmi2Instantiate(
             );
             return None;
         }
-        instance.logger.event(|| format!("{CALL}: {MODEL_IDENTIFIER} {} instantiated", env!("CARGO_PKG_VERSION")));
+        instance.logger.event(|| {
+            format!(
+                "{CALL}: {MODEL_IDENTIFIER} {} instantiated",
+                env!("CARGO_PKG_VERSION")
+            )
+        });
         Some(Box::into_raw(Box::new(instance)) as fmi2Component)
     }));
     result.ok().flatten().unwrap_or(std::ptr::null_mut())
@@ -227,7 +251,9 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     const CALL: &str = "fmi2SetDebugLogging";
     unsafe {
         with_instance(c, CALL, Phases::ALIVE, |inst| {
-            let Some(pointers) = slice(categories, nCategories) else { return null_argument(inst, CALL, "categories") };
+            let Some(pointers) = slice(categories, nCategories) else {
+                return null_argument(inst, CALL, "categories");
+            };
             if pointers.iter().any(|p| p.is_null()) {
                 return null_argument(inst, CALL, "categories[i]");
             }
@@ -251,7 +277,11 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 ) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2SetupExperiment", Phases::INSTANTIATED, |inst| {
-            inst.setup_experiment((toleranceDefined != 0).then_some(tolerance), startTime, (stopTimeDefined != 0).then_some(stopTime))
+            inst.setup_experiment(
+                (toleranceDefined != 0).then_some(tolerance),
+                startTime,
+                (stopTimeDefined != 0).then_some(stopTime),
+            )
         })
     }
 }
@@ -259,19 +289,40 @@ const _: fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance(c, "fmi2EnterInitializationMode", Phases::INSTANTIATED, Instance::enter_initialization_mode) }
+    unsafe {
+        with_instance(
+            c,
+            "fmi2EnterInitializationMode",
+            Phases::INSTANTIATED,
+            Instance::enter_initialization_mode,
+        )
+    }
 }
 const _: fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance(c, "fmi2ExitInitializationMode", Phases::INITIALIZATION, Instance::exit_initialization_mode) }
+    unsafe {
+        with_instance(
+            c,
+            "fmi2ExitInitializationMode",
+            Phases::INITIALIZATION,
+            Instance::exit_initialization_mode,
+        )
+    }
 }
 const _: fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance(c, "fmi2Terminate", Phases::STEP_COMPLETE, Instance::terminate) }
+    unsafe {
+        with_instance(
+            c,
+            "fmi2Terminate",
+            Phases::STEP_COMPLETE,
+            Instance::terminate,
+        )
+    }
 }
 const _: fmi2TerminateTYPE = Some(fmi2Terminate);
 
@@ -284,80 +335,188 @@ const _: fmi2ResetTYPE = Some(fmi2Reset);
 // ---- getting and setting values (spec 2.1.7) -----------------------------------
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
     unsafe {
-        values(c, "fmi2GetReal", Phases::GETTABLE, vr, nvr, value.is_null(), |inst, vrs| {
-            let out = slice_mut(value, nvr).unwrap_or_default();
-            inst.get_real(vrs, out)
-        })
+        values(
+            c,
+            "fmi2GetReal",
+            Phases::GETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| {
+                let out = slice_mut(value, nvr).unwrap_or_default();
+                inst.get_real(vrs, out)
+            },
+        )
     }
 }
 const _: fmi2GetRealTYPE = Some(fmi2GetReal);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     unsafe {
-        values(c, "fmi2GetInteger", Phases::GETTABLE, vr, nvr, value.is_null(), |inst, vrs| {
-            let out = slice_mut(value, nvr).unwrap_or_default();
-            inst.get_integer(vrs, out)
-        })
+        values(
+            c,
+            "fmi2GetInteger",
+            Phases::GETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| {
+                let out = slice_mut(value, nvr).unwrap_or_default();
+                inst.get_integer(vrs, out)
+            },
+        )
     }
 }
 const _: fmi2GetIntegerTYPE = Some(fmi2GetInteger);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     unsafe {
-        values(c, "fmi2GetBoolean", Phases::GETTABLE, vr, nvr, value.is_null(), |inst, vrs| {
-            let out = slice_mut(value, nvr).unwrap_or_default();
-            inst.get_boolean(vrs, out)
-        })
+        values(
+            c,
+            "fmi2GetBoolean",
+            Phases::GETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| {
+                let out = slice_mut(value, nvr).unwrap_or_default();
+                inst.get_boolean(vrs, out)
+            },
+        )
     }
 }
 const _: fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
-    unsafe { values(c, "fmi2GetString", Phases::GETTABLE, vr, nvr, value.is_null(), |inst, vrs| inst.no_strings("fmi2GetString", vrs)) }
+pub unsafe extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    unsafe {
+        values(
+            c,
+            "fmi2GetString",
+            Phases::GETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| inst.no_strings("fmi2GetString", vrs),
+        )
+    }
 }
 const _: fmi2GetStringTYPE = Some(fmi2GetString);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
     unsafe {
-        values(c, "fmi2SetReal", Phases::SETTABLE, vr, nvr, value.is_null(), |inst, vrs| {
-            let v = slice(value, nvr).unwrap_or_default();
-            inst.set_real(vrs, v)
-        })
+        values(
+            c,
+            "fmi2SetReal",
+            Phases::SETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| {
+                let v = slice(value, nvr).unwrap_or_default();
+                inst.set_real(vrs, v)
+            },
+        )
     }
 }
 const _: fmi2SetRealTYPE = Some(fmi2SetReal);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SetInteger(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
     unsafe {
-        values(c, "fmi2SetInteger", Phases::SETTABLE, vr, nvr, value.is_null(), |inst, vrs| {
-            let v = slice(value, nvr).unwrap_or_default();
-            inst.set_integer(vrs, v)
-        })
+        values(
+            c,
+            "fmi2SetInteger",
+            Phases::SETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| {
+                let v = slice(value, nvr).unwrap_or_default();
+                inst.set_integer(vrs, v)
+            },
+        )
     }
 }
 const _: fmi2SetIntegerTYPE = Some(fmi2SetInteger);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
     unsafe {
-        values(c, "fmi2SetBoolean", Phases::SETTABLE, vr, nvr, value.is_null(), |inst, vrs| {
-            let v = slice(value, nvr).unwrap_or_default();
-            inst.set_boolean(vrs, v)
-        })
+        values(
+            c,
+            "fmi2SetBoolean",
+            Phases::SETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| {
+                let v = slice(value, nvr).unwrap_or_default();
+                inst.set_boolean(vrs, v)
+            },
+        )
     }
 }
 const _: fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
-    unsafe { values(c, "fmi2SetString", Phases::SETTABLE, vr, nvr, value.is_null(), |inst, vrs| inst.no_strings("fmi2SetString", vrs)) }
+pub unsafe extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        values(
+            c,
+            "fmi2SetString",
+            Phases::SETTABLE,
+            vr,
+            nvr,
+            value.is_null(),
+            |inst, vrs| inst.no_strings("fmi2SetString", vrs),
+        )
+    }
 }
 const _: fmi2SetStringTYPE = Some(fmi2SetString);
 
@@ -389,15 +548,23 @@ unsafe fn store(slot: &mut fmi2FMUstate, new: Snapshot) -> bool {
 }
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetFMUstate";
     unsafe {
         with_instance(c, CALL, Phases::ALIVE, |inst| {
-            let Some(slot) = FMUstate.as_mut() else { return null_argument(inst, CALL, "FMUstate") };
+            let Some(slot) = FMUstate.as_mut() else {
+                return null_argument(inst, CALL, "FMUstate");
+            };
             if store(slot, Snapshot::of(inst)) {
                 fmi2Status_fmi2OK
             } else {
-                inst.error(CALL, "*FMUstate is neither null nor an FMU state of this FMU")
+                inst.error(
+                    CALL,
+                    "*FMUstate is neither null nor an FMU state of this FMU",
+                )
             }
         })
     }
@@ -411,7 +578,8 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
         with_instance(c, CALL, Phases::ALIVE, |inst| match snapshot(FMUstate) {
             Some(s) => {
                 s.restore(inst);
-                inst.logger.event(|| format!("{CALL}: FMU state of t = {} s restored", s.time()));
+                inst.logger
+                    .event(|| format!("{CALL}: FMU state of t = {} s restored", s.time()));
                 fmi2Status_fmi2OK
             }
             None => inst.error(CALL, "FMUstate is null or not an FMU state of this FMU"),
@@ -421,11 +589,16 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 const _: fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     const CALL: &str = "fmi2FreeFMUstate";
     unsafe {
         with_instance(c, CALL, Phases::ALIVE, |inst| {
-            let Some(slot) = FMUstate.as_mut() else { return null_argument(inst, CALL, "FMUstate") };
+            let Some(slot) = FMUstate.as_mut() else {
+                return null_argument(inst, CALL, "FMUstate");
+            };
             if slot.is_null() {
                 return fmi2Status_fmi2OK;
             }
@@ -444,11 +617,17 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2F
 const _: fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     const CALL: &str = "fmi2SerializedFMUstateSize";
     unsafe {
         with_instance(c, CALL, Phases::ALIVE, |inst| {
-            let Some(size) = size.as_mut() else { return null_argument(inst, CALL, "size") };
+            let Some(size) = size.as_mut() else {
+                return null_argument(inst, CALL, "size");
+            };
             match snapshot(FMUstate) {
                 Some(s) => {
                     *size = s.serialize().len();
@@ -462,16 +641,25 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: 
 const _: fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    serializedState: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     const CALL: &str = "fmi2SerializeFMUstate";
     unsafe {
         with_instance(c, CALL, Phases::ALIVE, |inst| {
-            let Some(s) = snapshot(FMUstate) else { return inst.error(CALL, "FMUstate is null or not an FMU state of this FMU") };
+            let Some(s) = snapshot(FMUstate) else {
+                return inst.error(CALL, "FMUstate is null or not an FMU state of this FMU");
+            };
             let bytes = s.serialize();
             if size < bytes.len() {
                 return inst.error(CALL, format_args!("size = {size} bytes is too small: the state needs {} (fmi2SerializedFMUstateSize)", bytes.len()));
             }
-            let Some(out) = slice_mut(serializedState as *mut u8, bytes.len()) else { return null_argument(inst, CALL, "serializedState") };
+            let Some(out) = slice_mut(serializedState as *mut u8, bytes.len()) else {
+                return null_argument(inst, CALL, "serializedState");
+            };
             out.copy_from_slice(&bytes);
             fmi2Status_fmi2OK
         })
@@ -480,18 +668,30 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, FMUstate: fmi2F
 const _: fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, serializedState: *const fmi2Byte, size: usize, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    serializedState: *const fmi2Byte,
+    size: usize,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     const CALL: &str = "fmi2DeSerializeFMUstate";
     unsafe {
         with_instance(c, CALL, Phases::ALIVE, |inst| {
-            let Some(bytes) = slice(serializedState as *const u8, size) else { return null_argument(inst, CALL, "serializedState") };
-            let Some(slot) = FMUstate.as_mut() else { return null_argument(inst, CALL, "FMUstate") };
+            let Some(bytes) = slice(serializedState as *const u8, size) else {
+                return null_argument(inst, CALL, "serializedState");
+            };
+            let Some(slot) = FMUstate.as_mut() else {
+                return null_argument(inst, CALL, "FMUstate");
+            };
             match Snapshot::deserialize(bytes) {
                 Ok(s) => {
                     if store(slot, s) {
                         fmi2Status_fmi2OK
                     } else {
-                        inst.error(CALL, "*FMUstate is neither null nor an FMU state of this FMU")
+                        inst.error(
+                            CALL,
+                            "*FMUstate is neither null nor an FMU state of this FMU",
+                        )
                     }
                 }
                 Err(e) => inst.error(CALL, format_args!("{e}; nothing was changed")),
@@ -512,7 +712,11 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     _dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
     const CALL: &str = "fmi2GetDirectionalDerivative";
-    unsafe { with_instance(c, CALL, Phases::ANY, |inst| inst.unsupported(CALL, "providesDirectionalDerivative=\"false\"")) }
+    unsafe {
+        with_instance(c, CALL, Phases::ANY, |inst| {
+            inst.unsupported(CALL, "providesDirectionalDerivative=\"false\"")
+        })
+    }
 }
 const _: fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
 
@@ -527,7 +731,11 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _value: *const fmi2Real,
 ) -> fmi2Status {
     const CALL: &str = "fmi2SetRealInputDerivatives";
-    unsafe { with_instance(c, CALL, Phases::ANY, |inst| inst.unsupported(CALL, "canInterpolateInputs=\"false\"")) }
+    unsafe {
+        with_instance(c, CALL, Phases::ANY, |inst| {
+            inst.unsupported(CALL, "canInterpolateInputs=\"false\"")
+        })
+    }
 }
 const _: fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
 
@@ -540,7 +748,11 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _value: *mut fmi2Real,
 ) -> fmi2Status {
     const CALL: &str = "fmi2GetRealOutputDerivatives";
-    unsafe { with_instance(c, CALL, Phases::ANY, |inst| inst.unsupported(CALL, "maxOutputDerivativeOrder=\"0\"")) }
+    unsafe {
+        with_instance(c, CALL, Phases::ANY, |inst| {
+            inst.unsupported(CALL, "maxOutputDerivativeOrder=\"0\"")
+        })
+    }
 }
 const _: fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
 
@@ -552,7 +764,9 @@ pub unsafe extern "C" fn fmi2DoStep(
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        with_instance(c, "fmi2DoStep", Phases::STEP_COMPLETE, |inst| inst.do_step(currentCommunicationPoint, communicationStepSize))
+        with_instance(c, "fmi2DoStep", Phases::STEP_COMPLETE, |inst| {
+            inst.do_step(currentCommunicationPoint, communicationStepSize)
+        })
     }
 }
 const _: fmi2DoStepTYPE = Some(fmi2DoStep);
@@ -563,14 +777,21 @@ pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     const CALL: &str = "fmi2CancelStep";
     unsafe {
         with_instance(c, CALL, Phases::ANY, |inst| {
-            inst.error(CALL, "no step is in progress: fmi2DoStep is synchronous and never returns fmi2Pending")
+            inst.error(
+                CALL,
+                "no step is in progress: fmi2DoStep is synchronous and never returns fmi2Pending",
+            )
         })
     }
 }
 const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetStatus";
     unsafe {
         with_instance(c, CALL, Phases::AFTER_INIT, |inst| match value.as_mut() {
@@ -583,7 +804,11 @@ const _: fmi2GetStatusTYPE = Some(fmi2GetStatus);
 
 /// `fmi2LastSuccessfulTime`: the FMU's time.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetRealStatus";
     unsafe {
         with_instance(c, CALL, Phases::AFTER_INIT, |inst| match value.as_mut() {
@@ -599,7 +824,11 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, 
 const _: fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetIntegerStatus";
     unsafe {
         with_instance(c, CALL, Phases::AFTER_INIT, |inst| match value.as_mut() {
@@ -612,7 +841,11 @@ const _: fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
 
 /// `fmi2Terminated`: always false (the FMU never asks to stop the simulation).
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetBooleanStatus";
     unsafe {
         with_instance(c, CALL, Phases::AFTER_INIT, |inst| match value.as_mut() {
@@ -628,7 +861,11 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKin
 const _: fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
 
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetStringStatus";
     unsafe {
         with_instance(c, CALL, Phases::AFTER_INIT, |inst| match value.as_mut() {
@@ -646,7 +883,12 @@ mod tests {
 
     /// An instance without a logger, in Step Complete, as the C side sees it.
     fn component() -> fmi2Component {
-        let logger = Logger::new(None, std::ptr::null_mut(), CString::new("t").unwrap(), false);
+        let logger = Logger::new(
+            None,
+            std::ptr::null_mut(),
+            CString::new("t").unwrap(),
+            false,
+        );
         let mut instance = Instance::new(logger);
         assert_eq!(instance.enter_initialization_mode(), fmi2Status_fmi2OK);
         assert_eq!(instance.exit_initialization_mode(), fmi2Status_fmi2OK);
@@ -666,18 +908,58 @@ mod tests {
     fn null_and_foreign_pointers_are_errors() {
         let vr = [1u32];
         let mut value = [0.0];
-        assert_eq!(unsafe { fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 1) }, fmi2Status_fmi2Error);
+        assert_eq!(
+            unsafe { fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 1) },
+            fmi2Status_fmi2Error
+        );
         let mut not_an_instance = [0u64; 64];
-        assert_eq!(unsafe { fmi2Terminate(not_an_instance.as_mut_ptr().cast()) }, fmi2Status_fmi2Error);
+        assert_eq!(
+            unsafe { fmi2Terminate(not_an_instance.as_mut_ptr().cast()) },
+            fmi2Status_fmi2Error
+        );
         let c = component();
-        assert_eq!(unsafe { fmi2GetReal(c, std::ptr::null(), 1, value.as_mut_ptr()) }, fmi2Status_fmi2Error);
-        assert_eq!(unsafe { fmi2GetReal(c, vr.as_ptr(), 1, std::ptr::null_mut()) }, fmi2Status_fmi2Error);
-        assert_eq!(unsafe { fmi2GetReal(c, std::ptr::null(), 0, std::ptr::null_mut()) }, fmi2Status_fmi2OK);
-        assert_eq!(unsafe { fmi2GetReal(c, vr.as_ptr(), 1, value.as_mut_ptr()) }, fmi2Status_fmi2OK);
-        assert_eq!(unsafe { fmi2SetFMUstate(c, std::ptr::null_mut()) }, fmi2Status_fmi2Error);
-        assert_eq!(unsafe { fmi2SetFMUstate(c, not_an_instance.as_mut_ptr().cast()) }, fmi2Status_fmi2Error);
-        assert_eq!(unsafe { fmi2GetFMUstate(c, std::ptr::null_mut()) }, fmi2Status_fmi2Error);
+        assert_eq!(
+            unsafe { fmi2GetReal(c, std::ptr::null(), 1, value.as_mut_ptr()) },
+            fmi2Status_fmi2Error
+        );
+        assert_eq!(
+            unsafe { fmi2GetReal(c, vr.as_ptr(), 1, std::ptr::null_mut()) },
+            fmi2Status_fmi2Error
+        );
+        assert_eq!(
+            unsafe { fmi2GetReal(c, std::ptr::null(), 0, std::ptr::null_mut()) },
+            fmi2Status_fmi2OK
+        );
+        assert_eq!(
+            unsafe { fmi2GetReal(c, vr.as_ptr(), 1, value.as_mut_ptr()) },
+            fmi2Status_fmi2OK
+        );
+        assert_eq!(
+            unsafe { fmi2SetFMUstate(c, std::ptr::null_mut()) },
+            fmi2Status_fmi2Error
+        );
+        assert_eq!(
+            unsafe { fmi2SetFMUstate(c, not_an_instance.as_mut_ptr().cast()) },
+            fmi2Status_fmi2Error
+        );
+        assert_eq!(
+            unsafe { fmi2GetFMUstate(c, std::ptr::null_mut()) },
+            fmi2Status_fmi2Error
+        );
         unsafe { fmi2FreeInstance(c) };
-        assert!(unsafe { fmi2Instantiate(c"x".as_ptr(), 1, c"g".as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0) }.is_null());
+        assert!(
+            unsafe {
+                fmi2Instantiate(
+                    c"x".as_ptr(),
+                    1,
+                    c"g".as_ptr(),
+                    std::ptr::null(),
+                    std::ptr::null(),
+                    0,
+                    0,
+                )
+            }
+            .is_null()
+        );
     }
 }

@@ -13,7 +13,8 @@
 use std::fmt;
 
 use fmi_sys::fmi2::{
-    fmi2Status, fmi2Status_fmi2Discard, fmi2Status_fmi2Error, fmi2Status_fmi2OK, fmi2Status_fmi2Warning,
+    fmi2Status, fmi2Status_fmi2Discard, fmi2Status_fmi2Error, fmi2Status_fmi2OK,
+    fmi2Status_fmi2Warning,
 };
 
 use crate::controller::{Gait, Leg};
@@ -99,8 +100,18 @@ impl Phases {
 
 impl fmt::Display for Phases {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let all = [Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete, Phase::Terminated, Phase::Fatal];
-        let names: Vec<String> = all.iter().filter(|p| self.contains(**p)).map(ToString::to_string).collect();
+        let all = [
+            Phase::Instantiated,
+            Phase::InitializationMode,
+            Phase::StepComplete,
+            Phase::Terminated,
+            Phase::Fatal,
+        ];
+        let names: Vec<String> = all
+            .iter()
+            .filter(|p| self.contains(**p))
+            .map(ToString::to_string)
+            .collect();
         f.write_str(&names.join(", "))
     }
 }
@@ -148,14 +159,16 @@ impl Instance {
     /// Logs an error of `call` and returns `fmi2Error`.
     #[cold]
     pub fn error(&self, call: &str, message: impl fmt::Display) -> Status {
-        self.logger.status(fmi2Status_fmi2Error, || format!("{call}: {message}"));
+        self.logger
+            .status(fmi2Status_fmi2Error, || format!("{call}: {message}"));
         fmi2Status_fmi2Error
     }
 
     /// Logs a discard of `call` and returns `fmi2Discard`.
     #[cold]
     fn discard(&self, call: &str, message: impl fmt::Display) -> Status {
-        self.logger.status(fmi2Status_fmi2Discard, || format!("{call}: {message}"));
+        self.logger
+            .status(fmi2Status_fmi2Discard, || format!("{call}: {message}"));
         fmi2Status_fmi2Discard
     }
 
@@ -164,21 +177,33 @@ impl Instance {
         if allowed.contains(self.phase) {
             Ok(())
         } else {
-            Err(self.error(call, format_args!("not allowed in state {}; allowed in: {allowed}", self.phase)))
+            Err(self.error(
+                call,
+                format_args!("not allowed in state {}; allowed in: {allowed}", self.phase),
+            ))
         }
     }
 
     // ---- life cycle ------------------------------------------------------
 
-    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
         const CALL: &str = "fmi2SetupExperiment";
         if !start.is_finite() {
             return self.error(CALL, format_args!("startTime = {start} must be finite"));
         }
         if let Some(stop) = stop
-            && !(stop.is_finite() && stop >= start) {
-                return self.error(CALL, format_args!("stopTime = {stop} must be finite and >= startTime = {start}"));
-            }
+            && !(stop.is_finite() && stop >= start)
+        {
+            return self.error(
+                CALL,
+                format_args!("stopTime = {stop} must be finite and >= startTime = {start}"),
+            );
+        }
         self.start_time = start;
         self.stop_time = stop;
         self.time = start;
@@ -190,7 +215,8 @@ impl Instance {
 
     pub fn enter_initialization_mode(&mut self) -> Status {
         self.phase = Phase::InitializationMode;
-        self.logger.event(|| "fmi2EnterInitializationMode".to_owned());
+        self.logger
+            .event(|| "fmi2EnterInitializationMode".to_owned());
         fmi2Status_fmi2OK
     }
 
@@ -204,13 +230,15 @@ impl Instance {
         }
         self.time = self.start_time;
         self.phase = Phase::StepComplete;
-        self.logger.event(|| format!("{CALL}: controller initialized at t = {} s", self.time));
+        self.logger
+            .event(|| format!("{CALL}: controller initialized at t = {} s", self.time));
         fmi2Status_fmi2OK
     }
 
     pub fn terminate(&mut self) -> Status {
         self.phase = Phase::Terminated;
-        self.logger.event(|| format!("fmi2Terminate at t = {} s", self.time));
+        self.logger
+            .event(|| format!("fmi2Terminate at t = {} s", self.time));
         fmi2Status_fmi2OK
     }
 
@@ -222,7 +250,8 @@ impl Instance {
         self.stop_time = None;
         self.time = 0.0;
         self.model = Model::default();
-        self.logger.event(|| "fmi2Reset: back to the start values".to_owned());
+        self.logger
+            .event(|| "fmi2Reset: back to the start values".to_owned());
         fmi2Status_fmi2OK
     }
 
@@ -233,9 +262,14 @@ impl Instance {
     /// eq. (8) became clamped, `fmi2OK` otherwise.
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         const CALL: &str = "fmi2DoStep";
-        self.logger.trace(|| format!("{CALL}(currentCommunicationPoint = {t}, communicationStepSize = {h})"));
+        self.logger.trace(|| {
+            format!("{CALL}(currentCommunicationPoint = {t}, communicationStepSize = {h})")
+        });
         if !(h.is_finite() && h > 0.0) {
-            return self.error(CALL, format_args!("communicationStepSize = {h} s is invalid: it must be finite and > 0"));
+            return self.error(
+                CALL,
+                format_args!("communicationStepSize = {h} s is invalid: it must be finite and > 0"),
+            );
         }
         let tolerance = TIME_TOLERANCE * self.time.abs().max(h);
         if !(t.is_finite() && (t - self.time).abs() <= tolerance) {
@@ -249,17 +283,31 @@ impl Instance {
             );
         }
         if let Some(stop) = self.stop_time
-            && t + h > stop + tolerance {
-                return self.error(CALL, format_args!("a step to t = {} s goes past stopTime = {stop} s", t + h));
-            }
+            && t + h > stop + tolerance
+        {
+            return self.error(
+                CALL,
+                format_args!("a step to t = {} s goes past stopTime = {stop} s", t + h),
+            );
+        }
         let gait_before = self.model.controller_gait();
         let report = match self.model.step(h) {
             Ok(report) => report,
-            Err(e) => return self.error(CALL, format_args!("step from t = {t} s by {h} s failed: {e}")),
+            Err(e) => {
+                return self.error(
+                    CALL,
+                    format_args!("step from t = {t} s by {h} s failed: {e}"),
+                );
+            }
         };
         self.time = t + h;
         if gait_before != Some(self.model.inputs.gait) {
-            self.logger.event(|| format!("{CALL}: gait change to {} at t = {t} s", self.model.inputs.gait.name()));
+            self.logger.event(|| {
+                format!(
+                    "{CALL}: gait change to {} at t = {t} s",
+                    self.model.inputs.gait.name()
+                )
+            });
         }
         if report.clamp_started.iter().any(|&c| c) {
             self.logger.status(fmi2Status_fmi2Warning, || {
@@ -282,12 +330,24 @@ impl Instance {
     /// The variable of `vr` if it has FMI type `type_name`, else the error.
     fn variable(&self, call: &str, vr: u32, type_name: &str) -> Result<&'static Variable, Status> {
         match variables::find(vr) {
-            Some(v) if v.type_name() == type_name || (type_name == "Integer" && v.type_name() == "Enumeration") => Ok(v),
+            Some(v)
+                if v.type_name() == type_name
+                    || (type_name == "Integer" && v.type_name() == "Enumeration") =>
+            {
+                Ok(v)
+            }
             Some(v) => Err(self.error(
                 call,
-                format_args!("value reference {vr} is `{}`, of type {}, not {type_name}", v.name, v.type_name()),
+                format_args!(
+                    "value reference {vr} is `{}`, of type {}, not {type_name}",
+                    v.name,
+                    v.type_name()
+                ),
             )),
-            None => Err(self.error(call, format_args!("unknown value reference {vr}: no {type_name} variable has it"))),
+            None => Err(self.error(
+                call,
+                format_args!("unknown value reference {vr}: no {type_name} variable has it"),
+            )),
         }
     }
 
@@ -296,9 +356,16 @@ impl Instance {
     /// parameters also in Step Complete; outputs never).
     fn check_settable(&self, call: &str, var: &Variable) -> Result<(), Status> {
         let ok = match var.causality {
-            Causality::Output => return Err(self.error(call, format_args!("`{}` is an output and cannot be set", var.name))),
+            Causality::Output => {
+                return Err(self.error(
+                    call,
+                    format_args!("`{}` is an output and cannot be set", var.name),
+                ));
+            }
             Causality::Input => true,
-            Causality::Parameter => self.phase != Phase::StepComplete || var.variability == Variability::Tunable,
+            Causality::Parameter => {
+                self.phase != Phase::StepComplete || var.variability == Variability::Tunable
+            }
         };
         if ok {
             Ok(())
@@ -321,14 +388,22 @@ impl Instance {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            let Kind::Real { slot, .. } = var.kind else { return self.error(CALL, "internal: not a Real") };
+            let Kind::Real { slot, .. } = var.kind else {
+                return self.error(CALL, "internal: not a Real");
+            };
             if let RealSlot::Output(_) = slot
-                && outputs.is_none() {
-                    match self.model.outputs() {
-                        Ok(o) => outputs = Some(o),
-                        Err(e) => return self.error(CALL, format_args!("`{}` cannot be computed yet: {e}", var.name)),
+                && outputs.is_none()
+            {
+                match self.model.outputs() {
+                    Ok(o) => outputs = Some(o),
+                    Err(e) => {
+                        return self.error(
+                            CALL,
+                            format_args!("`{}` cannot be computed yet: {e}", var.name),
+                        );
                     }
                 }
+            }
             *value = self.model.real(slot, outputs.as_deref());
         }
         fmi2Status_fmi2OK
@@ -354,14 +429,22 @@ impl Instance {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            let Kind::Boolean(slot) = var.kind else { return self.error(CALL, "internal: not a Boolean") };
+            let Kind::Boolean(slot) = var.kind else {
+                return self.error(CALL, "internal: not a Boolean");
+            };
             if let BoolSlot::Output(_) = slot
-                && outputs.is_none() {
-                    match self.model.outputs() {
-                        Ok(o) => outputs = Some(o),
-                        Err(e) => return self.error(CALL, format_args!("`{}` cannot be computed yet: {e}", var.name)),
+                && outputs.is_none()
+            {
+                match self.model.outputs() {
+                    Ok(o) => outputs = Some(o),
+                    Err(e) => {
+                        return self.error(
+                            CALL,
+                            format_args!("`{}` cannot be computed yet: {e}", var.name),
+                        );
                     }
                 }
+            }
             *value = i32::from(self.model.boolean(slot, outputs.as_deref()));
         }
         fmi2Status_fmi2OK
@@ -383,10 +466,16 @@ impl Instance {
         if status != fmi2Status_fmi2OK {
             return status;
         }
-        let updates = vrs.iter().zip(values).filter_map(|(vr, value)| match variables::find(*vr) {
-            Some(Variable { kind: Kind::Real { slot, .. }, .. }) => Some((*slot, *value)),
-            _ => None,
-        });
+        let updates = vrs
+            .iter()
+            .zip(values)
+            .filter_map(|(vr, value)| match variables::find(*vr) {
+                Some(Variable {
+                    kind: Kind::Real { slot, .. },
+                    ..
+                }) => Some((*slot, *value)),
+                _ => None,
+            });
         match self.model.set_reals(updates) {
             Ok(()) => fmi2Status_fmi2OK,
             Err(e) => self.error(CALL, format_args!("{e}; the values were not applied")),
@@ -396,10 +485,13 @@ impl Instance {
     fn check_real(&self, call: &str, vr: u32, value: f64) -> Result<(), Status> {
         let var = self.variable(call, vr, "Real")?;
         self.check_settable(call, var)?;
-        if let Kind::Real { range: Some(range), .. } = var.kind
-            && let Err(e) = range.check(&var.name, value) {
-                return Err(self.error(call, format_args!("{e}; the value was not applied")));
-            }
+        if let Kind::Real {
+            range: Some(range), ..
+        } = var.kind
+            && let Err(e) = range.check(&var.name, value)
+        {
+            return Err(self.error(call, format_args!("{e}; the value was not applied")));
+        }
         Ok(())
     }
 
@@ -411,7 +503,8 @@ impl Instance {
         for (vr, value) in vrs.iter().zip(values) {
             let checked = self.variable(CALL, *vr, "Integer").and_then(|var| {
                 self.check_settable(CALL, var)?;
-                Gait::from_value(i64::from(*value)).map_err(|e| self.error(CALL, format_args!("{e}; the value was not applied")))
+                Gait::from_value(i64::from(*value))
+                    .map_err(|e| self.error(CALL, format_args!("{e}; the value was not applied")))
             });
             match checked {
                 Ok(g) => gaits.push(g),
@@ -448,7 +541,11 @@ impl Instance {
             return status;
         }
         for (vr, value) in vrs.iter().zip(values) {
-            if let Some(Variable { kind: Kind::Boolean(slot), .. }) = variables::find(*vr) {
+            if let Some(Variable {
+                kind: Kind::Boolean(slot),
+                ..
+            }) = variables::find(*vr)
+            {
                 self.model.set_boolean(*slot, *value == 1);
             }
         }
@@ -459,7 +556,10 @@ impl Instance {
     pub fn no_strings(&self, call: &str, vrs: &[u32]) -> Status {
         match vrs.first() {
             None => fmi2Status_fmi2OK,
-            Some(vr) => self.error(call, format_args!("unknown value reference {vr}: this FMU has no String variables")),
+            Some(vr) => self.error(
+                call,
+                format_args!("unknown value reference {vr}: this FMU has no String variables"),
+            ),
         }
     }
 
@@ -480,7 +580,10 @@ impl Instance {
 
     /// Unsupported optional functions (their capability flags are false).
     pub fn unsupported(&self, call: &str, capability: &str) -> Status {
-        self.error(call, format_args!("not supported by this FMU ({capability})"))
+        self.error(
+            call,
+            format_args!("not supported by this FMU ({capability})"),
+        )
     }
 
     /// Categories named in `fmi2SetDebugLogging`, or the unknown name.
@@ -491,8 +594,17 @@ impl Instance {
             match Category::from_name(name) {
                 Some(c) => categories.push(c),
                 None => {
-                    let known: Vec<_> = Category::ALL.iter().map(|c| c.name().to_string_lossy()).collect();
-                    return self.error(CALL, format_args!("unknown log category {name:?}; known are {}", known.join(", ")));
+                    let known: Vec<_> = Category::ALL
+                        .iter()
+                        .map(|c| c.name().to_string_lossy())
+                        .collect();
+                    return self.error(
+                        CALL,
+                        format_args!(
+                            "unknown log category {name:?}; known are {}",
+                            known.join(", ")
+                        ),
+                    );
                 }
             }
         }

@@ -52,11 +52,19 @@ impl Category {
     #[must_use]
     pub const fn description(self) -> &'static str {
         match self {
-            Self::Events => "life cycle: instantiation, initialization, reset, termination, FMU state restored, gait changes",
-            Self::StatusWarning => "calls that return fmi2Warning (e.g. the amplitude adjustment of eq. (8) became clamped)",
+            Self::Events => {
+                "life cycle: instantiation, initialization, reset, termination, FMU state restored, gait changes"
+            }
+            Self::StatusWarning => {
+                "calls that return fmi2Warning (e.g. the amplitude adjustment of eq. (8) became clamped)"
+            }
             Self::StatusDiscard => "calls that return fmi2Discard (a status that is not available)",
-            Self::StatusError => "calls that return fmi2Error: wrong call sequence, unknown value reference, bad value with its valid range",
-            Self::StatusFatal => "calls that return fmi2Fatal (an internal error caught at the FMI boundary)",
+            Self::StatusError => {
+                "calls that return fmi2Error: wrong call sequence, unknown value reference, bad value with its valid range"
+            }
+            Self::StatusFatal => {
+                "calls that return fmi2Fatal (an internal error caught at the FMI boundary)"
+            }
             Self::All => "every category above, and a trace of every FMI call (verbose)",
         }
     }
@@ -101,9 +109,19 @@ pub struct Logger {
 impl Logger {
     /// A logger with the defaults of `fmi2Instantiate` (module documentation).
     #[must_use]
-    pub fn new(callback: fmi2CallbackLogger, environment: fmi2ComponentEnvironment, instance_name: CString, logging_on: bool) -> Self {
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        environment: fmi2ComponentEnvironment,
+        instance_name: CString,
+        logging_on: bool,
+    ) -> Self {
         let enabled = if logging_on { EVERY_CATEGORY } else { ERRORS };
-        Self { callback, environment, instance_name, enabled }
+        Self {
+            callback,
+            environment,
+            instance_name,
+            enabled,
+        }
     }
 
     /// `fmi2SetDebugLogging(loggingOn, categories)`: the listed categories, or
@@ -114,7 +132,11 @@ impl Logger {
         } else {
             categories.iter().fold(0, |m, c| m | c.bit())
         };
-        if on { self.enabled |= mask } else { self.enabled &= !mask }
+        if on {
+            self.enabled |= mask
+        } else {
+            self.enabled &= !mask
+        }
     }
 
     /// Whether messages of `category` are passed on.
@@ -127,7 +149,12 @@ impl Logger {
     /// Logs `message()` with `status` in `category` if that category is on;
     /// the message is built only then.
     #[inline]
-    pub fn log_with(&self, status: fmi2Status, category: Category, message: impl FnOnce() -> String) {
+    pub fn log_with(
+        &self,
+        status: fmi2Status,
+        category: Category,
+        message: impl FnOnce() -> String,
+    ) {
         if self.enabled(category) {
             self.emit(status, category, &message());
         }
@@ -153,7 +180,9 @@ impl Logger {
 
     #[cold]
     fn emit(&self, status: fmi2Status, category: Category, message: &str) {
-        let Some(callback) = self.callback else { return };
+        let Some(callback) = self.callback else {
+            return;
+        };
         // The logger's message is a printf format: pass ours as the argument of "%s".
         let text = CString::new(message.replace('\0', "?")).unwrap_or_default();
         // SAFETY: the callback and environment come from the importer's

@@ -18,8 +18,7 @@ use crate::controller::{ConfigError, Controller, Gait, Inputs, Outputs, Params, 
 use super::variables::{BoolSlot, Causality, Kind, RealSlot, VARIABLES, Variable};
 
 /// Parameters and inputs as set, the controller once initialized, and the outputs.
-#[derive(Clone, Debug)]
-#[derive(Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Model {
     /// Parameters as set through the FMI (the controller's after the next step).
     pub params: Params,
@@ -30,7 +29,6 @@ pub struct Model {
     /// At the last communication point.
     outputs: Outputs,
 }
-
 
 /// Why [`Model::decode`] refused bytes.
 pub type DecodeError = String;
@@ -56,18 +54,27 @@ impl Model {
     pub fn outputs(&self) -> Result<std::borrow::Cow<'_, Outputs>, ConfigError> {
         match self.controller {
             Some(_) => Ok(std::borrow::Cow::Borrowed(&self.outputs)),
-            None => Ok(std::borrow::Cow::Owned(Controller::new(self.params.clone(), self.inputs.clone())?.outputs())),
+            None => Ok(std::borrow::Cow::Owned(
+                Controller::new(self.params.clone(), self.inputs.clone())?.outputs(),
+            )),
         }
     }
 
     /// One communication step of `h` seconds with the values set so far.
     pub fn step(&mut self, h: f64) -> Result<StepReport, String> {
-        let controller = self.controller.as_mut().ok_or("the controller is not initialized")?;
+        let controller = self
+            .controller
+            .as_mut()
+            .ok_or("the controller is not initialized")?;
         if controller.params() != &self.params {
-            controller.set_params(self.params.clone()).map_err(|e| e.to_string())?;
+            controller
+                .set_params(self.params.clone())
+                .map_err(|e| e.to_string())?;
         }
         if controller.inputs() != &self.inputs {
-            controller.set_inputs(self.inputs.clone()).map_err(|e| e.to_string())?;
+            controller
+                .set_inputs(self.inputs.clone())
+                .map_err(|e| e.to_string())?;
         }
         let report = controller.step(h).map_err(|e| e.to_string())?;
         self.outputs = controller.outputs();
@@ -110,8 +117,16 @@ impl Model {
     /// all or none. Once initialized, the combination with the parameters is
     /// checked too (the internal step must stay stable for new frequencies,
     /// [`check_stiffness`]); before, that waits for [`Model::initialize`].
-    pub fn set_reals(&mut self, values: impl Iterator<Item = (RealSlot, f64)>) -> Result<(), ConfigError> {
-        let mut candidate = Self { params: self.params.clone(), inputs: self.inputs.clone(), controller: None, outputs: Outputs::default() };
+    pub fn set_reals(
+        &mut self,
+        values: impl Iterator<Item = (RealSlot, f64)>,
+    ) -> Result<(), ConfigError> {
+        let mut candidate = Self {
+            params: self.params.clone(),
+            inputs: self.inputs.clone(),
+            controller: None,
+            outputs: Outputs::default(),
+        };
         values.for_each(|(slot, v)| candidate.set_real(slot, v));
         if self.initialized() {
             check_stiffness(&candidate.params, &candidate.inputs)?;
@@ -138,7 +153,9 @@ impl Model {
     pub fn encode(&self, out: &mut Vec<u8>) {
         for v in settable() {
             match v.kind {
-                Kind::Real { slot, .. } => out.extend_from_slice(&self.real(slot, None).to_le_bytes()),
+                Kind::Real { slot, .. } => {
+                    out.extend_from_slice(&self.real(slot, None).to_le_bytes())
+                }
                 Kind::Boolean(slot) => out.push(u8::from(self.boolean(slot, None))),
                 Kind::Gait => out.push(self.inputs.gait as u8),
             }
@@ -148,7 +165,9 @@ impl Model {
             Some(c) => {
                 let bytes = c.encode();
                 out.push(1);
-                out.extend_from_slice(&u32::try_from(bytes.len()).unwrap_or(u32::MAX).to_le_bytes());
+                out.extend_from_slice(
+                    &u32::try_from(bytes.len()).unwrap_or(u32::MAX).to_le_bytes(),
+                );
                 out.extend_from_slice(&bytes);
             }
         }
@@ -160,7 +179,9 @@ impl Model {
         let mut model = Self::default();
         let mut pos = 0;
         let mut take = |n: usize| -> Result<&[u8], DecodeError> {
-            let s = bytes.get(pos..pos + n).ok_or_else(|| "the state buffer is truncated".to_owned())?;
+            let s = bytes
+                .get(pos..pos + n)
+                .ok_or_else(|| "the state buffer is truncated".to_owned())?;
             pos += n;
             Ok(s)
         };
@@ -186,7 +207,8 @@ impl Model {
         match take(1)?[0] {
             0 => {}
             1 => {
-                let len = u32::from_le_bytes(take(4)?.try_into().map_err(|_| "truncated")?) as usize;
+                let len =
+                    u32::from_le_bytes(take(4)?.try_into().map_err(|_| "truncated")?) as usize;
                 let controller = Controller::decode(take(len)?).map_err(|e| e.to_string())?;
                 check_stiffness(&model.params, &model.inputs).map_err(|e| e.to_string())?;
                 model.outputs = controller.outputs();
@@ -200,5 +222,7 @@ impl Model {
 
 /// The parameters and inputs, in table order.
 fn settable() -> impl Iterator<Item = &'static Variable> {
-    VARIABLES.iter().filter(|v| v.causality != Causality::Output)
+    VARIABLES
+        .iter()
+        .filter(|v| v.causality != Causality::Output)
 }

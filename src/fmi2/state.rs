@@ -102,7 +102,11 @@ impl Snapshot {
     /// Reads bytes written by [`Snapshot::serialize`] (by this FMU, on any platform).
     pub fn deserialize(bytes: &[u8]) -> Result<Self, String> {
         if bytes.len() < HEADER_LEN + HASH_LEN {
-            return Err(format!("{} bytes is too short for an FMU state (at least {})", bytes.len(), HEADER_LEN + HASH_LEN));
+            return Err(format!(
+                "{} bytes is too short for an FMU state (at least {})",
+                bytes.len(),
+                HEADER_LEN + HASH_LEN
+            ));
         }
         if &bytes[0..8] != MAGIC {
             return Err("not a QuadrupedCpg FMU state (bad magic bytes)".to_owned());
@@ -110,17 +114,27 @@ impl Snapshot {
         let u16_at = |i: usize| u16::from_le_bytes([bytes[i], bytes[i + 1]]);
         let version = u16_at(8);
         if version != VERSION {
-            return Err(format!("FMU state format version {version} is not supported (this FMU reads {VERSION})"));
+            return Err(format!(
+                "FMU state format version {version} is not supported (this FMU reads {VERSION})"
+            ));
         }
         let mut word = [0u8; 8];
         word.copy_from_slice(&bytes[12..20]);
         if u64::from_le_bytes(word) != fingerprint() {
-            return Err("the FMU state was saved by another FMU (its model description GUID differs)".to_owned());
+            return Err(
+                "the FMU state was saved by another FMU (its model description GUID differs)"
+                    .to_owned(),
+            );
         }
         let payload = u32::from_le_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]) as usize;
-        let end = HEADER_LEN.checked_add(payload).filter(|e| e + HASH_LEN == bytes.len());
+        let end = HEADER_LEN
+            .checked_add(payload)
+            .filter(|e| e + HASH_LEN == bytes.len());
         let Some(end) = end else {
-            return Err(format!("FMU state length {} does not match its header ({payload} payload bytes)", bytes.len()));
+            return Err(format!(
+                "FMU state length {} does not match its header ({payload} payload bytes)",
+                bytes.len()
+            ));
         };
         word.copy_from_slice(&bytes[end..end + HASH_LEN]);
         if fnv1a64(&bytes[..end]) != u64::from_le_bytes(word) {
@@ -132,9 +146,16 @@ impl Snapshot {
             let mut w = [0u8; 8];
             w.copy_from_slice(s);
             let v = f64::from_le_bytes(w);
-            if v.is_finite() { Ok(v) } else { Err(format!("the FMU state holds a non-finite time {v}")) }
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("the FMU state holds a non-finite time {v}"))
+            }
         };
-        let phase = body.first().and_then(|&c| Phase::from_code(c)).ok_or("the FMU state holds an invalid phase")?;
+        let phase = body
+            .first()
+            .and_then(|&c| Phase::from_code(c))
+            .ok_or("the FMU state holds an invalid phase")?;
         let start_time = f64_at(1)?;
         let stop_defined = *body.get(9).ok_or("the FMU state is truncated")?;
         let stop = f64_at(10)?;
@@ -142,7 +163,11 @@ impl Snapshot {
         let stop_time = match stop_defined {
             0 => None,
             1 => Some(stop),
-            b => return Err(format!("the FMU state's stopTime flag holds {b}, not 0 or 1")),
+            b => {
+                return Err(format!(
+                    "the FMU state's stopTime flag holds {b}, not 0 or 1"
+                ));
+            }
         };
         let (model, used) = Model::decode(&body[26..])?;
         if 26 + used != body.len() {
@@ -150,9 +175,19 @@ impl Snapshot {
         }
         let stepping = matches!(phase, Phase::StepComplete | Phase::Terminated);
         if model.initialized() != stepping {
-            return Err(format!("the FMU state is inconsistent: state {phase} with{} a controller", if model.initialized() { "" } else { "out" }));
+            return Err(format!(
+                "the FMU state is inconsistent: state {phase} with{} a controller",
+                if model.initialized() { "" } else { "out" }
+            ));
         }
-        Ok(Self { magic: SNAPSHOT_MAGIC, phase, start_time, stop_time, time, model })
+        Ok(Self {
+            magic: SNAPSHOT_MAGIC,
+            phase,
+            start_time,
+            stop_time,
+            time,
+            model,
+        })
     }
 }
 

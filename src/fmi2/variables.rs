@@ -214,7 +214,11 @@ pub enum Kind {
     /// `<Real>`: accessed by `fmi2GetReal`/`fmi2SetReal`. `unit` is one of the
     /// units of [`super::model_description`] ("" = dimensionless); `range` is
     /// the valid interval of a parameter or input (`min`/`max` in the XML).
-    Real { slot: RealSlot, unit: &'static str, range: Option<Range> },
+    Real {
+        slot: RealSlot,
+        unit: &'static str,
+        range: Option<Range>,
+    },
     /// `<Boolean>`: `fmi2GetBoolean`/`fmi2SetBoolean`.
     Boolean(BoolSlot),
     /// `<Enumeration declaredType="Gait">`: the input `gait`, by
@@ -259,11 +263,21 @@ impl Variable {
     pub fn start(&self) -> Option<Start> {
         let (p, i) = (Params::default(), Inputs::default());
         match self.kind {
-            Kind::Real { slot: RealSlot::Param(f), .. } => Some(Start::Real(f.get(&p))),
-            Kind::Real { slot: RealSlot::Input(f), .. } => Some(Start::Real(f.get(&i))),
+            Kind::Real {
+                slot: RealSlot::Param(f),
+                ..
+            } => Some(Start::Real(f.get(&p))),
+            Kind::Real {
+                slot: RealSlot::Input(f),
+                ..
+            } => Some(Start::Real(f.get(&i))),
             Kind::Boolean(BoolSlot::Param(f)) => Some(Start::Boolean(f.get(&p))),
             Kind::Gait => Some(Start::Integer(i.gait as i64)),
-            Kind::Real { slot: RealSlot::Output(_), .. } | Kind::Boolean(BoolSlot::Output(_)) => None,
+            Kind::Real {
+                slot: RealSlot::Output(_),
+                ..
+            }
+            | Kind::Boolean(BoolSlot::Output(_)) => None,
         }
     }
 }
@@ -286,7 +300,14 @@ impl Builder {
         self.next_vr = first_vr;
     }
 
-    fn push(&mut self, name: impl Into<String>, causality: Causality, variability: Variability, kind: Kind, description: impl Into<String>) {
+    fn push(
+        &mut self,
+        name: impl Into<String>,
+        causality: Causality,
+        variability: Variability,
+        kind: Kind,
+        description: impl Into<String>,
+    ) {
         self.vars.push(Variable {
             name: name.into(),
             value_reference: self.next_vr,
@@ -299,27 +320,86 @@ impl Builder {
     }
 
     fn param(&mut self, name: &str, f: ParamReal, range: Range, description: &str) {
-        let kind = Kind::Real { slot: RealSlot::Param(f), unit: range.unit, range: Some(range) };
-        self.push(name, Causality::Parameter, Variability::Fixed, kind, description);
+        let kind = Kind::Real {
+            slot: RealSlot::Param(f),
+            unit: range.unit,
+            range: Some(range),
+        };
+        self.push(
+            name,
+            Causality::Parameter,
+            Variability::Fixed,
+            kind,
+            description,
+        );
     }
 
     /// A tunable Boolean parameter.
     fn switch(&mut self, name: &str, f: ParamBool, description: &str) {
-        self.push(name, Causality::Parameter, Variability::Tunable, Kind::Boolean(BoolSlot::Param(f)), description);
+        self.push(
+            name,
+            Causality::Parameter,
+            Variability::Tunable,
+            Kind::Boolean(BoolSlot::Param(f)),
+            description,
+        );
     }
 
-    fn input(&mut self, name: impl Into<String>, f: InputReal, range: Range, description: impl Into<String>) {
-        let kind = Kind::Real { slot: RealSlot::Input(f), unit: range.unit, range: Some(range) };
-        self.push(name, Causality::Input, Variability::Continuous, kind, description);
+    fn input(
+        &mut self,
+        name: impl Into<String>,
+        f: InputReal,
+        range: Range,
+        description: impl Into<String>,
+    ) {
+        let kind = Kind::Real {
+            slot: RealSlot::Input(f),
+            unit: range.unit,
+            range: Some(range),
+        };
+        self.push(
+            name,
+            Causality::Input,
+            Variability::Continuous,
+            kind,
+            description,
+        );
     }
 
-    fn output(&mut self, name: impl Into<String>, f: OutputReal, unit: &'static str, description: impl Into<String>) {
-        let kind = Kind::Real { slot: RealSlot::Output(f), unit, range: None };
-        self.push(name, Causality::Output, Variability::Continuous, kind, description);
+    fn output(
+        &mut self,
+        name: impl Into<String>,
+        f: OutputReal,
+        unit: &'static str,
+        description: impl Into<String>,
+    ) {
+        let kind = Kind::Real {
+            slot: RealSlot::Output(f),
+            unit,
+            range: None,
+        };
+        self.push(
+            name,
+            Causality::Output,
+            Variability::Continuous,
+            kind,
+            description,
+        );
     }
 
-    fn output_bool(&mut self, name: impl Into<String>, f: OutputBool, description: impl Into<String>) {
-        self.push(name, Causality::Output, Variability::Discrete, Kind::Boolean(BoolSlot::Output(f)), description);
+    fn output_bool(
+        &mut self,
+        name: impl Into<String>,
+        f: OutputBool,
+        description: impl Into<String>,
+    ) {
+        self.push(
+            name,
+            Causality::Output,
+            Variability::Discrete,
+            Kind::Boolean(BoolSlot::Output(f)),
+            description,
+        );
     }
 }
 
@@ -331,35 +411,127 @@ fn build() -> Vec<Variable> {
     use InputReal as I;
     use OutputReal as O;
     use ParamReal as P;
-    let mut b = Builder { vars: Vec::new(), next_vr: 0 };
+    let mut b = Builder {
+        vars: Vec::new(),
+        next_vr: 0,
+    };
 
     b.block(VR_PARAMETERS);
-    b.param("mu", P::Mu, ranges::MU, "mu of eqs. (1)-(2): the hip oscillation amplitude is sqrt(mu)");
-    b.param("alpha", P::Alpha, ranges::ALPHA, "alpha of eqs. (1)-(2): rate of convergence to the limit cycle");
-    b.param("b", P::B, ranges::B, "b of eq. (3): steepness of the stance/swing frequency switch");
-    b.param("couplingGain", P::CouplingGain, ranges::COUPLING_GAIN, "K_ij of eqs. (4)-(5), the same for every pair of legs");
-    b.param("Tc", P::Tc, ranges::TC, "T_c of eqs. (6)-(7), dimensionless (8 in the paper)");
-    b.param("thighLength", P::ThighLength, ranges::SEGMENT_LENGTH, "l1, thigh length (hip to knee)");
-    b.param("shankLength", P::ShankLength, ranges::SEGMENT_LENGTH, "l2, shank length (knee to foot)");
-    b.param("kneeSwing", P::KneeSwing, ranges::KNEE_SWING, "knee flexion added at mid-swing (the knee holds its medium value in stance)");
+    b.param(
+        "mu",
+        P::Mu,
+        ranges::MU,
+        "mu of eqs. (1)-(2): the hip oscillation amplitude is sqrt(mu)",
+    );
+    b.param(
+        "alpha",
+        P::Alpha,
+        ranges::ALPHA,
+        "alpha of eqs. (1)-(2): rate of convergence to the limit cycle",
+    );
+    b.param(
+        "b",
+        P::B,
+        ranges::B,
+        "b of eq. (3): steepness of the stance/swing frequency switch",
+    );
+    b.param(
+        "couplingGain",
+        P::CouplingGain,
+        ranges::COUPLING_GAIN,
+        "K_ij of eqs. (4)-(5), the same for every pair of legs",
+    );
+    b.param(
+        "Tc",
+        P::Tc,
+        ranges::TC,
+        "T_c of eqs. (6)-(7), dimensionless (8 in the paper)",
+    );
+    b.param(
+        "thighLength",
+        P::ThighLength,
+        ranges::SEGMENT_LENGTH,
+        "l1, thigh length (hip to knee)",
+    );
+    b.param(
+        "shankLength",
+        P::ShankLength,
+        ranges::SEGMENT_LENGTH,
+        "l2, shank length (knee to foot)",
+    );
+    b.param(
+        "kneeSwing",
+        P::KneeSwing,
+        ranges::KNEE_SWING,
+        "knee flexion added at mid-swing (the knee holds its medium value in stance)",
+    );
     b.switch("biasCompensation", ParamBool::BiasCompensation, "rhythmic bias compensation (section III-B) on/off: the pitch is subtracted from every hip command");
-    b.switch("amplitudeAdjustment", ParamBool::AmplitudeAdjustment, "hip motion amplitude adjustment of eq. (8) on/off");
-    b.param("kp", P::Kp, ranges::KP, "PD servo gain on the angle error, for the torque outputs");
-    b.param("kd", P::Kd, ranges::KD, "PD servo gain on the velocity error, for the torque outputs");
-    b.param("torqueLimit", P::TorqueLimit, ranges::TORQUE_LIMIT, "saturation of the PD torque outputs");
-    b.param("maxStep", P::MaxStep, ranges::MAX_STEP, "largest internal integration step; a communication step is split into equal substeps");
-    b.param("gaitTransitionTime", P::GaitTransitionTime, ranges::GAIT_TRANSITION_TIME, "duration of the smooth blend of phase lags after a gait change (0 = at once)");
-    b.param("amplitudeLimit", P::AmplitudeLimit, ranges::AMPLITUDE_LIMIT, "largest hip amplitude that eq. (8) and steering may ask for");
+    b.switch(
+        "amplitudeAdjustment",
+        ParamBool::AmplitudeAdjustment,
+        "hip motion amplitude adjustment of eq. (8) on/off",
+    );
+    b.param(
+        "kp",
+        P::Kp,
+        ranges::KP,
+        "PD servo gain on the angle error, for the torque outputs",
+    );
+    b.param(
+        "kd",
+        P::Kd,
+        ranges::KD,
+        "PD servo gain on the velocity error, for the torque outputs",
+    );
+    b.param(
+        "torqueLimit",
+        P::TorqueLimit,
+        ranges::TORQUE_LIMIT,
+        "saturation of the PD torque outputs",
+    );
+    b.param(
+        "maxStep",
+        P::MaxStep,
+        ranges::MAX_STEP,
+        "largest internal integration step; a communication step is split into equal substeps",
+    );
+    b.param(
+        "gaitTransitionTime",
+        P::GaitTransitionTime,
+        ranges::GAIT_TRANSITION_TIME,
+        "duration of the smooth blend of phase lags after a gait change (0 = at once)",
+    );
+    b.param(
+        "amplitudeLimit",
+        P::AmplitudeLimit,
+        ranges::AMPLITUDE_LIMIT,
+        "largest hip amplitude that eq. (8) and steering may ask for",
+    );
     b.param("pitchFilterTime", P::PitchFilterTime, ranges::PITCH_FILTER_TIME, "time constant of the two-stage low-pass filter of the pitch that the bias compensation subtracts (0 = the raw pitch, as in the paper)");
     b.param("kneeSwingExponent", P::KneeSwingExponent, ranges::KNEE_SWING_EXPONENT, "shape n of the swing flexion kneeSwing*s^n, s = -z/amplitude: 1 lifts and lands fast (half sine), 2 with zero knee rate (sin^2)");
 
     b.block(VR_INPUTS);
-    b.input("pitch", I::Pitch, ranges::PITCH, "measured body pitch, nose up positive");
+    b.input(
+        "pitch",
+        I::Pitch,
+        ranges::PITCH,
+        "measured body pitch, nose up positive",
+    );
     for j in 0..JOINT_COUNT {
-        b.input(format!("{}.angle", joint_name(j)), I::Angle(j), ranges::JOINT_ANGLE, format!("measured {} angle", joint_name(j)));
+        b.input(
+            format!("{}.angle", joint_name(j)),
+            I::Angle(j),
+            ranges::JOINT_ANGLE,
+            format!("measured {} angle", joint_name(j)),
+        );
     }
     for j in 0..JOINT_COUNT {
-        b.input(format!("{}.velocity", joint_name(j)), I::Velocity(j), ranges::JOINT_VELOCITY, format!("measured {} angular velocity", joint_name(j)));
+        b.input(
+            format!("{}.velocity", joint_name(j)),
+            I::Velocity(j),
+            ranges::JOINT_VELOCITY,
+            format!("measured {} angular velocity", joint_name(j)),
+        );
     }
     for j in 0..JOINT_COUNT {
         b.input(
@@ -374,12 +546,31 @@ fn build() -> Vec<Variable> {
             format!("{}.transitionTime", joint_name(j)),
             I::TransitionTime(j),
             ranges::TRANSITION_TIME,
-            format!("T of eq. (6): transition time of the medium value of {}", joint_name(j)),
+            format!(
+                "T of eq. (6): transition time of the medium value of {}",
+                joint_name(j)
+            ),
         );
     }
-    b.input("omegaSwing", I::OmegaSwing, ranges::OMEGA, "omega_swing of eq. (3): oscillator frequency in swing (z < 0)");
-    b.input("omegaStance", I::OmegaStance, ranges::OMEGA, "omega_stance of eq. (3): oscillator frequency in stance (z > 0)");
-    b.push("gait", Causality::Input, Variability::Discrete, Kind::Gait, "the gait; a change starts a smooth transition of the phase lags");
+    b.input(
+        "omegaSwing",
+        I::OmegaSwing,
+        ranges::OMEGA,
+        "omega_swing of eq. (3): oscillator frequency in swing (z < 0)",
+    );
+    b.input(
+        "omegaStance",
+        I::OmegaStance,
+        ranges::OMEGA,
+        "omega_stance of eq. (3): oscillator frequency in stance (z > 0)",
+    );
+    b.push(
+        "gait",
+        Causality::Input,
+        Variability::Discrete,
+        Kind::Gait,
+        "the gait; a change starts a smooth transition of the phase lags",
+    );
     b.input(
         "steer",
         I::Steer,
@@ -393,14 +584,22 @@ fn build() -> Vec<Variable> {
     let torque = ranges::TORQUE_LIMIT.unit;
     let length = ranges::SEGMENT_LENGTH.unit;
     for j in 0..JOINT_COUNT {
-        b.output(format!("{}.command", joint_name(j)), O::Command(j), angle, format!("{} angle command", joint_name(j)));
+        b.output(
+            format!("{}.command", joint_name(j)),
+            O::Command(j),
+            angle,
+            format!("{} angle command", joint_name(j)),
+        );
     }
     for j in 0..JOINT_COUNT {
         b.output(
             format!("{}.commandRate", joint_name(j)),
             O::CommandRate(j),
             rate,
-            format!("time derivative of the {} command (pitch held constant)", joint_name(j)),
+            format!(
+                "time derivative of the {} command (pitch held constant)",
+                joint_name(j)
+            ),
         );
     }
     for j in 0..JOINT_COUNT {
@@ -412,22 +611,57 @@ fn build() -> Vec<Variable> {
         );
     }
     for j in 0..JOINT_COUNT {
-        b.output(format!("{}.medium", joint_name(j)), O::Medium(j), angle, format!("y of eq. (6): medium value of {}", joint_name(j)));
+        b.output(
+            format!("{}.medium", joint_name(j)),
+            O::Medium(j),
+            angle,
+            format!("y of eq. (6): medium value of {}", joint_name(j)),
+        );
     }
     for l in 0..LEG_COUNT {
-        b.output(format!("{}.x", leg_name(l)), O::X(l), angle, format!("oscillator state x of {} (drives the hip)", leg_name(l)));
+        b.output(
+            format!("{}.x", leg_name(l)),
+            O::X(l),
+            angle,
+            format!("oscillator state x of {} (drives the hip)", leg_name(l)),
+        );
     }
     for l in 0..LEG_COUNT {
-        b.output(format!("{}.z", leg_name(l)), O::Z(l), angle, format!("oscillator state z of {} (> 0 in stance)", leg_name(l)));
+        b.output(
+            format!("{}.z", leg_name(l)),
+            O::Z(l),
+            angle,
+            format!("oscillator state z of {} (> 0 in stance)", leg_name(l)),
+        );
     }
     for l in 0..LEG_COUNT {
-        b.output(format!("{}.amplitude", leg_name(l)), O::Amplitude(l), angle, format!("hip oscillation amplitude in effect for {} (eq. 8, steering, limit)", leg_name(l)));
+        b.output(
+            format!("{}.amplitude", leg_name(l)),
+            O::Amplitude(l),
+            angle,
+            format!(
+                "hip oscillation amplitude in effect for {} (eq. 8, steering, limit)",
+                leg_name(l)
+            ),
+        );
     }
     for l in 0..LEG_COUNT {
-        b.output(format!("{}.legLength", leg_name(l)), O::LegLength(l), length, format!("L_cur of {}: hip-to-foot length from the knee medium value", leg_name(l)));
+        b.output(
+            format!("{}.legLength", leg_name(l)),
+            O::LegLength(l),
+            length,
+            format!(
+                "L_cur of {}: hip-to-foot length from the knee medium value",
+                leg_name(l)
+            ),
+        );
     }
     for l in 0..LEG_COUNT {
-        b.output_bool(format!("{}.stance", leg_name(l)), OutputBool::Stance(l), format!("{} is in stance (z > 0)", leg_name(l)));
+        b.output_bool(
+            format!("{}.stance", leg_name(l)),
+            OutputBool::Stance(l),
+            format!("{} is in stance (z > 0)", leg_name(l)),
+        );
     }
     for l in 0..LEG_COUNT {
         b.output_bool(
@@ -452,7 +686,9 @@ pub static VARIABLES: LazyLock<Vec<Variable>> = LazyLock::new(build);
 #[must_use]
 pub fn find(vr: u32) -> Option<&'static Variable> {
     let vars = &*VARIABLES;
-    vars.binary_search_by_key(&vr, |v| v.value_reference).ok().map(|i| &vars[i])
+    vars.binary_search_by_key(&vr, |v| v.value_reference)
+        .ok()
+        .map(|i| &vars[i])
 }
 
 #[cfg(test)]
@@ -464,7 +700,11 @@ mod tests {
     fn names_and_value_references_are_unique_and_sorted() {
         let names: HashSet<_> = VARIABLES.iter().map(|v| v.name.as_str()).collect();
         assert_eq!(names.len(), VARIABLES.len());
-        assert!(VARIABLES.windows(2).all(|w| w[0].value_reference < w[1].value_reference));
+        assert!(
+            VARIABLES
+                .windows(2)
+                .all(|w| w[0].value_reference < w[1].value_reference)
+        );
         for v in VARIABLES.iter() {
             assert_eq!(find(v.value_reference).map(|f| &f.name), Some(&v.name));
         }
@@ -475,7 +715,13 @@ mod tests {
     fn start_values_are_in_range() {
         for v in VARIABLES.iter() {
             if let (Kind::Real { range: Some(r), .. }, Some(Start::Real(s))) = (v.kind, v.start()) {
-                assert!(r.contains(s), "{}: start {s} outside [{}, {}]", v.name, r.min, r.max);
+                assert!(
+                    r.contains(s),
+                    "{}: start {s} outside [{}, {}]",
+                    v.name,
+                    r.min,
+                    r.max
+                );
             }
         }
     }
