@@ -1,10 +1,11 @@
 //! The controller against the paper's equations and the contract of DESIGN.md.
 
-use quadruped_cpg::controller::codec::DecodeError;
+use quadruped_cpg::controller::StateDecodeError;
 use quadruped_cpg::controller::kinematics::leg_length;
 use quadruped_cpg::controller::params::{ConfigError, ranges};
 use quadruped_cpg::controller::transition::step_response;
 use quadruped_cpg::controller::{JOINT_COUNT, LEG_COUNT, joint_index};
+use quadruped_cpg::frame::FrameError;
 use quadruped_cpg::{Controller, Gait, Inputs, Joint, Leg, Outputs, Params};
 use std::f64::consts::PI;
 
@@ -583,27 +584,35 @@ fn state_encoding_round_trips_bit_for_bit() {
     // Damaged, truncated and foreign buffers are refused.
     let mut flipped = bytes.clone();
     flipped[100] ^= 0x01;
-    assert_eq!(
-        Controller::decode(&flipped).unwrap_err(),
-        DecodeError::Corrupt
-    );
+    assert!(matches!(
+        Controller::decode(&flipped),
+        Err(StateDecodeError::Frame(FrameError::Corrupt { .. }))
+    ));
     assert!(matches!(
         Controller::decode(&bytes[..bytes.len() - 3]),
-        Err(DecodeError::Truncated { .. })
+        Err(StateDecodeError::Frame(FrameError::Truncated { .. }))
     ));
-    assert_eq!(
-        Controller::decode(b"definitely not a controller state").unwrap_err(),
-        DecodeError::BadMagic
-    );
+    assert!(matches!(
+        Controller::decode(b"definitely not a controller state"),
+        Err(StateDecodeError::Frame(FrameError::BadMagic { .. }))
+    ));
     let mut future = bytes.clone();
-    future[8] = 2;
+    future[8] = 9;
+    let e = Controller::decode(&future).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            StateDecodeError::Frame(FrameError::UnsupportedVersion { found: 9, .. })
+        ),
+        "{e:?}"
+    );
     assert_eq!(
-        Controller::decode(&future).unwrap_err(),
-        DecodeError::UnsupportedVersion(2)
+        e.to_string(),
+        "QuadrupedCpg controller state format version 9 is not supported (this build reads 1, 2)"
     );
     assert!(matches!(
         Controller::decode(&[]),
-        Err(DecodeError::Truncated { .. })
+        Err(StateDecodeError::Frame(FrameError::Truncated { .. }))
     ));
 }
 
@@ -613,11 +622,10 @@ fn the_walk_starts_without_a_jump_and_grows_to_its_amplitude() {
     let posture = Inputs::default().target_rad;
     let a = Params::default().mu.sqrt();
     let o = c.outputs();
-    for j in 0..JOINT_COUNT {
+    for (j, (command, start)) in o.command_rad.iter().zip(&posture).enumerate() {
         assert!(
-            (o.command_rad[j] - posture[j]).abs() <= 0.05 * a + 1e-12,
-            "joint {j}: {}",
-            o.command_rad[j]
+            (command - start).abs() <= 0.05 * a + 1e-12,
+            "joint {j}: {command}"
         );
     }
     let record = run(&mut c, 7.0);

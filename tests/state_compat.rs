@@ -56,9 +56,15 @@ fn controller_procedure() -> Controller {
 
 #[test]
 fn controller_state_of_format_1_decodes_to_the_same_state() {
-    let bytes = fixture("controller_state_v1.hex", || controller_procedure().encode());
+    let bytes = fixture("controller_state_v1.hex", || {
+        controller_procedure().encode()
+    });
     assert_eq!(&bytes[0..8], b"QCPGSTAT");
-    assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), 1, "format version 1");
+    assert_eq!(
+        u16::from_le_bytes([bytes[8], bytes[9]]),
+        1,
+        "format version 1"
+    );
     let mut decoded = Controller::decode(&bytes).expect("format 1 decodes");
     let mut expected = controller_procedure();
     assert!(decoded == expected, "decoded state differs");
@@ -131,14 +137,25 @@ fn fmu_state_of_format_1_decodes_to_the_same_state() {
         f.serialize()
     });
     assert_eq!(&bytes[0..8], b"QCPGFMU2");
-    assert_eq!(u16::from_le_bytes([bytes[8], bytes[9]]), 1, "format version 1");
+    assert_eq!(
+        u16::from_le_bytes([bytes[8], bytes[9]]),
+        1,
+        "format version 1"
+    );
     let restored = Fmu::instantiate("restored");
-    assert_eq!(restored.restore(&bytes), fmi2Status_fmi2OK, "format 1 decodes");
+    assert_eq!(
+        restored.restore(&bytes),
+        fmi2Status_fmi2OK,
+        "format 1 decodes"
+    );
     let expected = Fmu::instantiate("expected");
     fmu_procedure(&expected);
     let outs = output_vrs();
     let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<_>>();
-    assert_eq!(bits(restored.get_real(&outs).1), bits(expected.get_real(&outs).1));
+    assert_eq!(
+        bits(restored.get_real(&outs).1),
+        bits(expected.get_real(&outs).1)
+    );
     // The parameters as set, too.
     let params = [vr("mu"), vr("couplingGain")];
     assert_eq!(restored.get_real(&params).1, vec![0.04, 2.0]);
@@ -153,6 +170,9 @@ fn fmu_state_of_format_1_decodes_to_the_same_state() {
             assert_eq!(f.set_real(&vrs, &measured(k)), fmi2Status_fmi2OK);
             assert_eq!(f.step(k as f64 * H, H), fmi2Status_fmi2OK);
         }
-        assert_eq!(bits(restored.get_real(&outs).1), bits(expected.get_real(&outs).1));
+        assert_eq!(
+            bits(restored.get_real(&outs).1),
+            bits(expected.get_real(&outs).1)
+        );
     }
 }

@@ -10,13 +10,14 @@ pub mod codec;
 pub mod cpg;
 pub mod kinematics;
 pub mod params;
+pub mod table;
 pub mod transition;
 
 use std::fmt;
 
-pub use codec::DecodeError;
+pub use codec::StateDecodeError;
 pub use cpg::Network;
-pub use params::{ConfigError, Inputs, InvalidValue, Params, Range, ranges};
+pub use params::{ConfigError, INPUTS, Inputs, InvalidValue, PARAMS, Params, Range, ranges};
 pub use transition::MediumValue;
 
 use nalgebra::Matrix2;
@@ -430,8 +431,13 @@ impl Controller {
         let mut report = StepReport::default();
         for _ in 0..n {
             self.substep(hs);
-            for i in 0..LEG_COUNT {
-                report.clamp_started[i] |= self.state.amplitude_clamped[i] && !was_clamped[i];
+            for ((started, &now), &was) in report
+                .clamp_started
+                .iter_mut()
+                .zip(&self.state.amplitude_clamped)
+                .zip(&was_clamped)
+            {
+                *started |= now && !was;
             }
         }
         self.state.time_s = before.time_s + h;
@@ -618,11 +624,11 @@ impl Controller {
     /// A controller from bytes written by [`Controller::encode`], on any
     /// platform. Corrupt, truncated or foreign bytes, and decoded values out of
     /// their ranges, are rejected.
-    pub fn decode(bytes: &[u8]) -> Result<Self, DecodeError> {
+    pub fn decode(bytes: &[u8]) -> Result<Self, StateDecodeError> {
         let (params, inputs, state) = codec::decode(bytes)?;
-        params.validate().map_err(DecodeError::Invalid)?;
-        inputs.validate().map_err(DecodeError::Invalid)?;
-        params::check_stiffness(&params, &inputs).map_err(DecodeError::Invalid)?;
+        params.validate().map_err(StateDecodeError::Invalid)?;
+        inputs.validate().map_err(StateDecodeError::Invalid)?;
+        params::check_stiffness(&params, &inputs).map_err(StateDecodeError::Invalid)?;
         Ok(Self {
             params,
             inputs,

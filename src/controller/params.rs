@@ -8,6 +8,7 @@
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_3, FRAC_PI_6, PI};
 use std::fmt;
 
+use super::table::{self, Row, Scope, Value};
 use super::{Gait, JOINT_COUNT};
 
 /// A closed interval of valid values, with the unit used in messages.
@@ -77,6 +78,13 @@ pub enum ConfigError {
     Combination(String),
     /// A gait index outside 1..=4.
     Gait(i64),
+    /// An integer outside its range.
+    Integer {
+        name: String,
+        value: i64,
+        min: i64,
+        max: i64,
+    },
 }
 
 impl fmt::Display for ConfigError {
@@ -87,6 +95,15 @@ impl fmt::Display for ConfigError {
             Self::Gait(g) => write!(
                 f,
                 "`gait` = {g} is not a gait: valid are 1 (walk), 2 (trot), 3 (pace), 4 (bound)"
+            ),
+            Self::Integer {
+                name,
+                value,
+                min,
+                max,
+            } => write!(
+                f,
+                "`{name}` = {value} is out of its valid range [{min}, {max}]"
             ),
         }
     }
@@ -205,25 +222,9 @@ impl Default for Params {
 }
 
 impl Params {
-    /// Checks every value against its range, then the combinations.
+    /// Checks every value against its range ([`PARAMS`]), then the combinations.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        use ranges as r;
-        r::MU.check("mu", self.mu)?;
-        r::ALPHA.check("alpha", self.alpha)?;
-        r::B.check("b", self.b)?;
-        r::COUPLING_GAIN.check("couplingGain", self.coupling_gain)?;
-        r::TC.check("Tc", self.tc)?;
-        r::SEGMENT_LENGTH.check("thighLength", self.thigh_length_m)?;
-        r::SEGMENT_LENGTH.check("shankLength", self.shank_length_m)?;
-        r::KNEE_SWING.check("kneeSwing", self.knee_swing_rad)?;
-        r::KP.check("kp", self.kp)?;
-        r::KD.check("kd", self.kd)?;
-        r::TORQUE_LIMIT.check("torqueLimit", self.torque_limit_nm)?;
-        r::MAX_STEP.check("maxStep", self.max_step_s)?;
-        r::GAIT_TRANSITION_TIME.check("gaitTransitionTime", self.gait_transition_time_s)?;
-        r::AMPLITUDE_LIMIT.check("amplitudeLimit", self.amplitude_limit_rad)?;
-        r::PITCH_FILTER_TIME.check("pitchFilterTime", self.pitch_filter_time_s)?;
-        r::KNEE_SWING_EXPONENT.check("kneeSwingExponent", self.knee_swing_exponent)?;
+        table::check(PARAMS, self)?;
         if self.mu.sqrt() > self.amplitude_limit_rad {
             return Err(ConfigError::Combination(format!(
                 "the hip amplitude sqrt(mu) = {:.4} rad exceeds amplitudeLimit = {:.4} rad: \
@@ -319,30 +320,229 @@ impl Default for Inputs {
 }
 
 impl Inputs {
-    /// Checks every value against its range.
+    /// Checks every value against its range ([`INPUTS`]).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        use ranges as r;
-        r::PITCH.check("pitch", self.pitch_rad)?;
-        // Names are formatted only for an error: this runs at every step.
-        for j in 0..JOINT_COUNT {
-            for (range, field, value) in [
-                (r::JOINT_ANGLE, "angle", self.joint_angle_rad[j]),
-                (r::JOINT_VELOCITY, "velocity", self.joint_velocity_rad_s[j]),
-                (r::TARGET, "target", self.target_rad[j]),
-                (
-                    r::TRANSITION_TIME,
-                    "transitionTime",
-                    self.transition_time_s[j],
-                ),
-            ] {
-                if !range.contains(value) {
-                    range.check(&format!("{}.{field}", super::joint_name(j)), value)?;
-                }
-            }
-        }
-        r::OMEGA.check("omegaSwing", self.omega_swing_rad_s)?;
-        r::OMEGA.check("omegaStance", self.omega_stance_rad_s)?;
-        r::STEER.check("steer", self.steer)?;
+        table::check(INPUTS, self)?;
         Ok(())
     }
 }
+
+/// A Real field of one value.
+macro_rules! real {
+    ($field:ident, $range:expr) => {
+        Value::Real {
+            range: $range,
+            get: |t, _| t.$field,
+            set: |t, _, v| t.$field = v,
+        }
+    };
+}
+
+/// A Real field of one value per joint or leg.
+macro_rules! real_each {
+    ($field:ident, $range:expr) => {
+        Value::Real {
+            range: $range,
+            get: |t, i| t.$field[i],
+            set: |t, i, v| t.$field[i] = v,
+        }
+    };
+}
+
+/// A Boolean field.
+macro_rules! switch {
+    ($field:ident) => {
+        Value::Bool {
+            get: |t, _| t.$field,
+            set: |t, _, v| t.$field = v,
+        }
+    };
+}
+
+/// A parameter that is fixed for a run.
+const fn fixed(name: &'static str, description: &'static str, value: Value<Params>) -> Row<Params> {
+    Row {
+        name,
+        scope: Scope::One,
+        description,
+        live: false,
+        value,
+    }
+}
+
+/// Every parameter, in the order of the encoded state and of the FMU's value
+/// references (append only). Start values are those of `Params::default()`.
+pub const PARAMS: &[Row<Params>] = &[
+    fixed(
+        "mu",
+        "mu of eqs. (1)-(2): the hip oscillation amplitude is sqrt(mu)",
+        real!(mu, ranges::MU),
+    ),
+    fixed(
+        "alpha",
+        "alpha of eqs. (1)-(2): rate of convergence to the limit cycle",
+        real!(alpha, ranges::ALPHA),
+    ),
+    fixed(
+        "b",
+        "b of eq. (3): steepness of the stance/swing frequency switch",
+        real!(b, ranges::B),
+    ),
+    fixed(
+        "couplingGain",
+        "K_ij of eqs. (4)-(5), the same for every pair of legs",
+        real!(coupling_gain, ranges::COUPLING_GAIN),
+    ),
+    fixed(
+        "Tc",
+        "T_c of eqs. (6)-(7), dimensionless (8 in the paper)",
+        real!(tc, ranges::TC),
+    ),
+    fixed(
+        "thighLength",
+        "l1, thigh length (hip to knee)",
+        real!(thigh_length_m, ranges::SEGMENT_LENGTH),
+    ),
+    fixed(
+        "shankLength",
+        "l2, shank length (knee to foot)",
+        real!(shank_length_m, ranges::SEGMENT_LENGTH),
+    ),
+    fixed(
+        "kneeSwing",
+        "knee flexion added at mid-swing (the knee holds its medium value in stance)",
+        real!(knee_swing_rad, ranges::KNEE_SWING),
+    ),
+    Row {
+        name: "biasCompensation",
+        scope: Scope::One,
+        description: "rhythmic bias compensation (section III-B) on/off: the pitch is subtracted from every hip command",
+        live: true,
+        value: switch!(bias_compensation),
+    },
+    Row {
+        name: "amplitudeAdjustment",
+        scope: Scope::One,
+        description: "hip motion amplitude adjustment of eq. (8) on/off",
+        live: true,
+        value: switch!(amplitude_adjustment),
+    },
+    fixed(
+        "kp",
+        "PD servo gain on the angle error, for the torque outputs",
+        real!(kp, ranges::KP),
+    ),
+    fixed(
+        "kd",
+        "PD servo gain on the velocity error, for the torque outputs",
+        real!(kd, ranges::KD),
+    ),
+    fixed(
+        "torqueLimit",
+        "saturation of the PD torque outputs",
+        real!(torque_limit_nm, ranges::TORQUE_LIMIT),
+    ),
+    fixed(
+        "maxStep",
+        "largest internal integration step; a communication step is split into equal substeps",
+        real!(max_step_s, ranges::MAX_STEP),
+    ),
+    fixed(
+        "gaitTransitionTime",
+        "duration of the smooth blend of phase lags after a gait change (0 = at once)",
+        real!(gait_transition_time_s, ranges::GAIT_TRANSITION_TIME),
+    ),
+    fixed(
+        "amplitudeLimit",
+        "largest hip amplitude that eq. (8) and steering may ask for",
+        real!(amplitude_limit_rad, ranges::AMPLITUDE_LIMIT),
+    ),
+    fixed(
+        "pitchFilterTime",
+        "time constant of the two-stage low-pass filter of the pitch that the bias compensation subtracts (0 = the raw pitch, as in the paper)",
+        real!(pitch_filter_time_s, ranges::PITCH_FILTER_TIME),
+    ),
+    fixed(
+        "kneeSwingExponent",
+        "shape n of the swing flexion kneeSwing*s^n, s = -z/amplitude: 1 lifts and lands fast (half sine), 2 with zero knee rate (sin^2)",
+        real!(knee_swing_exponent, ranges::KNEE_SWING_EXPONENT),
+    ),
+];
+
+/// An input of one value per joint or leg, or one.
+const fn input(
+    name: &'static str,
+    scope: Scope,
+    description: &'static str,
+    value: Value<Inputs>,
+) -> Row<Inputs> {
+    Row {
+        name,
+        scope,
+        description,
+        live: true,
+        value,
+    }
+}
+
+/// Every input, in the order of the encoded state and of the FMU's value
+/// references (append only). Start values are those of `Inputs::default()`.
+pub const INPUTS: &[Row<Inputs>] = &[
+    input(
+        "pitch",
+        Scope::One,
+        "measured body pitch, nose up positive",
+        real!(pitch_rad, ranges::PITCH),
+    ),
+    input(
+        "angle",
+        Scope::PerJoint,
+        "measured {} angle",
+        real_each!(joint_angle_rad, ranges::JOINT_ANGLE),
+    ),
+    input(
+        "velocity",
+        Scope::PerJoint,
+        "measured {} angular velocity",
+        real_each!(joint_velocity_rad_s, ranges::JOINT_VELOCITY),
+    ),
+    input(
+        "target",
+        Scope::PerJoint,
+        "O of eq. (6): target medium value of {}; its start value is the paper's initial posture and the initial medium value",
+        real_each!(target_rad, ranges::TARGET),
+    ),
+    input(
+        "transitionTime",
+        Scope::PerJoint,
+        "T of eq. (6): transition time of the medium value of {}",
+        real_each!(transition_time_s, ranges::TRANSITION_TIME),
+    ),
+    input(
+        "omegaSwing",
+        Scope::One,
+        "omega_swing of eq. (3): oscillator frequency in swing (z < 0)",
+        real!(omega_swing_rad_s, ranges::OMEGA),
+    ),
+    input(
+        "omegaStance",
+        Scope::One,
+        "omega_stance of eq. (3): oscillator frequency in stance (z > 0)",
+        real!(omega_stance_rad_s, ranges::OMEGA),
+    ),
+    input(
+        "gait",
+        Scope::One,
+        "the gait; a change starts a smooth transition of the phase lags",
+        Value::Gait {
+            get: |t| t.gait,
+            set: |t, g| t.gait = g,
+        },
+    ),
+    input(
+        "steer",
+        Scope::One,
+        "steering: left hip amplitudes x (1 - steer), right x (1 + steer); positive turns left",
+        real!(steer, ranges::STEER),
+    ),
+];

@@ -26,7 +26,7 @@ use fmi_sys::fmi2::*;
 use super::instance::{INSTANCE_MAGIC, Instance, Phase, Phases};
 use super::logging::Logger;
 use super::model_description::{self, MODEL_IDENTIFIER};
-use super::state::{SNAPSHOT_MAGIC, Snapshot};
+use super::state::{SNAPSHOT_GUARD, Snapshot};
 
 // ---- the boundary ------------------------------------------------------------
 
@@ -528,7 +528,7 @@ const _: fmi2SetStringTYPE = Some(fmi2SetString);
 /// `s` must be null or a state made by this FMU and not yet freed.
 unsafe fn snapshot<'a>(s: fmi2FMUstate) -> Option<&'a mut Snapshot> {
     // SAFETY: by the contract of this function; the magic check catches some misuse.
-    unsafe { (s as *mut Snapshot).as_mut() }.filter(|s| s.magic == SNAPSHOT_MAGIC)
+    unsafe { (s as *mut Snapshot).as_mut() }.filter(|s| s.guard == SNAPSHOT_GUARD)
 }
 
 /// Stores `new` in `*slot`: into the snapshot already there, or a new one.
@@ -604,7 +604,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
             }
             match snapshot(*slot) {
                 Some(s) => {
-                    s.magic = 0;
+                    s.guard = 0;
                     drop(Box::from_raw(*slot as *mut Snapshot));
                     *slot = std::ptr::null_mut();
                     fmi2Status_fmi2OK

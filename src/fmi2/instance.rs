@@ -17,7 +17,7 @@ use fmi_sys::fmi2::{
     fmi2Status_fmi2Warning,
 };
 
-use crate::controller::{Gait, Leg};
+use crate::controller::Leg;
 
 use super::logging::{Category, Logger};
 use super::model::Model;
@@ -413,7 +413,10 @@ impl Instance {
         const CALL: &str = "fmi2GetInteger";
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             match self.variable(CALL, *vr, "Integer").map(|v| v.kind) {
-                Ok(Kind::Gait) => *value = self.model.inputs.gait as i32,
+                Ok(Kind::Gait(slot) | Kind::Integer { slot, .. }) => {
+                    // Every integer's range lies inside i32 (checked when set).
+                    *value = i32::try_from(slot.integer(&self.model.inputs)).unwrap_or(i32::MAX);
+                }
                 Ok(_) => return self.error(CALL, "internal: not an Integer"),
                 Err(s) => return s,
             }
@@ -495,24 +498,34 @@ impl Instance {
         Ok(())
     }
 
-    /// Sets `gait` (an Enumeration, values 1..=4); like [`Instance::set_real`].
+    /// Sets Integer and Enumeration inputs (`gait`, values 1..=4); like
+    /// [`Instance::set_real`]: all are checked first, none is applied if one is bad.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         const CALL: &str = "fmi2SetInteger";
-        let mut gaits = Vec::with_capacity(vrs.len());
+        let mut updates = Vec::with_capacity(vrs.len());
         let mut status = fmi2Status_fmi2OK;
         for (vr, value) in vrs.iter().zip(values) {
             let checked = self.variable(CALL, *vr, "Integer").and_then(|var| {
                 self.check_settable(CALL, var)?;
-                Gait::from_value(i64::from(*value))
+                let (Kind::Gait(slot) | Kind::Integer { slot, .. }) = var.kind else {
+                    return Err(self.error(CALL, "internal: not an Integer"));
+                };
+                slot.check_integer(i64::from(*value))
+                    .map(|()| (slot, i64::from(*value)))
                     .map_err(|e| self.error(CALL, format_args!("{e}; the value was not applied")))
             });
             match checked {
-                Ok(g) => gaits.push(g),
+                Ok(u) => updates.push(u),
                 Err(s) => status = s,
             }
         }
-        if status == fmi2Status_fmi2OK {
-            gaits.into_iter().for_each(|g| self.model.set_gait(g));
+        if status != fmi2Status_fmi2OK {
+            return status;
+        }
+        for (slot, value) in updates {
+            if let Err(e) = self.model.set_integer(slot, value) {
+                return self.error(CALL, format_args!("{e}; the value was not applied"));
+            }
         }
         status
     }

@@ -12,10 +12,16 @@
 //! holds everything the outputs are computed from, which makes a restored FMU
 //! state reproduce them bit for bit.
 
+use crate::controller::codec::{V1_INPUT_ROWS, V1_PARAM_ROWS};
 use crate::controller::params::check_stiffness;
-use crate::controller::{ConfigError, Controller, Gait, Inputs, Outputs, Params, StepReport};
+use crate::controller::table::{self, Element};
+use crate::controller::{
+    ConfigError, Controller, Gait, INPUTS, Inputs, Outputs, PARAMS, Params, StepReport,
+};
+use crate::frame::{Reader, Writer, bad};
 
-use super::variables::{BoolSlot, Causality, Kind, RealSlot, VARIABLES, Variable};
+use super::state::SnapshotError;
+use super::variables::{BoolSlot, RealSlot};
 
 /// Parameters and inputs as set, the controller once initialized, and the outputs.
 #[derive(Clone, Debug, Default)]
@@ -29,9 +35,6 @@ pub struct Model {
     /// At the last communication point.
     outputs: Outputs,
 }
-
-/// Why [`Model::decode`] refused bytes.
-pub type DecodeError = String;
 
 impl Model {
     #[must_use]
@@ -90,8 +93,8 @@ impl Model {
     /// The value of a Real variable (`slot` of `var.kind`).
     pub fn real(&self, slot: RealSlot, outputs: Option<&Outputs>) -> f64 {
         match slot {
-            RealSlot::Param(f) => f.get(&self.params),
-            RealSlot::Input(f) => f.get(&self.inputs),
+            RealSlot::Param(f) => f.real(&self.params),
+            RealSlot::Input(f) => f.real(&self.inputs),
             RealSlot::Output(f) => outputs.map_or(f64::NAN, |o| f.get(o)),
         }
     }
@@ -99,7 +102,7 @@ impl Model {
     /// The value of a Boolean variable.
     pub fn boolean(&self, slot: BoolSlot, outputs: Option<&Outputs>) -> bool {
         match slot {
-            BoolSlot::Param(f) => f.get(&self.params),
+            BoolSlot::Param(f) => f.boolean(&self.params),
             BoolSlot::Output(f) => outputs.is_some_and(|o| f.get(o)),
         }
     }
@@ -107,8 +110,8 @@ impl Model {
     /// Sets a Real parameter or input; the caller has checked its range.
     pub fn set_real(&mut self, slot: RealSlot, value: f64) {
         match slot {
-            RealSlot::Param(f) => f.set(&mut self.params, value),
-            RealSlot::Input(f) => f.set(&mut self.inputs, value),
+            RealSlot::Param(f) => f.set_real(&mut self.params, value),
+            RealSlot::Input(f) => f.set_real(&mut self.inputs, value),
             RealSlot::Output(_) => {}
         }
     }
@@ -139,90 +142,53 @@ impl Model {
     /// Sets a Boolean parameter.
     pub fn set_boolean(&mut self, slot: BoolSlot, value: bool) {
         if let BoolSlot::Param(f) = slot {
-            f.set(&mut self.params, value);
+            f.set_boolean(&mut self.params, value);
         }
     }
 
-    pub fn set_gait(&mut self, gait: Gait) {
-        self.inputs.gait = gait;
+    /// Sets an Integer or Enumeration input (`gait`); nothing changes on error.
+    pub fn set_integer(&mut self, slot: Element<Inputs>, value: i64) -> Result<(), ConfigError> {
+        slot.set_integer(&mut self.inputs, value)
     }
 
-    /// Appends the values set (every parameter and input of the variable
-    /// table, in table order: Real as f64 LE, Boolean and gait as u8), then
-    /// 0, or 1, the length (u32 LE) and [`Controller::encode`].
-    pub fn encode(&self, out: &mut Vec<u8>) {
-        for v in settable() {
-            match v.kind {
-                Kind::Real { slot, .. } => {
-                    out.extend_from_slice(&self.real(slot, None).to_le_bytes())
-                }
-                Kind::Boolean(slot) => out.push(u8::from(self.boolean(slot, None))),
-                Kind::Gait => out.push(self.inputs.gait as u8),
-            }
-        }
+    /// Writes the values set (the rows of [`PARAMS`] and [`INPUTS`], through
+    /// [`table::encode`]), then 0, or 1 and [`Controller::encode`] as a block.
+    pub fn encode(&self, w: &mut Writer) {
+        table::encode(PARAMS, &self.params, w);
+        table::encode(INPUTS, &self.inputs, w);
         match &self.controller {
-            None => out.push(0),
+            None => w.u8(0),
             Some(c) => {
-                let bytes = c.encode();
-                out.push(1);
-                out.extend_from_slice(
-                    &u32::try_from(bytes.len()).unwrap_or(u32::MAX).to_le_bytes(),
-                );
-                out.extend_from_slice(&bytes);
+                w.u8(1);
+                w.block(&c.encode());
             }
         }
     }
 
-    /// Reads what [`Model::encode`] wrote from the start of `bytes`, checking
-    /// every value against its range; returns the model and the bytes read.
-    pub fn decode(bytes: &[u8]) -> Result<(Self, usize), DecodeError> {
+    /// Reads what [`Model::encode`] wrote (`version` 2 of the FMU state; in
+    /// version 1 the tables had no row counts), checking every value against
+    /// its range.
+    pub fn decode(r: &mut Reader, version: u16) -> Result<Self, SnapshotError> {
         let mut model = Self::default();
-        let mut pos = 0;
-        let mut take = |n: usize| -> Result<&[u8], DecodeError> {
-            let s = bytes
-                .get(pos..pos + n)
-                .ok_or_else(|| "the state buffer is truncated".to_owned())?;
-            pos += n;
-            Ok(s)
-        };
-        for v in settable() {
-            match v.kind {
-                Kind::Real { slot, range, .. } => {
-                    let x = f64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?);
-                    if let Some(r) = range {
-                        r.check(&v.name, x).map_err(|e| e.to_string())?;
-                    }
-                    model.set_real(slot, x);
-                }
-                Kind::Boolean(slot) => match take(1)?[0] {
-                    b @ (0 | 1) => model.set_boolean(slot, b == 1),
-                    b => return Err(format!("`{}` holds {b}, not a Boolean", v.name)),
-                },
-                Kind::Gait => {
-                    let g = Gait::from_value(i64::from(take(1)?[0])).map_err(|e| e.to_string())?;
-                    model.set_gait(g);
-                }
-            }
+        if version == 1 {
+            table::decode_values(&PARAMS[..V1_PARAM_ROWS], r, &mut model.params)?;
+            table::decode_values(&INPUTS[..V1_INPUT_ROWS], r, &mut model.inputs)?;
+        } else {
+            table::decode(PARAMS, "parameters", r, &mut model.params)?;
+            table::decode(INPUTS, "inputs", r, &mut model.inputs)?;
         }
-        match take(1)?[0] {
+        table::check(PARAMS, &model.params).map_err(SnapshotError::Invalid)?;
+        table::check(INPUTS, &model.inputs).map_err(SnapshotError::Invalid)?;
+        match r.u8("controller flag")? {
             0 => {}
             1 => {
-                let len =
-                    u32::from_le_bytes(take(4)?.try_into().map_err(|_| "truncated")?) as usize;
-                let controller = Controller::decode(take(len)?).map_err(|e| e.to_string())?;
-                check_stiffness(&model.params, &model.inputs).map_err(|e| e.to_string())?;
+                let controller = Controller::decode(r.block("controller")?)?;
+                check_stiffness(&model.params, &model.inputs).map_err(SnapshotError::Invalid)?;
                 model.outputs = controller.outputs();
                 model.controller = Some(controller);
             }
-            b => return Err(format!("the controller flag holds {b}, not 0 or 1")),
+            b => return Err(bad("controller flag", b).into()),
         }
-        Ok((model, pos))
+        Ok(model)
     }
-}
-
-/// The parameters and inputs, in table order.
-fn settable() -> impl Iterator<Item = &'static Variable> {
-    VARIABLES
-        .iter()
-        .filter(|v| v.causality != Causality::Output)
 }

@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::sync::LazyLock;
 
 use crate::controller::Gait;
-use crate::controller::codec::fnv1a64;
+use crate::frame::fnv1a64;
 
 use super::logging::Category;
 use super::variables::{Causality, Kind, Start, VARIABLES, Variable};
@@ -274,7 +274,10 @@ fn scalar_variable(x: &mut String, v: &Variable) {
         Kind::Boolean(_) => {
             let _ = writeln!(x, "      <Boolean{start}/>");
         }
-        Kind::Gait => {
+        Kind::Integer { min, max, .. } => {
+            let _ = writeln!(x, r#"      <Integer min="{min}" max="{max}"{start}/>"#);
+        }
+        Kind::Gait(_) => {
             let (min, max) = (Gait::ALL[0] as i32, Gait::ALL[Gait::ALL.len() - 1] as i32);
             let _ = writeln!(
                 x,

@@ -3,44 +3,119 @@
 //! instance of this FMU), and `fmi2SerializeFMUstate` /
 //! `fmi2DeSerializeFMUstate` turn it into portable bytes and back.
 //!
-//! The bytes are never a memory dump. Layout, little-endian:
+//! The bytes are the crate's one frame ([`crate::frame`], magic "QCPGFMU2").
+//! Payload, little-endian:
 //!
 //! ```text
-//! offset  size  field
-//! 0       8     magic "QCPGFMU2"
-//! 8       2     format version (u16, currently 1)
-//! 10      2     reserved, 0
-//! 12      8     model fingerprint: FNV-1a 64 of the model description's GUID
-//! 20      4     payload length n (u32)
-//! 24      n     payload: FMI state machine phase (u8), startTime (f64),
-//!               stopTime defined (u8) and stopTime (f64), FMU time (f64),
-//!               then the model (super::model::Model::encode: every parameter
-//!               and input as set, then the controller in its own versioned
-//!               format, crate::controller::codec)
-//! 24+n    8     FNV-1a 64 of bytes 0..24+n
+//! phase          FMI state machine phase (u8)
+//! startTime      f64
+//! stopTime       defined (u8), value (f64)
+//! time           the FMU's time (f64)
+//! model          super::model::Model::encode: every parameter and input as set
+//!                (the controller's tables, with row counts), then the
+//!                controller in its own versioned format as a block
 //! ```
 //!
-//! A truncated, damaged, foreign (other magic or fingerprint) or newer buffer,
-//! and any value outside its range, is rejected with a message that says why.
+//! Version 2 is written. Version 1 (read) carried an 8-byte header tag, the
+//! FNV-1a 64 of the model description's GUID, and tables without row counts;
+//! only the states of the last version-1 build ([`V1_FINGERPRINT`]) are read,
+//! since earlier builds laid their tables out differently. A truncated,
+//! damaged, foreign or newer buffer, and any value outside its range, is
+//! refused with a [`SnapshotError`] that says why.
 
-use crate::controller::codec::fnv1a64;
+use std::fmt;
+
+use crate::controller::{ConfigError, StateDecodeError};
+use crate::frame::{self, Format, FrameError, PayloadError, Reader, Version, Writer};
 
 use super::instance::{Instance, Phase};
 use super::model::Model;
-use super::model_description;
 
-const MAGIC: &[u8; 8] = b"QCPGFMU2";
-const VERSION: u16 = 1;
-const HEADER_LEN: usize = 24;
-const HASH_LEN: usize = 8;
+/// The FMU state format.
+pub const FORMAT: Format = Format {
+    magic: b"QCPGFMU2",
+    name: "QuadrupedCpg FMU state",
+    versions: &[
+        Version {
+            number: 1,
+            tag_len: 8,
+        },
+        Version {
+            number: 2,
+            tag_len: 0,
+        },
+    ],
+};
 
-/// Guard value in every live [`Snapshot`].
-pub const SNAPSHOT_MAGIC: u64 = 0x5143_5047_5354_4154; // "QCPGSTAT"
+/// The tag of version-1 states of the last build that wrote them: FNV-1a 64
+/// of its GUID {c2b3e1a0-...} (as in `tests/data/fmu_state_v1.hex`).
+pub const V1_FINGERPRINT: u64 = 0x3ae6_65d3_e90e_76ef;
+
+/// Guard value in every live [`Snapshot`] ("QCPGSNAP"), against a stale or
+/// foreign `fmi2FMUstate` pointer.
+pub const SNAPSHOT_GUARD: u64 = 0x5143_5047_534e_4150;
+
+/// Why bytes are not an FMU state of this FMU.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SnapshotError {
+    /// Not a frame of this format, damaged, truncated or of an unknown version.
+    Frame(FrameError),
+    /// The payload does not hold what the format says.
+    Payload(PayloadError),
+    /// A version-1 state of another build (its GUID fingerprint differs).
+    OtherBuild { fingerprint: u64 },
+    /// The controller inside is refused.
+    Controller(StateDecodeError),
+    /// A parameter or input as set is out of its range.
+    Invalid(ConfigError),
+    /// The phase does not fit the presence of a controller.
+    Inconsistent { phase: Phase, initialized: bool },
+}
+
+impl fmt::Display for SnapshotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Frame(e) => e.fmt(f),
+            Self::Payload(e) => write!(f, "FMU state: {e}"),
+            Self::OtherBuild { fingerprint } => write!(
+                f,
+                "the version-1 FMU state was saved by another build of this FMU (GUID fingerprint {fingerprint:#018x}): its layout is unknown"
+            ),
+            Self::Controller(e) => write!(f, "the FMU state's controller is refused: {e}"),
+            Self::Invalid(e) => write!(f, "the FMU state holds an invalid value: {e}"),
+            Self::Inconsistent { phase, initialized } => write!(
+                f,
+                "the FMU state is inconsistent: state {phase} with{} a controller",
+                if *initialized { "" } else { "out" }
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SnapshotError {}
+
+impl From<FrameError> for SnapshotError {
+    fn from(e: FrameError) -> Self {
+        Self::Frame(e)
+    }
+}
+
+impl From<PayloadError> for SnapshotError {
+    fn from(e: PayloadError) -> Self {
+        Self::Payload(e)
+    }
+}
+
+impl From<StateDecodeError> for SnapshotError {
+    fn from(e: StateDecodeError) -> Self {
+        Self::Controller(e)
+    }
+}
 
 /// Everything an instance is, but its logger.
 #[derive(Clone, Debug)]
 pub struct Snapshot {
-    pub magic: u64,
+    pub guard: u64,
     phase: Phase,
     start_time: f64,
     stop_time: Option<f64>,
@@ -53,7 +128,7 @@ impl Snapshot {
     #[must_use]
     pub fn of(instance: &Instance) -> Self {
         Self {
-            magic: SNAPSHOT_MAGIC,
+            guard: SNAPSHOT_GUARD,
             phase: instance.phase,
             start_time: instance.start_time,
             stop_time: instance.stop_time,
@@ -80,118 +155,51 @@ impl Snapshot {
     /// The portable bytes of the module documentation.
     #[must_use]
     pub fn serialize(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(1024);
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&VERSION.to_le_bytes());
-        out.extend_from_slice(&0u16.to_le_bytes());
-        out.extend_from_slice(&fingerprint().to_le_bytes());
-        out.extend_from_slice(&0u32.to_le_bytes()); // payload length, patched below
-        out.push(self.phase.code());
-        out.extend_from_slice(&self.start_time.to_le_bytes());
-        out.push(u8::from(self.stop_time.is_some()));
-        out.extend_from_slice(&self.stop_time.unwrap_or(0.0).to_le_bytes());
-        out.extend_from_slice(&self.time.to_le_bytes());
-        self.model.encode(&mut out);
-        let payload = u32::try_from(out.len() - HEADER_LEN).unwrap_or(u32::MAX);
-        out[20..24].copy_from_slice(&payload.to_le_bytes());
-        let hash = fnv1a64(&out);
-        out.extend_from_slice(&hash.to_le_bytes());
-        out
+        let mut w = Writer::with_capacity(1536);
+        w.u8(self.phase.code());
+        w.f64(self.start_time);
+        w.bool(self.stop_time.is_some());
+        w.f64(self.stop_time.unwrap_or(0.0));
+        w.f64(self.time);
+        self.model.encode(&mut w);
+        w.seal(&FORMAT)
     }
 
-    /// Reads bytes written by [`Snapshot::serialize`] (by this FMU, on any platform).
-    pub fn deserialize(bytes: &[u8]) -> Result<Self, String> {
-        if bytes.len() < HEADER_LEN + HASH_LEN {
-            return Err(format!(
-                "{} bytes is too short for an FMU state (at least {})",
-                bytes.len(),
-                HEADER_LEN + HASH_LEN
-            ));
-        }
-        if &bytes[0..8] != MAGIC {
-            return Err("not a QuadrupedCpg FMU state (bad magic bytes)".to_owned());
-        }
-        let u16_at = |i: usize| u16::from_le_bytes([bytes[i], bytes[i + 1]]);
-        let version = u16_at(8);
-        if version != VERSION {
-            return Err(format!(
-                "FMU state format version {version} is not supported (this FMU reads {VERSION})"
-            ));
-        }
-        let mut word = [0u8; 8];
-        word.copy_from_slice(&bytes[12..20]);
-        if u64::from_le_bytes(word) != fingerprint() {
-            return Err(
-                "the FMU state was saved by another FMU (its model description GUID differs)"
-                    .to_owned(),
-            );
-        }
-        let payload = u32::from_le_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]) as usize;
-        let end = HEADER_LEN
-            .checked_add(payload)
-            .filter(|e| e + HASH_LEN == bytes.len());
-        let Some(end) = end else {
-            return Err(format!(
-                "FMU state length {} does not match its header ({payload} payload bytes)",
-                bytes.len()
-            ));
-        };
-        word.copy_from_slice(&bytes[end..end + HASH_LEN]);
-        if fnv1a64(&bytes[..end]) != u64::from_le_bytes(word) {
-            return Err("the FMU state is corrupt (checksum mismatch)".to_owned());
-        }
-        let body = &bytes[HEADER_LEN..end];
-        let f64_at = |i: usize| -> Result<f64, String> {
-            let s = body.get(i..i + 8).ok_or("the FMU state is truncated")?;
-            let mut w = [0u8; 8];
-            w.copy_from_slice(s);
-            let v = f64::from_le_bytes(w);
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(format!("the FMU state holds a non-finite time {v}"))
+    /// Reads bytes written by [`Snapshot::serialize`] (by this FMU, on any
+    /// platform), or version 1 of the last build that wrote it.
+    pub fn deserialize(bytes: &[u8]) -> Result<Self, SnapshotError> {
+        let opened = frame::open(&FORMAT, bytes)?;
+        if opened.version == 1 {
+            let mut tag = [0u8; 8];
+            tag.copy_from_slice(opened.tag);
+            let fingerprint = u64::from_le_bytes(tag);
+            if fingerprint != V1_FINGERPRINT {
+                return Err(SnapshotError::OtherBuild { fingerprint });
             }
-        };
-        let phase = body
-            .first()
-            .and_then(|&c| Phase::from_code(c))
-            .ok_or("the FMU state holds an invalid phase")?;
-        let start_time = f64_at(1)?;
-        let stop_defined = *body.get(9).ok_or("the FMU state is truncated")?;
-        let stop = f64_at(10)?;
-        let time = f64_at(18)?;
-        let stop_time = match stop_defined {
-            0 => None,
-            1 => Some(stop),
-            b => {
-                return Err(format!(
-                    "the FMU state's stopTime flag holds {b}, not 0 or 1"
-                ));
-            }
-        };
-        let (model, used) = Model::decode(&body[26..])?;
-        if 26 + used != body.len() {
-            return Err("the FMU state has trailing bytes".to_owned());
         }
+        let mut r = Reader::new(opened.payload);
+        let code = r.u8("phase")?;
+        let phase = Phase::from_code(code).ok_or_else(|| frame::bad("phase", code))?;
+        let start_time = r.f64("startTime")?;
+        let stop_defined = r.bool("stopTime defined")?;
+        let stop = r.f64("stopTime")?;
+        let time = r.f64("time")?;
+        let model = Model::decode(&mut r, opened.version)?;
+        r.finish()?;
         let stepping = matches!(phase, Phase::StepComplete | Phase::Terminated);
         if model.initialized() != stepping {
-            return Err(format!(
-                "the FMU state is inconsistent: state {phase} with{} a controller",
-                if model.initialized() { "" } else { "out" }
-            ));
+            return Err(SnapshotError::Inconsistent {
+                phase,
+                initialized: model.initialized(),
+            });
         }
         Ok(Self {
-            magic: SNAPSHOT_MAGIC,
+            guard: SNAPSHOT_GUARD,
             phase,
             start_time,
-            stop_time,
+            stop_time: stop_defined.then_some(stop),
             time,
             model,
         })
     }
-}
-
-/// Identifies the model description (and so the variable table) of this build.
-fn fingerprint() -> u64 {
-    fnv1a64(model_description::guid().as_bytes())
 }

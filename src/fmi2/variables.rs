@@ -2,13 +2,14 @@
 //! generated ([`super::model_description`]) and through which every
 //! `fmi2Get*`/`fmi2Set*` call reaches the controller.
 //!
-//! Each [`Variable`] carries its contract name (`../shared/DESIGN.md`, "The
-//! FMU contract"), value reference, causality, variability, unit, valid range
-//! (the constants of [`crate::controller::ranges`]), description and an
-//! accessor ([`RealSlot`], [`BoolSlot`], [`Kind::Gait`]) that reads or writes
-//! the field of [`Params`], [`Inputs`] or [`Outputs`] it stands for. Start
-//! values are read through the same accessors from `Params::default()` and
-//! `Inputs::default()`, so they cannot drift from the controller's defaults.
+//! Parameters and inputs are not declared here: each is a row of the
+//! controller's tables ([`PARAMS`], [`INPUTS`]), which carry the contract name
+//! (`../shared/DESIGN.md`, "The FMU contract"), unit, range, description and
+//! accessors; this module expands the rows into variables (a per-joint row
+//! into 8) and gives them value references, causality and variability.
+//! Outputs are declared here. Start values are read through the accessors
+//! from `Params::default()` and `Inputs::default()`, so they cannot drift
+//! from the controller's defaults.
 //!
 //! Value references are unique across all types and grouped in blocks:
 //! parameters from 1, inputs from 100, outputs from 1000. They are part of the
@@ -16,8 +17,9 @@
 
 use std::sync::LazyLock;
 
+use crate::controller::table::{Element, Value};
 use crate::controller::{
-    Inputs, JOINT_COUNT, LEG_COUNT, Leg, Outputs, Params, Range, joint_name, ranges,
+    INPUTS, Inputs, JOINT_COUNT, LEG_COUNT, Leg, Outputs, PARAMS, Params, Range, joint_name, ranges,
 };
 
 /// FMI 2.0 `causality` (spec 2.2.7, the values this FMU uses).
@@ -58,87 +60,6 @@ impl Variability {
             Self::Tunable => "tunable",
             Self::Discrete => "discrete",
             Self::Continuous => "continuous",
-        }
-    }
-}
-
-macro_rules! field_enum {
-    ($(#[$m:meta])* $name:ident on $target:ty : $ty:ty { $($variant:ident => $field:ident),* $(,)? }) => {
-        $(#[$m])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-        pub enum $name { $($variant),* }
-        impl $name {
-            #[must_use]
-            #[inline]
-            pub fn get(self, t: &$target) -> $ty {
-                match self { $(Self::$variant => t.$field),* }
-            }
-            #[inline]
-            pub fn set(self, t: &mut $target, v: $ty) {
-                match self { $(Self::$variant => t.$field = v),* }
-            }
-        }
-    };
-}
-
-field_enum! {
-    /// A Real parameter: a field of [`Params`].
-    ParamReal on Params: f64 {
-        Mu => mu, Alpha => alpha, B => b, CouplingGain => coupling_gain, Tc => tc,
-        ThighLength => thigh_length_m, ShankLength => shank_length_m, KneeSwing => knee_swing_rad,
-        Kp => kp, Kd => kd, TorqueLimit => torque_limit_nm, MaxStep => max_step_s,
-        GaitTransitionTime => gait_transition_time_s, AmplitudeLimit => amplitude_limit_rad,
-        PitchFilterTime => pitch_filter_time_s, KneeSwingExponent => knee_swing_exponent,
-    }
-}
-
-field_enum! {
-    /// A Boolean parameter: a field of [`Params`].
-    ParamBool on Params: bool {
-        BiasCompensation => bias_compensation, AmplitudeAdjustment => amplitude_adjustment,
-    }
-}
-
-/// A Real input: a field (or an element of an 8-joint field) of [`Inputs`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum InputReal {
-    Pitch,
-    Angle(usize),
-    Velocity(usize),
-    Target(usize),
-    TransitionTime(usize),
-    OmegaSwing,
-    OmegaStance,
-    Steer,
-}
-
-impl InputReal {
-    #[must_use]
-    #[inline]
-    pub fn get(self, i: &Inputs) -> f64 {
-        match self {
-            Self::Pitch => i.pitch_rad,
-            Self::Angle(j) => i.joint_angle_rad[j],
-            Self::Velocity(j) => i.joint_velocity_rad_s[j],
-            Self::Target(j) => i.target_rad[j],
-            Self::TransitionTime(j) => i.transition_time_s[j],
-            Self::OmegaSwing => i.omega_swing_rad_s,
-            Self::OmegaStance => i.omega_stance_rad_s,
-            Self::Steer => i.steer,
-        }
-    }
-
-    #[inline]
-    pub fn set(self, i: &mut Inputs, v: f64) {
-        match self {
-            Self::Pitch => i.pitch_rad = v,
-            Self::Angle(j) => i.joint_angle_rad[j] = v,
-            Self::Velocity(j) => i.joint_velocity_rad_s[j] = v,
-            Self::Target(j) => i.target_rad[j] = v,
-            Self::TransitionTime(j) => i.transition_time_s[j] = v,
-            Self::OmegaSwing => i.omega_swing_rad_s = v,
-            Self::OmegaStance => i.omega_stance_rad_s = v,
-            Self::Steer => i.steer = v,
         }
     }
 }
@@ -193,23 +114,24 @@ impl OutputBool {
     }
 }
 
-/// Where a Real variable lives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Where a Real variable lives: an element of a row of the controller's
+/// tables, or an output.
+#[derive(Clone, Copy, Debug)]
 pub enum RealSlot {
-    Param(ParamReal),
-    Input(InputReal),
+    Param(Element<Params>),
+    Input(Element<Inputs>),
     Output(OutputReal),
 }
 
 /// Where a Boolean variable lives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug)]
 pub enum BoolSlot {
-    Param(ParamBool),
+    Param(Element<Params>),
     Output(OutputBool),
 }
 
 /// The FMI type of a variable, with what the type needs.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub enum Kind {
     /// `<Real>`: accessed by `fmi2GetReal`/`fmi2SetReal`. `unit` is one of the
     /// units of [`super::model_description`] ("" = dimensionless); `range` is
@@ -221,9 +143,15 @@ pub enum Kind {
     },
     /// `<Boolean>`: `fmi2GetBoolean`/`fmi2SetBoolean`.
     Boolean(BoolSlot),
+    /// `<Integer>` input with `min`/`max`: `fmi2GetInteger`/`fmi2SetInteger`.
+    Integer {
+        slot: Element<Inputs>,
+        min: i64,
+        max: i64,
+    },
     /// `<Enumeration declaredType="Gait">`: the input `gait`, by
-    /// `fmi2GetInteger`/`fmi2SetInteger`, values [`Gait`] 1..=4.
-    Gait,
+    /// `fmi2GetInteger`/`fmi2SetInteger`, values [`crate::Gait`] 1..=4.
+    Gait(Element<Inputs>),
 }
 
 /// One FMU variable.
@@ -252,7 +180,8 @@ impl Variable {
         match self.kind {
             Kind::Real { .. } => "Real",
             Kind::Boolean(_) => "Boolean",
-            Kind::Gait => "Enumeration",
+            Kind::Integer { .. } => "Integer",
+            Kind::Gait(_) => "Enumeration",
         }
     }
 
@@ -266,13 +195,13 @@ impl Variable {
             Kind::Real {
                 slot: RealSlot::Param(f),
                 ..
-            } => Some(Start::Real(f.get(&p))),
+            } => Some(Start::Real(f.real(&p))),
             Kind::Real {
                 slot: RealSlot::Input(f),
                 ..
-            } => Some(Start::Real(f.get(&i))),
-            Kind::Boolean(BoolSlot::Param(f)) => Some(Start::Boolean(f.get(&p))),
-            Kind::Gait => Some(Start::Integer(i.gait as i64)),
+            } => Some(Start::Real(f.real(&i))),
+            Kind::Boolean(BoolSlot::Param(f)) => Some(Start::Boolean(f.boolean(&p))),
+            Kind::Integer { slot, .. } | Kind::Gait(slot) => Some(Start::Integer(slot.integer(&i))),
             Kind::Real {
                 slot: RealSlot::Output(_),
                 ..
@@ -319,53 +248,6 @@ impl Builder {
         self.next_vr += 1;
     }
 
-    fn param(&mut self, name: &str, f: ParamReal, range: Range, description: &str) {
-        let kind = Kind::Real {
-            slot: RealSlot::Param(f),
-            unit: range.unit,
-            range: Some(range),
-        };
-        self.push(
-            name,
-            Causality::Parameter,
-            Variability::Fixed,
-            kind,
-            description,
-        );
-    }
-
-    /// A tunable Boolean parameter.
-    fn switch(&mut self, name: &str, f: ParamBool, description: &str) {
-        self.push(
-            name,
-            Causality::Parameter,
-            Variability::Tunable,
-            Kind::Boolean(BoolSlot::Param(f)),
-            description,
-        );
-    }
-
-    fn input(
-        &mut self,
-        name: impl Into<String>,
-        f: InputReal,
-        range: Range,
-        description: impl Into<String>,
-    ) {
-        let kind = Kind::Real {
-            slot: RealSlot::Input(f),
-            unit: range.unit,
-            range: Some(range),
-        };
-        self.push(
-            name,
-            Causality::Input,
-            Variability::Continuous,
-            kind,
-            description,
-        );
-    }
-
     fn output(
         &mut self,
         name: impl Into<String>,
@@ -408,175 +290,66 @@ fn leg_name(l: usize) -> &'static str {
 }
 
 fn build() -> Vec<Variable> {
-    use InputReal as I;
     use OutputReal as O;
-    use ParamReal as P;
     let mut b = Builder {
         vars: Vec::new(),
         next_vr: 0,
     };
 
     b.block(VR_PARAMETERS);
-    b.param(
-        "mu",
-        P::Mu,
-        ranges::MU,
-        "mu of eqs. (1)-(2): the hip oscillation amplitude is sqrt(mu)",
-    );
-    b.param(
-        "alpha",
-        P::Alpha,
-        ranges::ALPHA,
-        "alpha of eqs. (1)-(2): rate of convergence to the limit cycle",
-    );
-    b.param(
-        "b",
-        P::B,
-        ranges::B,
-        "b of eq. (3): steepness of the stance/swing frequency switch",
-    );
-    b.param(
-        "couplingGain",
-        P::CouplingGain,
-        ranges::COUPLING_GAIN,
-        "K_ij of eqs. (4)-(5), the same for every pair of legs",
-    );
-    b.param(
-        "Tc",
-        P::Tc,
-        ranges::TC,
-        "T_c of eqs. (6)-(7), dimensionless (8 in the paper)",
-    );
-    b.param(
-        "thighLength",
-        P::ThighLength,
-        ranges::SEGMENT_LENGTH,
-        "l1, thigh length (hip to knee)",
-    );
-    b.param(
-        "shankLength",
-        P::ShankLength,
-        ranges::SEGMENT_LENGTH,
-        "l2, shank length (knee to foot)",
-    );
-    b.param(
-        "kneeSwing",
-        P::KneeSwing,
-        ranges::KNEE_SWING,
-        "knee flexion added at mid-swing (the knee holds its medium value in stance)",
-    );
-    b.switch("biasCompensation", ParamBool::BiasCompensation, "rhythmic bias compensation (section III-B) on/off: the pitch is subtracted from every hip command");
-    b.switch(
-        "amplitudeAdjustment",
-        ParamBool::AmplitudeAdjustment,
-        "hip motion amplitude adjustment of eq. (8) on/off",
-    );
-    b.param(
-        "kp",
-        P::Kp,
-        ranges::KP,
-        "PD servo gain on the angle error, for the torque outputs",
-    );
-    b.param(
-        "kd",
-        P::Kd,
-        ranges::KD,
-        "PD servo gain on the velocity error, for the torque outputs",
-    );
-    b.param(
-        "torqueLimit",
-        P::TorqueLimit,
-        ranges::TORQUE_LIMIT,
-        "saturation of the PD torque outputs",
-    );
-    b.param(
-        "maxStep",
-        P::MaxStep,
-        ranges::MAX_STEP,
-        "largest internal integration step; a communication step is split into equal substeps",
-    );
-    b.param(
-        "gaitTransitionTime",
-        P::GaitTransitionTime,
-        ranges::GAIT_TRANSITION_TIME,
-        "duration of the smooth blend of phase lags after a gait change (0 = at once)",
-    );
-    b.param(
-        "amplitudeLimit",
-        P::AmplitudeLimit,
-        ranges::AMPLITUDE_LIMIT,
-        "largest hip amplitude that eq. (8) and steering may ask for",
-    );
-    b.param("pitchFilterTime", P::PitchFilterTime, ranges::PITCH_FILTER_TIME, "time constant of the two-stage low-pass filter of the pitch that the bias compensation subtracts (0 = the raw pitch, as in the paper)");
-    b.param("kneeSwingExponent", P::KneeSwingExponent, ranges::KNEE_SWING_EXPONENT, "shape n of the swing flexion kneeSwing*s^n, s = -z/amplitude: 1 lifts and lands fast (half sine), 2 with zero knee rate (sin^2)");
+    for row in PARAMS {
+        let variability = if row.live {
+            Variability::Tunable
+        } else {
+            Variability::Fixed
+        };
+        for e in row.elements() {
+            let kind = match row.value {
+                Value::Real { range, .. } => Kind::Real {
+                    slot: RealSlot::Param(e),
+                    unit: range.unit,
+                    range: Some(range),
+                },
+                Value::Bool { .. } => Kind::Boolean(BoolSlot::Param(e)),
+                Value::Int { .. } | Value::Gait { .. } => {
+                    unreachable!("no integer parameters: add a Kind for `{}`", row.name)
+                }
+            };
+            let description = row.element_description(e.index);
+            b.push(
+                e.name(),
+                Causality::Parameter,
+                variability,
+                kind,
+                description,
+            );
+        }
+    }
 
     b.block(VR_INPUTS);
-    b.input(
-        "pitch",
-        I::Pitch,
-        ranges::PITCH,
-        "measured body pitch, nose up positive",
-    );
-    for j in 0..JOINT_COUNT {
-        b.input(
-            format!("{}.angle", joint_name(j)),
-            I::Angle(j),
-            ranges::JOINT_ANGLE,
-            format!("measured {} angle", joint_name(j)),
-        );
+    for row in INPUTS {
+        for e in row.elements() {
+            let (variability, kind) = match row.value {
+                Value::Real { range, .. } => (
+                    Variability::Continuous,
+                    Kind::Real {
+                        slot: RealSlot::Input(e),
+                        unit: range.unit,
+                        range: Some(range),
+                    },
+                ),
+                Value::Int { min, max, .. } => {
+                    (Variability::Discrete, Kind::Integer { slot: e, min, max })
+                }
+                Value::Gait { .. } => (Variability::Discrete, Kind::Gait(e)),
+                Value::Bool { .. } => {
+                    unreachable!("no Boolean inputs: add a Kind for `{}`", row.name)
+                }
+            };
+            let description = row.element_description(e.index);
+            b.push(e.name(), Causality::Input, variability, kind, description);
+        }
     }
-    for j in 0..JOINT_COUNT {
-        b.input(
-            format!("{}.velocity", joint_name(j)),
-            I::Velocity(j),
-            ranges::JOINT_VELOCITY,
-            format!("measured {} angular velocity", joint_name(j)),
-        );
-    }
-    for j in 0..JOINT_COUNT {
-        b.input(
-            format!("{}.target", joint_name(j)),
-            I::Target(j),
-            ranges::TARGET,
-            format!("O of eq. (6): target medium value of {}; its start value is the paper's initial posture and the initial medium value", joint_name(j)),
-        );
-    }
-    for j in 0..JOINT_COUNT {
-        b.input(
-            format!("{}.transitionTime", joint_name(j)),
-            I::TransitionTime(j),
-            ranges::TRANSITION_TIME,
-            format!(
-                "T of eq. (6): transition time of the medium value of {}",
-                joint_name(j)
-            ),
-        );
-    }
-    b.input(
-        "omegaSwing",
-        I::OmegaSwing,
-        ranges::OMEGA,
-        "omega_swing of eq. (3): oscillator frequency in swing (z < 0)",
-    );
-    b.input(
-        "omegaStance",
-        I::OmegaStance,
-        ranges::OMEGA,
-        "omega_stance of eq. (3): oscillator frequency in stance (z > 0)",
-    );
-    b.push(
-        "gait",
-        Causality::Input,
-        Variability::Discrete,
-        Kind::Gait,
-        "the gait; a change starts a smooth transition of the phase lags",
-    );
-    b.input(
-        "steer",
-        I::Steer,
-        ranges::STEER,
-        "steering: left hip amplitudes x (1 - steer), right x (1 + steer); positive turns left",
-    );
 
     b.block(VR_OUTPUTS);
     let angle = ranges::TARGET.unit;
@@ -724,5 +497,157 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A value of `range` other than `avoid`, inside it.
+    fn other_value(range: Range, avoid: f64) -> f64 {
+        let v = range.min + 0.375 * (range.max - range.min);
+        if v == avoid {
+            range.min + 0.625 * (range.max - range.min)
+        } else {
+            v
+        }
+    }
+
+    /// Adding a parameter or an input is one row of the controller's tables:
+    /// every row is seen by the model description (name, unit, range, start),
+    /// by the validation (an out-of-range value is refused by name), by the
+    /// controller's state codec and by the FMU state (a changed value round-trips).
+    #[test]
+    fn every_row_is_in_the_xml_the_validation_and_both_codecs() {
+        use crate::controller::table::{Element, Row};
+        use crate::controller::{Controller, codec};
+        use crate::frame::{Reader, Writer};
+
+        let xml = super::super::model_description::xml();
+        let base = Controller::new(Params::default(), Inputs::default()).unwrap();
+        let state = base.state().clone();
+
+        fn seen<T: Clone + 'static>(
+            rows: &'static [Row<T>],
+            default: &T,
+            validate: fn(&T) -> Result<(), crate::controller::ConfigError>,
+            round_trip: &dyn Fn(&T) -> T,
+            xml: &str,
+        ) {
+            for row in rows {
+                for e in row.elements() {
+                    let name = e.name();
+                    let var = VARIABLES.iter().find(|v| v.name == name);
+                    let var = var.unwrap_or_else(|| panic!("{name} is not an FMU variable"));
+                    let line = xml
+                        .lines()
+                        .skip_while(|l| !l.contains(&format!(r#"name="{name}""#)))
+                        .nth(1)
+                        .unwrap_or_else(|| panic!("{name} is not in the model description"));
+                    assert!(line.contains("start="), "{name} has no start value: {line}");
+                    let mut changed = default.clone();
+                    match row.value {
+                        Value::Real { range, .. } => {
+                            assert!(
+                                line.contains(&format!(
+                                    r#"min="{}" max="{}""#,
+                                    range.min, range.max
+                                )),
+                                "{name}: {line}"
+                            );
+                            if !range.unit.is_empty() {
+                                assert!(
+                                    line.contains(&format!(r#"unit="{}""#, range.unit)),
+                                    "{name}: {line}"
+                                );
+                            }
+                            let mut bad = default.clone();
+                            e.set_real(&mut bad, range.max * 2.0 + 1.0);
+                            let err = validate(&bad).expect_err(&name).to_string();
+                            assert!(err.contains(&format!("`{name}`")), "{name}: {err}");
+                            e.set_real(&mut bad, f64::NAN);
+                            assert!(validate(&bad).is_err(), "{name} = NaN accepted");
+                            e.set_real(&mut changed, other_value(range, e.real(default)));
+                            assert_eq!(e.real(&round_trip(&changed)), e.real(&changed), "{name}");
+                        }
+                        Value::Int { min, max, .. } => {
+                            assert!(
+                                line.contains(&format!(r#"min="{min}" max="{max}""#)),
+                                "{name}: {line}"
+                            );
+                            assert!(
+                                e.check_integer(max + 1).is_err()
+                                    && e.check_integer(min - 1).is_err()
+                            );
+                            let mut bad = default.clone();
+                            let Value::Int { set, .. } = row.value else {
+                                unreachable!()
+                            };
+                            set(&mut bad, e.index, max + 1);
+                            assert!(validate(&bad).unwrap_err().to_string().contains(&name));
+                            let v = if e.integer(default) == max { min } else { max };
+                            e.set_integer(&mut changed, v).unwrap();
+                            assert_eq!(e.integer(&round_trip(&changed)), v, "{name}");
+                        }
+                        Value::Bool { .. } => {
+                            assert!(line.contains("<Boolean"), "{name}: {line}");
+                            e.set_boolean(&mut changed, !e.boolean(default));
+                            assert_eq!(
+                                e.boolean(&round_trip(&changed)),
+                                !e.boolean(default),
+                                "{name}"
+                            );
+                        }
+                        Value::Gait { .. } => {
+                            assert!(line.contains("<Enumeration"), "{name}: {line}");
+                            assert!(e.check_integer(5).is_err() && e.check_integer(0).is_err());
+                            let v = if e.integer(default) == 4 { 1 } else { 4 };
+                            e.set_integer(&mut changed, v).unwrap();
+                            assert_eq!(e.integer(&round_trip(&changed)), v, "{name}");
+                        }
+                    }
+                    let _: Element<T> = e;
+                    assert!(var.start().is_some(), "{name}");
+                }
+            }
+        }
+
+        // The controller's codec, and the FMU state's tables (Model::encode).
+        let p_codec = |p: &Params| {
+            codec::decode(&codec::encode(p, base.inputs(), &state))
+                .unwrap()
+                .0
+        };
+        let i_codec = |i: &Inputs| {
+            codec::decode(&codec::encode(base.params(), i, &state))
+                .unwrap()
+                .1
+        };
+        let model_trip = |m: super::super::model::Model| {
+            let mut w = Writer::default();
+            m.encode(&mut w);
+            let bytes = w.into_bytes();
+            super::super::model::Model::decode(&mut Reader::new(&bytes), 2).unwrap()
+        };
+        let p_model = |p: &Params| {
+            let mut m = super::super::model::Model::default();
+            m.params = p.clone();
+            model_trip(m).params
+        };
+        let i_model = |i: &Inputs| {
+            let mut m = super::super::model::Model::default();
+            m.inputs = i.clone();
+            model_trip(m).inputs
+        };
+        seen(PARAMS, &Params::default(), Params::validate, &p_codec, &xml);
+        seen(INPUTS, &Inputs::default(), Inputs::validate, &i_codec, &xml);
+        seen(PARAMS, &Params::default(), Params::validate, &p_model, &xml);
+        seen(INPUTS, &Inputs::default(), Inputs::validate, &i_model, &xml);
+        let settable = VARIABLES
+            .iter()
+            .filter(|v| v.causality != Causality::Output)
+            .count();
+        let elements: usize = PARAMS.iter().map(|r| r.scope.count()).sum::<usize>()
+            + INPUTS.iter().map(|r| r.scope.count()).sum::<usize>();
+        assert_eq!(
+            settable, elements,
+            "every parameter and input comes from a row"
+        );
     }
 }

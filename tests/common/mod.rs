@@ -38,16 +38,17 @@ unsafe extern "C" {
     pub fn fmi2GetInteger(c: fmi2Component, vr: *const u32, n: usize, v: *mut i32) -> fmi2Status;
     pub fn fmi2GetBoolean(c: fmi2Component, vr: *const u32, n: usize, v: *mut i32) -> fmi2Status;
     pub fn fmi2SetReal(c: fmi2Component, vr: *const u32, n: usize, v: *const f64) -> fmi2Status;
-    pub fn fmi2SetInteger(c: fmi2Component, vr: *const u32, n: usize, v: *const i32)
-    -> fmi2Status;
-    pub fn fmi2SetBoolean(c: fmi2Component, vr: *const u32, n: usize, v: *const i32)
-    -> fmi2Status;
+    pub fn fmi2SetInteger(c: fmi2Component, vr: *const u32, n: usize, v: *const i32) -> fmi2Status;
+    pub fn fmi2SetBoolean(c: fmi2Component, vr: *const u32, n: usize, v: *const i32) -> fmi2Status;
     pub fn fmi2DoStep(c: fmi2Component, t: f64, h: f64, noSetPrior: fmi2Boolean) -> fmi2Status;
     pub fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status;
     pub fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status;
     pub fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status;
-    pub fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize)
-    -> fmi2Status;
+    pub fn fmi2SerializedFMUstateSize(
+        c: fmi2Component,
+        s: fmi2FMUstate,
+        size: *mut usize,
+    ) -> fmi2Status;
     pub fn fmi2SerializeFMUstate(
         c: fmi2Component,
         s: fmi2FMUstate,
@@ -162,7 +163,10 @@ impl Fmu {
     #[must_use]
     pub fn serialize(&self) -> Vec<u8> {
         let mut s: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(unsafe { fmi2GetFMUstate(self.c, &mut s) }, fmi2Status_fmi2OK);
+        assert_eq!(
+            unsafe { fmi2GetFMUstate(self.c, &mut s) },
+            fmi2Status_fmi2OK
+        );
         let mut size = 0;
         assert_eq!(
             unsafe { fmi2SerializedFMUstateSize(self.c, s, &mut size) },
@@ -173,7 +177,10 @@ impl Fmu {
             unsafe { fmi2SerializeFMUstate(self.c, s, bytes.as_mut_ptr().cast(), size) },
             fmi2Status_fmi2OK
         );
-        assert_eq!(unsafe { fmi2FreeFMUstate(self.c, &mut s) }, fmi2Status_fmi2OK);
+        assert_eq!(
+            unsafe { fmi2FreeFMUstate(self.c, &mut s) },
+            fmi2Status_fmi2OK
+        );
         bytes
     }
 
@@ -186,7 +193,10 @@ impl Fmu {
             return status;
         }
         let status = unsafe { fmi2SetFMUstate(self.c, s) };
-        assert_eq!(unsafe { fmi2FreeFMUstate(self.c, &mut s) }, fmi2Status_fmi2OK);
+        assert_eq!(
+            unsafe { fmi2FreeFMUstate(self.c, &mut s) },
+            fmi2Status_fmi2OK
+        );
         status
     }
 }
