@@ -98,7 +98,7 @@ impl fmt::Display for FrameError {
                 format,
                 len,
                 needed,
-            } => write!(f, "{format} too short: {len} bytes, {needed} needed"),
+            } => write!(f, "{format} too short: length {len} bytes, {needed} needed"),
             Self::TrailingBytes { format, extra } => write!(
                 f,
                 "{format} has {extra} bytes more than its header announces"
