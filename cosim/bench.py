@@ -17,9 +17,28 @@ from typing import Optional
 
 import numpy as np
 
-from .fmu import DEFAULT_FMU
-from .master import CosimConfig, run_cosim
-from .model import QuadrupedModel, RobotParams
+from .description import DEFAULT_FMU
+from .master import CommunicationGrid, CosimConfig, run_cosim
+from .model import QuadrupedModel
+from .robot import N_JOINTS, RobotParams
+
+
+class CommandReplay:
+    """Plays a table of recorded commands (rows: angles then rates, 8 each) into
+    the model's servos, one row per communication point."""
+
+    def __init__(self, table: np.ndarray):
+        self.table = table
+        self.row = 0  #: the next row to play
+
+    def at_point(self, model: QuadrupedModel, t: float) -> bool:
+        if self.row >= len(self.table):
+            return False
+        model.measure()  # the master reads the state every step too
+        command = self.table[self.row]
+        model.set_position_targets(command[:N_JOINTS], command[N_JOINTS:])
+        self.row += 1
+        return True
 
 
 def run_bench(duration: float = 20.0, fmu_path: Path | str = DEFAULT_FMU, out: Optional[Path] = None) -> dict:
@@ -33,19 +52,8 @@ def run_bench(duration: float = 20.0, fmu_path: Path | str = DEFAULT_FMU, out: O
     table = np.asarray(commands)
 
     model = QuadrupedModel(RobotParams())
-    k = {"i": 0}
-
-    def replay(model, t):
-        i = k["i"]
-        if i >= len(table):
-            return False
-        model.measure()  # the master reads the state every step too
-        model.set_position_targets(table[i, :8], table[i, 8:])
-        k["i"] = i + 1
-        return True
-
     t0 = time.perf_counter()
-    model.run(len(table) * config.step + 0.5 * config.step, replay, h_comm=config.step)
+    CommunicationGrid(config.step, CommandReplay(table).at_point).run(model, len(table) * config.step + 0.5 * config.step)
     floor = time.perf_counter() - t0
     simulated = len(table) * config.step
     result = {

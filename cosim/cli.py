@@ -13,7 +13,8 @@ import sys
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .fmu import DEFAULT_FMU, GAITS, FmuError
+from .contract import GAITS
+from .description import DEFAULT_FMU, FmuError
 
 
 def _parse_param(text: str) -> tuple[str, object]:
@@ -121,7 +122,7 @@ def _fail(message: str) -> int:
 def cmd_walk(args: argparse.Namespace) -> int:
     from .master import CosimConfig, HeadingHold, run_cosim, save_result
     from .metrics import expected_speed, format_summary, walk_summary
-    from .fmu import read_variables, start_value
+    from .description import read_variables, start_value
 
     params = dict(args.param)
     params["gait"] = GAITS[args.gait]
@@ -168,7 +169,7 @@ def _obstacle(args):
 
 def _plan_or_fail(args, params: dict):
     """The plan, or PlanError: checked before any simulation."""
-    from .fmu import read_variables, start_value
+    from .description import read_variables, start_value
     from .planner import plan_traversal
     from .scenarios import TRAVERSAL_PARAMETERS
 
@@ -206,7 +207,7 @@ def cmd_cog_study(args) -> int:
 
 
 def cmd_traverse(args) -> int:
-    from .fmu import check_values, read_variables
+    from .description import check_values, read_variables
     from .planner import PlanError
     from .scenarios import run_traversal
 

@@ -15,11 +15,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
-from .fmu import LEGS  # noqa: E402
-from .model import RobotParams, Wall  # noqa: E402
+from .contract import LEGS, is_front, is_left, joint_var  # noqa: E402
+from .obstacle import Wall  # noqa: E402
 from .records import Record  # noqa: E402
-
-FRONT = {"LF": 1.0, "RF": 1.0, "LH": -1.0, "RH": -1.0}
+from .robot import RobotParams  # noqa: E402
 
 
 def _rot(p: float) -> np.ndarray:
@@ -37,8 +36,8 @@ def robot_lines(record: Record, i: int, robot: RobotParams) -> tuple[np.ndarray,
     trunk = centre + box @ R.T
     legs = []
     for leg in LEGS:
-        hip_angle, knee_angle = record[f"{leg}.hip.angle"][i], record[f"{leg}.knee.angle"][i]
-        hip = centre + R @ np.array([FRONT[leg] * robot.hip_x, robot.hip_z])
+        hip_angle, knee_angle = record[joint_var(leg, "hip", "angle")][i], record[joint_var(leg, "knee", "angle")][i]
+        hip = centre + R @ np.array([(1.0 if is_front(leg) else -1.0) * robot.hip_x, robot.hip_z])
         knee = hip + R @ (robot.thigh_length * np.array([math.sin(hip_angle), -math.cos(hip_angle)]))
         foot = knee + R @ (robot.shank_length * np.array([math.sin(hip_angle - knee_angle), -math.cos(hip_angle - knee_angle)]))
         legs.append(np.array([hip, knee, foot]))
@@ -58,7 +57,7 @@ def draw_side(ax, record: Record, i: int, robot: RobotParams, wall: Optional[Wal
     trunk, legs = robot_lines(record, i, robot)
     ax.fill(trunk[:, 0], trunk[:, 1], color="tab:blue", alpha=0.8, zorder=3)
     for k, leg in enumerate(legs):
-        near = LEGS[k] in ("LF", "LH")  # the left legs face the viewer (looking from +y)
+        near = is_left(LEGS[k])  # the left legs face the viewer (looking from +y)
         ax.plot(leg[:, 0], leg[:, 1], "-o", color="k" if near else "0.6", lw=2.5 if near else 1.5, ms=3, zorder=4 if near else 2)
     ax.axhline(0.0, color="0.3", lw=1)
     ax.set_aspect("equal")

@@ -4,22 +4,22 @@
 and values against the model description *before* anything runs (so a bad
 parameter is refused with its valid range), collects the FMU's log messages,
 and exchanges the closed-loop signals as numpy arrays in the contract's joint
-order (``LF.hip, LF.knee, RF.hip, ..., RH.knee``).
+order (:data:`cosim.contract.JOINT_NAMES`). Reading descriptions and checking
+values is :mod:`cosim.description`'s; its names are re-exported here.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 import shutil
 import sys
 from ctypes import byref
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Mapping, Optional
 
+import fmpy.fmi2 as _fmi2
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -28,16 +28,42 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
-import fmpy.fmi2 as _fmi2
 from fmpy.logging import addLoggerProxy
 
-#: Repository root and the FMU that ``make fmu`` builds.
-REPO_ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_FMU = REPO_ROOT / "target" / "fmu" / "QuadrupedCpg.fmu"
+from .contract import GAITS, JOINT_NAMES, LEGS, joint_vars, leg_vars
+from .description import (
+    DEFAULT_FMU,
+    REPO_ROOT,
+    FmuError,
+    Variable,
+    check_values,
+    read_model,
+    read_variables,
+    start_value,
+    variables_of,
+)
 
-LEGS = ("LF", "RF", "LH", "RH")
-JOINTS = tuple(f"{leg}.{joint}" for leg in LEGS for joint in ("hip", "knee"))
-GAITS = {"walk": 1, "trot": 2, "pace": 3, "bound": 4}
+__all__ = [
+    "ControllerFmu",
+    "LOG_CALLBACKS",
+    "route_log",
+    "STATUS",
+    # defined in cosim.description and cosim.contract, kept importable from here
+    "DEFAULT_FMU",
+    "REPO_ROOT",
+    "FmuError",
+    "Variable",
+    "check_values",
+    "read_variables",
+    "start_value",
+    "variables_of",
+    "LEGS",
+    "JOINTS",
+    "GAITS",
+]
+
+#: ``<leg>.<joint>`` names, the order of every 8-vector (:data:`cosim.contract.JOINT_NAMES`)
+JOINTS = JOINT_NAMES
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
 
@@ -79,98 +105,6 @@ def route_log(instance_name: str, sink: Optional[Callable[[int, str, str], None]
 _instance_count = itertools.count(1)
 
 
-class FmuError(RuntimeError):
-    """An FMU that is missing, or a call or value it refused (with its log)."""
-
-
-@dataclass(frozen=True)
-class Variable:
-    """What the model description says of one variable."""
-
-    name: str
-    value_reference: int
-    type: str  # Real, Integer, Boolean, Enumeration
-    causality: str
-    variability: str
-    unit: Optional[str]
-    min: Optional[float]
-    max: Optional[float]
-    description: str
-    start: Optional[str] = None  #: as written in the model description
-
-
-def read_variables(fmu_path: Path | str = DEFAULT_FMU) -> dict[str, Variable]:
-    """The FMU's variables by name, from its modelDescription.xml."""
-    return variables_of(_model_description(fmu_path))
-
-
-def _model_description(fmu_path: Path | str):
-    path = Path(fmu_path)
-    if not path.is_file():
-        raise FmuError(f"FMU not found: {path} (build it with `make fmu`)")
-    return read_model_description(str(path))
-
-
-def variables_of(md) -> dict[str, Variable]:
-    """The variables of an fmpy ModelDescription by name, with units and ranges
-    from their declared types where they have none of their own."""
-    out = {}
-    for v in md.modelVariables:
-        unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
-        vmin = v.min if v.min is not None else (v.declaredType.min if v.declaredType is not None else None)
-        vmax = v.max if v.max is not None else (v.declaredType.max if v.declaredType is not None else None)
-        out[v.name] = Variable(
-            name=v.name,
-            value_reference=v.valueReference,
-            type=v.type,
-            causality=v.causality,
-            variability=v.variability,
-            unit=unit,
-            min=float(vmin) if vmin is not None else None,
-            max=float(vmax) if vmax is not None else None,
-            description=v.description or "",
-            start=v.start,
-        )
-    return out
-
-
-def start_value(variables: Mapping[str, Variable], name: str, overrides: Optional[Mapping[str, object]] = None) -> float:
-    """The value ``name`` starts with: from ``overrides`` or the model description, as a float."""
-    if overrides and name in overrides:
-        return float(overrides[name])  # type: ignore[arg-type]
-    start = variables[name].start
-    if start is None:
-        raise FmuError(f"{name} has no start value")
-    return 1.0 if start == "true" else 0.0 if start == "false" else float(start)
-
-
-def check_values(variables: Mapping[str, Variable], values: Mapping[str, object], settable: Iterable[str] = ("parameter", "input")) -> None:
-    """Raises FmuError naming the first unknown, non-settable or out-of-range value."""
-    allowed = tuple(settable)
-    for name, value in values.items():
-        var = variables.get(name)
-        if var is None:
-            known = sorted(n for n, v in variables.items() if v.causality in allowed)
-            raise FmuError(f"unknown FMU variable {name!r}; settable ones are: {', '.join(known)}")
-        if var.causality not in allowed:
-            raise FmuError(f"FMU variable {name!r} is an {var.causality}, it cannot be set")
-        if var.type == "Boolean":
-            if not isinstance(value, (bool, np.bool_)) and value not in (0, 1):
-                raise FmuError(f"{name} must be true or false, got {value!r}")
-            continue
-        try:
-            x = float(value)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            raise FmuError(f"{name} must be a number, got {value!r}") from None
-        lo = -math.inf if var.min is None else var.min
-        hi = math.inf if var.max is None else var.max
-        if not (math.isfinite(x) and lo <= x <= hi):
-            unit = f" {var.unit}" if var.unit else ""
-            raise FmuError(f"{name} = {value!r} is out of its valid range [{var.min}, {var.max}]{unit}")
-        if var.type in ("Integer", "Enumeration") and x != int(x):
-            raise FmuError(f"{name} must be an integer, got {value!r}")
-
-
 class ControllerFmu:
     """One instance of the QuadrupedCpg FMU, initialized and ready to step.
 
@@ -190,7 +124,7 @@ class ControllerFmu:
         logging: bool = False,
     ):
         self.path = Path(fmu_path)
-        md = _model_description(self.path)
+        md = read_model(self.path)
         self.variables = variables_of(md)
         parameters = dict(parameters or {})
         check_values(self.variables, parameters)
@@ -207,19 +141,11 @@ class ControllerFmu:
             instanceName=self.instance_name,
         )
         self.time = 0.0
-        vr = lambda names: [self.variables[n].value_reference for n in names]  # noqa: E731
-        self._vr_pitch = vr(["pitch"])
-        self._vr_measured = vr(["pitch"] + [f"{j}.angle" for j in JOINTS] + [f"{j}.velocity" for j in JOINTS])
-        self._vr_commands = vr(
-            [f"{j}.command" for j in JOINTS] + [f"{j}.commandRate" for j in JOINTS] + [f"{j}.torque" for j in JOINTS]
-        )
-        self.diagnostic_names = (
-            [f"{j}.medium" for j in JOINTS]
-            + [f"{leg}.{s}" for s in ("x", "z", "amplitude", "legLength") for leg in LEGS]
-        )
-        self._vr_diagnostics = vr(self.diagnostic_names)
-        self._vr_stance = vr([f"{leg}.stance" for leg in LEGS])
-        self._vr_clamped = vr([f"{leg}.amplitudeClamped" for leg in LEGS])
+        self._vr_measured = self._refs(["pitch"] + joint_vars("angle") + joint_vars("velocity"))
+        self._vr_commands = self._refs(joint_vars("command") + joint_vars("commandRate") + joint_vars("torque"))
+        self.diagnostic_names = joint_vars("medium") + [name for s in ("x", "z", "amplitude", "legLength") for name in leg_vars(s)]
+        self._vr_diagnostics = self._refs(self.diagnostic_names)
+        self._vr_stance = self._refs(leg_vars("stance"))
         self._instantiated = False
         try:
             self.slave.instantiate(callbacks=LOG_CALLBACKS, loggingOn=logging)
@@ -236,6 +162,9 @@ class ControllerFmu:
             raise FmuError(self._explain(e)) from None
 
     # ---------------------------------------------------------------- plumbing
+    def _refs(self, names: Iterable[str]) -> list[int]:
+        return [self.variables[n].value_reference for n in names]
+
     def _explain(self, error: Exception) -> str:
         errors = [m for s, _, m in self.messages if s in ("Error", "Fatal")]
         detail = errors[-1] if errors else (self.messages[-1][2] if self.messages else "no message")

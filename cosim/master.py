@@ -1,8 +1,9 @@
 """The co-simulation master: the Exudyn robot and the controller FMU in closed loop.
 
-At each communication point t_k = k·h, and only there (Exudyn's pre-step hook
-is also called off the grid after rejected steps; :meth:`QuadrupedModel.run`
-filters those):
+The master owns the loop: :class:`CommunicationGrid` keeps the model's solver
+on the communication points t_k = k·h (Exudyn's pre-step hook is also called
+off the grid after rejected steps; the grid filters those), and at each t_k,
+and only there, :class:`ClosedLoop` does:
 
 1. the robot's state at t_k is measured (pitch nose up positive, joint angles
    and velocities in the contract's convention);
@@ -27,9 +28,12 @@ from typing import Callable, Mapping, Optional
 
 import numpy as np
 
-from .fmu import DEFAULT_FMU, ControllerFmu, FmuError
-from .model import QuadrupedModel, RobotParams, Wall
-from .records import Recorder, Record
+from .description import DEFAULT_FMU, FmuError, check_values, read_variables
+from .fmu import ControllerFmu
+from .model import QuadrupedModel, SolverStep
+from .obstacle import Clearance, Wall
+from .records import Record, Recorder
+from .robot import RobotParams
 
 MODES = ("position", "torque")
 
@@ -113,8 +117,6 @@ class CosimConfig:
             raise ValueError("record_every must be >= 1")
         if not Path(self.fmu_path).is_file():
             raise FmuError(f"FMU not found: {self.fmu_path} (build it with `make fmu`)")
-        from .fmu import check_values, read_variables
-
         variables = read_variables(self.fmu_path)
         check_values(variables, self.parameters)
         for e in self.events:
@@ -170,6 +172,188 @@ def has_fallen(m) -> bool:
     return m.trunk_position[2] < 0.25 or abs(m.roll) > 0.6 or abs(m.pitch) > 0.6
 
 
+class CommunicationGrid:
+    """Steps a :class:`QuadrupedModel` on the communication grid t_k = k·h, calling
+    ``on_point(model, t_k)`` at every grid point with the state of t_k.
+
+    The model runs one ``SolveDynamic`` (the cheapest way to step Exudyn from
+    outside) and calls :meth:`before_step` before every solver step. The adaptive
+    step control would leave the grid after a rejected step (halving, then doubling
+    after 10 good steps, ends off the grid), so a step that would jump over the
+    next grid point is shortened to end on it, and the step size it had is
+    restored for the step after. Solver steps that start off the grid (after a
+    rejected step) are not communication points. Grid points are matched with a
+    tolerance of 1e-6·h. ``on_point`` may measure and set the actuation, which
+    holds until the next grid point; returning False stops the run after the
+    current solver step (the model time then ends one solver step later).
+    """
+
+    def __init__(self, h: float = 1e-3, on_point: Optional[Callable[[QuadrupedModel, float], Optional[bool]]] = None):
+        self.h = h
+        self.tolerance = 1e-6 * h
+        self.on_point = on_point
+        self.model: Optional[QuadrupedModel] = None
+        # the loop's state, reset by run()
+        self.next_index = 0  #: k of the next grid point
+        self.restore_size: Optional[float] = None  #: s, step size to restore after a shortened step
+        self.last_start = -1.0  #: s, start of the previous solver step
+        self.stopped = False  #: on_point returned False
+        # counters over the grid's life
+        self.solver_steps = 0  #: before_step calls
+        self.shortened_steps = 0  #: steps resized to end on a grid point (or restored)
+        self.points = 0  #: on_point calls
+        self.late_points = 0  #: grid points a solver step passed over (a guard: expected 0)
+        self.max_lateness = 0.0  #: s
+
+    def run(self, model: QuadrupedModel, t_end: float) -> bool:
+        """Simulates ``model`` from its current time to ``t_end`` (s); True if it got
+        there, False if ``on_point`` stopped it. The grid continues across runs."""
+        self.model = model
+        self.next_index = int(math.ceil(model.time / self.h - 1e-6))
+        self.restore_size = None
+        self.last_start = -1.0
+        self.stopped = False
+        return model.solve(t_end, self.before_step)
+
+    def before_step(self, step: SolverStep) -> bool:
+        """The model's pre-step hook: keeps the step on the grid, then communicates
+        if the step starts on a grid point."""
+        self.solver_steps += 1
+        h_comm, tol = self.h, self.tolerance
+        t0 = step.start
+        h = step.end - t0
+        if self.restore_size is not None and t0 > self.last_start + tol:
+            h = max(h, self.restore_size)
+        self.restore_size = None
+        g = (math.floor((t0 + tol) / h_comm) + 1) * h_comm  # the next grid point after t0
+        h_new = h
+        if t0 + h > g - tol:
+            h_new = g - t0
+            if t0 + h > g + tol:
+                self.restore_size = h
+        if h_new != step.end - t0:
+            step.resize(h_new)
+            self.shortened_steps += 1
+        self.last_start = t0
+        tk = self.next_index * h_comm
+        if t0 < tk - tol:
+            return True  # off the grid: after a rejected step
+        if t0 > tk + tol:  # cannot happen with the shortening above; kept as a guard
+            self.late_points += 1
+            self.max_lateness = max(self.max_lateness, t0 - tk)
+        else:
+            self.model.time = tk  # the grid time, not t0 within the tolerance of it
+        self.next_index = int(math.floor((t0 + tol) / h_comm)) + 1
+        if self.on_point is None:
+            return True
+        self.points += 1
+        if self.on_point(self.model, tk) is False:
+            self.stopped = True
+            return False
+        return True
+
+
+def run_on_grid(model: QuadrupedModel, t_end: float,
+                on_point: Optional[Callable[[QuadrupedModel, float], Optional[bool]]] = None,
+                h: float = 1e-3) -> bool:
+    """Simulates ``model`` to ``t_end`` (s) with ``on_point(model, t_k)`` at every
+    t_k = k·h (see :class:`CommunicationGrid`); True if it reached t_end."""
+    return CommunicationGrid(h, on_point).run(model, t_end)
+
+
+@dataclass
+class MinClearance:
+    """m, the minimum trunk clearance to the hole over every communication point
+    with the trunk in the wall."""
+
+    top: float = math.inf
+    left: float = math.inf
+    right: float = math.inf
+    points_in_wall: int = 0
+
+    def add(self, c: Clearance) -> None:
+        if c.in_wall:
+            self.points_in_wall += 1
+            self.top = min(self.top, c.top)
+            self.left = min(self.left, c.left)
+            self.right = min(self.right, c.right)
+
+
+class ClosedLoop:
+    """What the master does at each communication point (module docstring, 1-4),
+    and the loop's state in named fields."""
+
+    def __init__(self, config: CosimConfig, fmu: ControllerFmu, recorder: Recorder, n_steps: int,
+                 on_record: Optional[Callable] = None, on_step: Optional[Callable] = None, progress=None):
+        self.config = config
+        self.fmu = fmu
+        self.recorder = recorder
+        self.n_steps = n_steps
+        self.on_record = on_record
+        self.on_step = on_step
+        self.progress = progress  #: a tqdm bar, or None
+        # Events fire in order: a position-triggered one holds back the ones after it.
+        self.events = list(config.events)
+        self.next_event = 0  #: index of the next event to fire
+        self.fired: list[tuple[float, str]] = []  #: (time, label) of each fired event
+        self.points = 0  #: communication points done
+        self.fmu_time = 0.0  #: s spent in FMU and fmpy calls
+        self.fell_at: Optional[float] = None  #: s, time of the fall
+        self.ended_after_last_event = False  #: stopped by config.end_after_last_event
+        self.min_clearance = MinClearance()
+
+    @property
+    def completed(self) -> bool:
+        return self.fell_at is None and (self.points >= self.n_steps or self.ended_after_last_event)
+
+    def at_point(self, model: QuadrupedModel, t: float) -> bool:
+        """One communication point at time t; False ends the run."""
+        config, fmu, h = self.config, self.fmu, self.config.step
+        k = self.points
+        if k >= self.n_steps:
+            return False
+        if config.end_after_last_event is not None and self.events and self.next_event == len(self.events) \
+                and t >= self.fired[-1][0] + config.end_after_last_event:
+            self.ended_after_last_event = True
+            return False
+        m = model.measure()
+        if config.stop_on_fall and has_fallen(m):
+            self.fell_at = t
+            return False
+        t0 = _time.perf_counter()
+        while self.next_event < len(self.events):
+            e = self.events[self.next_event]
+            if e.time > t + 1e-9 or (e.at_x is not None and m.trunk_position[0] < e.at_x):
+                break
+            fmu.set(e.values)
+            self.fired.append((t, e.label))
+            self.next_event += 1
+        if config.heading is not None:
+            fmu.set({"steer": config.heading.steer(m.yaw, float(m.cog[1]), h)})
+        fmu.set_measurements(m.pitch, m.q, m.qd)
+        fmu.do_step(h)
+        cmd, rate, tau = fmu.commands()
+        self.fmu_time += _time.perf_counter() - t0
+        if self.on_step is not None:
+            self.on_step(t, cmd, rate, tau)
+        if config.mode == "position":
+            model.set_position_targets(cmd, rate)
+        else:
+            model.set_joint_torques(tau)
+        c = None
+        if model.walls:
+            c = model.clearance()
+            self.min_clearance.add(c)
+        if k % config.record_every == 0:
+            self.recorder.add(m, cmd, tau if config.mode == "torque" else m.tau, fmu, clearance=c)
+            if self.on_record is not None:
+                self.on_record(model, fmu, t)
+        self.points = k + 1
+        if self.progress is not None and k % 100 == 0:
+            self.progress.update(100)
+        return True
+
+
 def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None,
               on_step: Optional[Callable] = None) -> CosimResult:
     """Runs the closed loop of ``config`` and returns its record.
@@ -182,94 +366,39 @@ def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None,
     if config.heading is not None:
         config.heading.reset()
     model = QuadrupedModel(config.robot, obstacles=config.wall)
-    params = dict(config.parameters)
     # In torque mode the FMU's PD (kp, kd, torqueLimit) is the robot's servo. Its
     # defaults suit a PD held over 1 ms; the robot's own servo gains (position
     # mode) are higher because Exudyn evaluates them implicitly.
-    fmu = ControllerFmu(config.fmu_path, parameters=params)
+    fmu = ControllerFmu(config.fmu_path, parameters=dict(config.parameters))
     h = config.step
     n_steps = int(round(config.duration / h))
     recorder = Recorder(capacity=n_steps // config.record_every + 2, fmu=fmu, walls=model.walls)
-    # Events fire in order: a position-triggered one holds back the ones after it.
-    events = list(config.events)
-    fired: list[tuple[float, str]] = []
-    state = {"k": 0, "event": 0, "fmu_time": 0.0, "fell_at": None, "last_status": "OK"}
-    # Minimum trunk clearance to the hole, over every communication point (m).
-    clearance = {"top": np.inf, "left": np.inf, "right": np.inf, "points_in_wall": 0}
     bar = None
     if config.progress and config.duration > 3.0:
         from tqdm import tqdm
 
-        bar = tqdm(total=n_steps, unit="step", unit_scale=h, desc="co-simulation", leave=False, bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
-
-    def on_point(model: QuadrupedModel, t: float):
-        k = state["k"]
-        if k >= n_steps:
-            return False
-        if config.end_after_last_event is not None and events and state["event"] == len(events) \
-                and t >= fired[-1][0] + config.end_after_last_event:
-            state["ended_early"] = True
-            return False
-        m = model.measure()
-        if config.stop_on_fall and has_fallen(m):
-            state["fell_at"] = t
-            return False
-        t0 = _time.perf_counter()
-        while state["event"] < len(events):
-            e = events[state["event"]]
-            if e.time > t + 1e-9 or (e.at_x is not None and m.trunk_position[0] < e.at_x):
-                break
-            fmu.set(e.values)
-            fired.append((t, e.label))
-            state["event"] += 1
-        if config.heading is not None:
-            fmu.set({"steer": config.heading.steer(m.yaw, float(m.cog[1]), h)})
-        fmu.set_measurements(m.pitch, m.q, m.qd)
-        state["last_status"] = fmu.do_step(h)
-        cmd, rate, tau = fmu.commands()
-        state["fmu_time"] += _time.perf_counter() - t0
-        if on_step is not None:
-            on_step(t, cmd, rate, tau)
-        if config.mode == "position":
-            model.set_position_targets(cmd, rate)
-        else:
-            model.set_joint_torques(tau)
-        c = None
-        if model.walls:
-            c = model.clearance()
-            if c.in_wall:
-                clearance["points_in_wall"] += 1
-                for side in ("top", "left", "right"):
-                    clearance[side] = min(clearance[side], getattr(c, side))
-        if k % config.record_every == 0:
-            recorder.add(m, cmd, tau if config.mode == "torque" else m.tau, fmu, clearance=c)
-            if on_record is not None:
-                on_record(model, fmu, t)
-        state["k"] = k + 1
-        if bar is not None and k % 100 == 0:
-            bar.update(100)
-        return True
-
+        bar = tqdm(total=n_steps, unit="step", unit_scale=h, desc="co-simulation", leave=False,
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
+    loop = ClosedLoop(config, fmu, recorder, n_steps, on_record=on_record, on_step=on_step, progress=bar)
     wall0 = _time.perf_counter()
     try:
-        model.run(n_steps * h + 0.5 * h, on_point, h_comm=h)
+        CommunicationGrid(h, loop.at_point).run(model, n_steps * h + 0.5 * h)
     finally:
         if bar is not None:
             bar.close()
         messages = list(fmu.messages)
         fmu.close()
     wall = _time.perf_counter() - wall0
-    record = recorder.finish()
     return CosimResult(
-        record=record,
-        completed=state["fell_at"] is None and (state["k"] >= n_steps or state.get("ended_early", False)),
-        fell_at=state["fell_at"],
+        record=recorder.finish(),
+        completed=loop.completed,
+        fell_at=loop.fell_at,
         wall_time=wall,
-        fmu_time=state["fmu_time"],
+        fmu_time=loop.fmu_time,
         config=config,
         messages=messages,
-        min_clearance=clearance if model.walls else None,
-        fired=fired,
+        min_clearance=asdict(loop.min_clearance) if model.walls else None,
+        fired=loop.fired,
     )
 
 

@@ -7,14 +7,16 @@ from typing import Mapping, Optional
 
 import numpy as np
 
+from .contract import STANDING_LEG_LENGTH
 from .records import Record
 
 
-def expected_speed(mu: float, omega_stance: float, leg_length: float = 0.632) -> float:
+def expected_speed(mu: float, omega_stance: float, leg_length: float = STANDING_LEG_LENGTH) -> float:
     """m/s, the walking speed the paper's amplitude adjustment preserves.
 
     In stance a foot sweeps from +A to −A about the vertical (A = √μ), so the
-    body advances 2·L·sin(A) per stance phase of duration T_stance = π/ω_stance.
+    body advances 2·L·sin(A) per stance phase of duration T_stance = π/ω_stance;
+    L defaults to the leg length of the initial posture (0.632 m).
     """
     return 2.0 * leg_length * math.sin(math.sqrt(mu)) / (math.pi / omega_stance)
 

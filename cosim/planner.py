@@ -34,10 +34,13 @@ from typing import Optional
 
 import numpy as np
 
+from .contract import AMPLITUDE_LIMIT, FRONT_LEGS, HIND_LEGS, TC, leg_length, posture_targets
 from .metrics import expected_speed
-from .model import RobotParams, Wall, trunk_clearance
+from .obstacle import Wall, trunk_clearance
+from .robot import RobotParams
 
-TC = 8.0  # T_c of eq. (6), the FMU's default
+__all__ = ["PlanError", "Obstacle", "PlannerSettings", "Phase", "TraversalPlan", "plan_traversal", "leg_length",
+           "knee_for_length", "thigh_to_leg_angle", "hip_for_knee", "eq7_share", "trunk_pose"]
 
 
 class PlanError(ValueError):
@@ -69,7 +72,7 @@ class PlannerSettings:
     min_crouch_time: float = 0.8  #: s, the shortest T the plan may use when the wall is close
     max_knee: float = 2.6  #: rad, deepest knee flexion the plan may ask for
     min_foot_amplitude_margin: float = 0.1  #: rad, eq. (8)'s amplitude must stay this far below amplitudeLimit
-    amplitude_limit: float = math.pi / 3  #: rad, the FMU's amplitudeLimit
+    amplitude_limit: float = AMPLITUDE_LIMIT  #: rad, the FMU's amplitudeLimit (its default)
     resolution: float = 0.01  #: m, step of the search over trigger positions
     entry_margin: float = 0.05  #: m, phase 2 ends this far before the trunk's front meets the wall
     stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and 4–5) overlap; 0 = strictly staged
@@ -116,11 +119,6 @@ class TraversalPlan:
         return d
 
 
-def leg_length(l1: float, l2: float, knee: float) -> float:
-    """m, hip–foot distance for knee flexion ``knee`` (as the FMU computes L_cur)."""
-    return math.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(knee))
-
-
 def knee_for_length(l1: float, l2: float, length: float) -> float:
     """rad, the knee flexion of leg length ``length``; PlanError if unreachable."""
     c = (length * length - l1 * l1 - l2 * l2) / (2 * l1 * l2)
@@ -136,14 +134,15 @@ def thigh_to_leg_angle(l1: float, l2: float, knee: float) -> float:
 
 def hip_for_knee(robot: RobotParams, knee: float) -> float:
     """rad, the hip medium value that keeps the hip–foot line at the initial posture's
-    direction (foot 1.5 cm behind the hip at 0.632 m) for knee flexion ``knee``."""
+    direction (the foot 1.5 cm behind the hip) for knee flexion ``knee``."""
     l1, l2 = robot.thigh_length, robot.shank_length
     direction0 = robot.hip0 - thigh_to_leg_angle(l1, l2, robot.knee0)
     return direction0 + thigh_to_leg_angle(l1, l2, knee)
 
 
 def eq7_share(t: float, transition_time: float, tc: float = TC) -> float:
-    """Share of a medium-value step done after t s (eq. 7 as corrected): 0 before, → 1."""
+    """Share of a medium-value step done after t s (eq. 7 as corrected): 0 before, → 1.
+    ``tc`` defaults to the FMU's T_c."""
     if t <= 0:
         return 0.0
     lt = tc / transition_time * t
@@ -171,10 +170,12 @@ def plan_traversal(
     mu: float = 0.04,
     omega_stance: float = 4 * math.pi / 3,
     settings: PlannerSettings = PlannerSettings(),
+    tc: float = TC,
 ) -> TraversalPlan:
     """The five-phase schedule for ``obstacle``, or PlanError with the reason.
 
-    ``mu`` and ``omega_stance`` are the FMU's (they set the walking speed).
+    ``mu`` and ``omega_stance`` are the FMU's (they set the walking speed), ``tc``
+    its T_c (the shape of eq. 7).
     """
     robot = robot or RobotParams()
     _check_obstacle(obstacle)
@@ -221,8 +222,8 @@ def plan_traversal(
     def legs_at(x: float, starts: dict) -> tuple[float, float]:
         """Front and hind leg lengths at trunk-centre position x for phase starts (x positions)."""
         def medium(start_down, start_up):
-            share_down = eq7_share((x - start_down) / v, T) if start_down is not None else 0.0
-            share_up = eq7_share((x - start_up) / v, T) if start_up is not None else 0.0
+            share_down = eq7_share((x - start_down) / v, T, tc) if start_down is not None else 0.0
+            share_up = eq7_share((x - start_up) / v, T, tc) if start_up is not None else 0.0
             knee = robot.knee0 + (crouch_knee - robot.knee0) * share_down
             knee += (robot.knee0 - knee) * share_up  # share_up is 0 until the extension starts
             return leg_length(l1, l2, knee)
@@ -277,20 +278,12 @@ def plan_traversal(
     if predicted < 0:
         raise PlanError(f"no schedule keeps the trunk clear of the hole's top (best {predicted:.3f} m)")
 
-    def targets(legs: tuple[str, ...], hip: float, knee: float) -> dict:
-        out = {}
-        for leg in legs:
-            out[f"{leg}.hip.target"] = hip
-            out[f"{leg}.knee.target"] = knee
-        return out
-
-    front, hind = ("LF", "RF"), ("LH", "RH")
     phases = [
-        Phase(1, "flex the front legs to approach", s1, T, targets(front, crouch_hip, crouch_knee)),
-        Phase(2, "flex the hind legs until the body squeezes in", s2, T, targets(hind, crouch_hip, crouch_knee)),
+        Phase(1, "flex the front legs to approach", s1, T, posture_targets(FRONT_LEGS, crouch_hip, crouch_knee)),
+        Phase(2, "flex the hind legs until the body squeezes in", s2, T, posture_targets(HIND_LEGS, crouch_hip, crouch_knee)),
         Phase(3, "crouched walking in the tight space", x_entry, T, {}),
-        Phase(4, "extend the front legs as the body goes out", s4, T, targets(front, robot.hip0, robot.knee0)),
-        Phase(5, "extend the hind legs back to the initial posture", s5, T, targets(hind, robot.hip0, robot.knee0)),
+        Phase(4, "extend the front legs as the body goes out", s4, T, posture_targets(FRONT_LEGS, robot.hip0, robot.knee0)),
+        Phase(5, "extend the hind legs back to the initial posture", s5, T, posture_targets(HIND_LEGS, robot.hip0, robot.knee0)),
     ]
     for p in phases:
         p.predicted_time = (p.trigger_x - x_centre0) / v

@@ -11,7 +11,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .contract import JOINTS, LEGS, joint_var, leg_var  # noqa: E402
 from .records import Record  # noqa: E402
+
+#: the legs whose hip commands the paper's Fig. 4 shows
+FIG4_LEGS = ("LF", "RH")
 
 
 def _save(fig, path: Path, title: Optional[str] = None) -> Path:
@@ -42,9 +46,11 @@ def plot_walk(record: Record, path: Path | str, expected_speed: Optional[float] 
     ax[2].plot(t, record["yaw"], label="yaw")
     ax[2].set_ylabel("rad")
     ax[2].legend(loc="best")
-    for name, style in (("LF.hip", "-"), ("LF.knee", "-")):
-        line, = ax[3].plot(t, record[f"{name}.commandIn"], style, label=f"{name} command")
-        ax[3].plot(t, record[f"{name}.angle"], ":", color=line.get_color(), label=f"{name} angle")
+    leg = LEGS[0]
+    for joint in JOINTS:
+        name = f"{leg}.{joint}"
+        line, = ax[3].plot(t, record[joint_var(leg, joint, "commandIn")], "-", label=f"{name} command")
+        ax[3].plot(t, record[joint_var(leg, joint, "angle")], ":", color=line.get_color(), label=f"{name} angle")
     ax[3].set_ylabel("rad")
     ax[3].set_xlabel("time (s)")
     ax[3].legend(loc="best", ncol=2)
@@ -60,11 +66,11 @@ def plot_foot_forces(record: Record, path: Path | str, window: tuple[float, floa
     """Ground normal force per foot, and the CPG's stance signal."""
     t = record.time
     sel = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
-    fig, ax = plt.subplots(4, 1, figsize=(9, 7), sharex=True)
-    for i, leg in enumerate(("LF", "RF", "LH", "RH")):
-        ax[i].plot(t[sel], record[f"{leg}.footForce"][sel], label=f"{leg} foot force (N)")
+    fig, ax = plt.subplots(len(LEGS), 1, figsize=(9, 7), sharex=True)
+    for i, leg in enumerate(LEGS):
+        ax[i].plot(t[sel], record[leg_var(leg, "footForce")][sel], label=f"{leg} foot force (N)")
         ax2 = ax[i].twinx()
-        ax2.fill_between(t[sel], 0, record[f"{leg}.stance"][sel], alpha=0.15, color="gray", step="mid")
+        ax2.fill_between(t[sel], 0, record[leg_var(leg, "stance")][sel], alpha=0.15, color="gray", step="mid")
         ax2.set_yticks([])
         ax[i].legend(loc="upper right")
     ax[-1].set_xlabel("time (s)")
@@ -76,7 +82,7 @@ def plot_foot_forces(record: Record, path: Path | str, window: tuple[float, floa
 
 
 def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
-    """Fig. 4 (hip commands of LF and RH, basic vs complete, and the pitch) and
+    """Fig. 4 (hip commands of FIG4_LEGS, basic vs complete, and the pitch) and
     Fig. 5 (COG forward position and height against the preset reference)."""
     out = Path(out_dir)
     paths = []
@@ -86,10 +92,10 @@ def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
             continue
         rec, _ = records[name]
         mark = "" if name == "basic" else "'"
-        ax[0].plot(rec.time, rec["LF.hip.commandIn"], style, label=f"LFH{mark} ({name})", alpha=0.85)
-        ax[1].plot(rec.time, rec["RH.hip.commandIn"], style, label=f"RHH{mark} ({name})", alpha=0.85)
+        for a, leg in zip(ax, FIG4_LEGS):
+            a.plot(rec.time, rec[joint_var(leg, "hip", "commandIn")], style, label=f"{leg}H{mark} ({name})", alpha=0.85)
         ax[2].plot(rec.time, rec["pitch"], style, label=f"pitch ({name})")
-    for a, label in zip(ax, ("LF hip command (rad)", "RH hip command (rad)", "body pitch (rad)")):
+    for a, label in zip(ax, [f"{leg} hip command (rad)" for leg in FIG4_LEGS] + ["body pitch (rad)"]):
         a.set_ylabel(label)
         a.legend(loc="best", fontsize=8)
     ax[-1].set_xlabel("time (s)")
@@ -121,9 +127,9 @@ def plot_traversal(record: Record, out_dir: Path | str, plan, wall, robot) -> li
     t = record.time
     paths = []
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for leg in ("LF", "RF", "LH", "RH"):
-        ax[0].plot(t, record[f"{leg}.hip.commandIn"], label=leg)
-        ax[1].plot(t, record[f"{leg}.knee.commandIn"], label=leg)
+    for leg in LEGS:
+        ax[0].plot(t, record[joint_var(leg, "hip", "commandIn")], label=leg)
+        ax[1].plot(t, record[joint_var(leg, "knee", "commandIn")], label=leg)
     for p in plan.phases:
         for a in ax:
             a.axvline(p.predicted_time, color="0.8", lw=0.8)

@@ -19,7 +19,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .fmu import JOINTS, LEGS
+from .contract import joint_vars, leg_vars
 
 
 @dataclass
@@ -66,14 +66,14 @@ class Recorder:
 
     def __init__(self, capacity: int, fmu, walls: Sequence = ()):
         self.walls = list(walls)
-        self.fmu_names = list(fmu.diagnostic_names) + [f"{leg}.stance" for leg in LEGS]
+        self.fmu_names = list(fmu.diagnostic_names) + leg_vars("stance")
         self.columns = (
             ["time", "cog.x", "cog.y", "cog.z", "trunk.x", "trunk.y", "trunk.z", "roll", "pitch", "yaw"]
-            + [f"{j}.angle" for j in JOINTS]
-            + [f"{j}.commandIn" for j in JOINTS]
-            + [f"{j}.torqueApplied" for j in JOINTS]
-            + [f"{leg}.footForce" for leg in LEGS]
-            + [f"{leg}.foot.{a}" for leg in LEGS for a in "xz"]
+            + joint_vars("angle")
+            + joint_vars("commandIn")
+            + joint_vars("torqueApplied")
+            + leg_vars("footForce")
+            + [f"{name}.{a}" for name in leg_vars("foot") for a in "xz"]
             + self.fmu_names
             + (["clearance.top", "clearance.left", "clearance.right"] if self.walls else [])
         )

@@ -6,6 +6,9 @@ import math
 from pathlib import Path
 from typing import Optional
 
+from .contract import STANDING_HIP_HEIGHT
+from .scenarios import STAND_TOLERANCE
+
 
 def _fmt(v, digits: int = 4) -> str:
     if v is None:
@@ -88,7 +91,7 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   "![clearance](traversal/clearance.png)", "",
                   _table(["metric", "value"], [[k, v] for k, v in m.items() if k != "events_fired"]), "",
                   "Result: **success** (the trunk never touched the wall, the robot came out and stands at "
-                  "0.632 ± 0.02 m)." if m["success"] else "Result: **not a success**: see the metrics above.", ""]
+                  f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"] else "Result: **not a success**: see the metrics above.", ""]
     path = out / "report.md"
     path.write_text("\n".join(parts))
     return path

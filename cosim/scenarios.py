@@ -18,12 +18,17 @@ from typing import Optional
 
 import numpy as np
 
-from .fmu import DEFAULT_FMU, LEGS, ControllerFmu, read_variables, start_value
+from .contract import FRONT_LEGS, HIND_LEGS, LEGS, STANDING_HIP_HEIGHT, joint_var, posture_targets
+from .description import DEFAULT_FMU, read_variables, start_value
+from .fmu import ControllerFmu
 from .master import CosimConfig, Event, HeadingHold, run_cosim, save_result
 from .metrics import fit_speed, walk_summary
-from .model import RobotParams
-from .planner import Obstacle, PlannerSettings, hip_for_knee, plan_traversal
+from .planner import Obstacle, PlannerSettings, eq7_share, hip_for_knee, plan_traversal
 from .records import Record
+from .robot import RobotParams
+
+#: m, the traversal succeeds if the robot stands again within this of its initial hip height
+STAND_TOLERANCE = 0.02
 
 #: FMU settings of the traversal beside the defaults. A hip amplitude of 0.1 rad
 #: (μ = 0.01): crouched, eq. (8) raises it to 0.23 rad instead of 0.35 rad from
@@ -55,22 +60,24 @@ def run_fig2(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     steps = [(0.5, 0.8, 1.0), (3.0, -0.6, 2.0), (7.0, 0.3, 0.5), (9.0, 1.2, 3.0)]  # (time s, target rad, T s)
     h, duration = 1e-3, 14.0
-    name = "LF.knee"
-    with ControllerFmu(fmu_path, parameters={"mu": 0.0, f"{name}.target": 0.0}) as fmu:
+    leg, joint = LEGS[0], "knee"
+    medium, target_name, time_name = (joint_var(leg, joint, f) for f in ("medium", "target", "transitionTime"))
+    with ControllerFmu(fmu_path, parameters={"mu": 0.0, target_name: 0.0}) as fmu:
         t = np.arange(0, int(round(duration / h)) + 1) * h
         y = np.zeros_like(t)
         target = np.zeros_like(t)
         ttime = np.zeros_like(t)
-        current_target, current_T = 0.0, fmu.get([f"{name}.transitionTime"])[0]
+        current_target, current_T = 0.0, fmu.get([time_name])[0]
+        tc = fmu.get(["Tc"])[0]
         k_step = 0
-        y[0] = fmu.get([f"{name}.medium"])[0]
+        y[0] = fmu.get([medium])[0]
         for k in range(1, len(t)):
             if k_step < len(steps) and t[k - 1] >= steps[k_step][0] - 1e-9:
                 _, current_target, current_T = steps[k_step]
-                fmu.set({f"{name}.target": current_target, f"{name}.transitionTime": current_T})
+                fmu.set({target_name: current_target, time_name: current_T})
                 k_step += 1
             fmu.do_step(h)
-            y[k] = fmu.get([f"{name}.medium"])[0]
+            y[k] = fmu.get([medium])[0]
             target[k], ttime[k] = current_target, current_T
     target[0], ttime[0] = 0.0, ttime[1]
     shares = []
@@ -93,7 +100,7 @@ def run_fig2(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU) -> dict:
     fig.savefig(out / "fig2_transition.png", dpi=110)
     plt.close(fig)
     Record(columns=["time", "transitionTime", "target", "medium"], data=np.column_stack([t, ttime, target, y])).to_csv(out / "fig2_transition.csv")
-    return {"steps": shares, "eq7_share_at_T": 1.0 - 9.0 * math.exp(-8.0)}
+    return {"steps": shares, "eq7_share_at_T": eq7_share(1.0, 1.0, tc)}
 
 
 # --------------------------------------------------------------------------- experiment 1
@@ -101,20 +108,12 @@ def cog_study_events(robot: RobotParams, crouch_knee: float = 1.9, transition_ti
                      times=(4.0, 7.0, 10.0, 13.0)) -> list[Event]:
     """Bend the front legs, then the hind legs, then extend the front, then the hind legs."""
     crouch_hip = hip_for_knee(robot, crouch_knee)
-
-    def pair(legs, hip, knee):
-        v = {}
-        for leg in legs:
-            v.update({f"{leg}.hip.target": hip, f"{leg}.knee.target": knee,
-                      f"{leg}.hip.transitionTime": transition_time, f"{leg}.knee.transitionTime": transition_time})
-        return v
-
-    front, hind = ("LF", "RF"), ("LH", "RH")
+    T = transition_time
     return [
-        Event(times[0], pair(front, crouch_hip, crouch_knee), label="bend front legs"),
-        Event(times[1], pair(hind, crouch_hip, crouch_knee), label="bend hind legs"),
-        Event(times[2], pair(front, robot.hip0, robot.knee0), label="extend front legs"),
-        Event(times[3], pair(hind, robot.hip0, robot.knee0), label="extend hind legs"),
+        Event(times[0], posture_targets(FRONT_LEGS, crouch_hip, crouch_knee, T), label="bend front legs"),
+        Event(times[1], posture_targets(HIND_LEGS, crouch_hip, crouch_knee, T), label="bend hind legs"),
+        Event(times[2], posture_targets(FRONT_LEGS, robot.hip0, robot.knee0, T), label="extend front legs"),
+        Event(times[3], posture_targets(HIND_LEGS, robot.hip0, robot.knee0, T), label="extend hind legs"),
     ]
 
 
@@ -143,8 +142,8 @@ def cog_errors(record: Record, modulation_start: float, reference_window: tuple[
     """
     t = record.time
     z, x = record["cog.z"], record["cog.x"]
-    hip = record.stack([f"{leg}.hip.medium" for leg in LEGS])
-    knee = record.stack([f"{leg}.knee.medium" for leg in LEGS])
+    hip = record.stack([joint_var(leg, "hip", "medium") for leg in LEGS])
+    knee = record.stack([joint_var(leg, "knee", "medium") for leg in LEGS])
     preset = posture_cog_height(robot, hip, knee)
     win = (t >= reference_window[0]) & (t <= reference_window[1])
     z_ref = preset + float(np.mean(z[win] - preset[win]))
@@ -212,7 +211,8 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
     params = {**TRAVERSAL_PARAMETERS, **(parameters or {})}
     variables = read_variables(fmu_path)
     plan = plan_traversal(obstacle, robot, mu=start_value(variables, "mu", params),
-                          omega_stance=start_value(variables, "omegaStance", params), settings=settings)
+                          omega_stance=start_value(variables, "omegaStance", params), settings=settings,
+                          tc=start_value(variables, "Tc", params))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "plan.json", "w") as f:
@@ -253,7 +253,7 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
         "events_fired": [{"time_s": tt, "label": label} for tt, label in result.fired],
     }
     metrics["success"] = bool(result.completed and metrics["came_out"] and not metrics["trunk_touched_wall"]
-                              and abs(hip_height_end - 0.632) <= 0.02)
+                              and abs(hip_height_end - STANDING_HIP_HEIGHT) <= STAND_TOLERANCE)
     with open(out / "traversal.json", "w") as f:
         json.dump(metrics, f, indent=2)
     plot_traversal(rec, out, plan, wall, robot)

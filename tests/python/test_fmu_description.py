@@ -19,8 +19,6 @@ from fmu_support import ROOT, model_description, require_fmu
 BIN = Path(sys.executable).parent
 DESIGN = ROOT.parent / "shared" / "DESIGN.md"
 CONTRACT = ROOT / "fmu" / "contract.md"  # the contract section of DESIGN.md, copied into the repository
-LEGS = ["LF", "RF", "LH", "RH"]
-JOINTS = ["hip", "knee"]
 # The contract writes units with · and ²; the model description with . and 2.
 UNIT = {"rad": "rad", "rad/s": "rad/s", "s": "s", "m": "m", "rad²": "rad2", "N·m/rad": "N.m/rad",
         "N·m·s/rad": "N.m.s/rad", "N·m": "N.m"}
@@ -51,6 +49,17 @@ def test_archive_layout():
 
 def _contract_section(text: str) -> str:
     return text.split("## The FMU contract", 1)[1].split("\n## ", 1)[0]
+
+
+def contract_vocabulary() -> tuple[list[str], list[str]]:
+    """The legs and joints as the contract's text names them ("`<leg>` is one of LF RF LH RH and ...")."""
+    text = " ".join(_contract_section(CONTRACT.read_text(encoding="utf-8")).split())
+    found = re.search(r"`<leg>` is one of ([A-Za-z ]+?) and `<joint>` one of ([A-Za-z ]+?)\.", text)
+    assert found, "the sentence naming the legs and joints was not found in fmu/contract.md"
+    return found.group(1).split(), found.group(2).split()
+
+
+LEGS, JOINTS = contract_vocabulary()
 
 
 def test_the_contract_copy_is_the_shared_design():

@@ -14,6 +14,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated, fmi2DoStepStatus
 
+from cosim.contract import LEGS, is_left
 from fmu_support import H, Log, initialized, model_description, real_outputs, slave, step_many, varying_inputs, vr
 
 REFS = None
@@ -204,8 +205,8 @@ def test_amplitude_clamp_is_a_warning():
     assert s.fmi2DoStep(s.component, H, H, 1) == 1  # fmi2Warning
     warnings = [(c, m) for st, c, m in log.records if st == "WARNING"]
     assert warnings and warnings[0][0] == "logStatusWarning" and "amplitudeLimit" in warnings[0][1], log.text()
-    clamped = s.getBoolean([refs()[f"{leg}.amplitudeClamped"] for leg in ["LF", "RF", "LH", "RH"]])
-    assert clamped == [False, True, False, True]
+    clamped = s.getBoolean([refs()[f"{leg}.amplitudeClamped"] for leg in LEGS])
+    assert clamped == [not is_left(leg) for leg in LEGS]  # the right legs
     assert s.getReal([refs()["RF.amplitude"]]) == [0.25]
     assert s.fmi2DoStep(s.component, 2 * H, H, 1) == 0  # only the step where the clamp started warns
     s.freeInstance()

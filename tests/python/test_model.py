@@ -1,4 +1,5 @@
-"""Tests of cosim/model.py with the real Exudyn (each well under a minute on 2 cores).
+"""Tests of the Exudyn model (cosim/model.py, with cosim/robot.py and cosim/obstacle.py) and of
+the master's communication grid, with the real Exudyn (each well under a minute on 2 cores).
 
 Run: .venv/bin/python -m pytest tests/python/test_model.py -s   (-s shows the measured figures)
 """
@@ -13,15 +14,14 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from cosim.model import (  # noqa: E402
-    QuadrupedModel,
-    RobotParams,
-    contract_foot_offset,
-    default_wall,
-    trunk_clearance,
-)
 import exudyn as exu  # noqa: E402
 from exudyn import itemInterface as eii  # noqa: E402
+
+from cosim.contract import STANDING_HIP_HEIGHT, contract_foot_offset  # noqa: E402
+from cosim.master import CommunicationGrid, run_on_grid  # noqa: E402
+from cosim.model import TRUNK_LINK, QuadrupedModel, shank_link, thigh_link  # noqa: E402
+from cosim.obstacle import default_wall, trunk_clearance  # noqa: E402
+from cosim.robot import RobotParams  # noqa: E402
 
 POS = exu.OutputVariableType.Position
 
@@ -65,9 +65,9 @@ def test_kinematics_initial_posture():
     me = m.measure()
     assert np.allclose(me.q, m.initial_joint_angles(), atol=1e-12)
     # hip height 0.632 m (hips on the trunk centre plane), trunk level
-    assert me.trunk_position[2] == pytest.approx(0.632, abs=5e-4)
+    assert me.trunk_position[2] == pytest.approx(STANDING_HIP_HEIGHT, abs=1e-12)
     dx, dz = contract_foot_offset(p.hip0, p.knee0, p.thigh_length, p.shank_length)
-    assert dx == pytest.approx(-0.015, abs=5e-4) and dz == pytest.approx(-0.632, abs=5e-4)
+    assert dx == pytest.approx(-0.015, abs=5e-4) and dz == pytest.approx(-STANDING_HIP_HEIGHT, abs=1e-12)
     assert me.roll == me.pitch == me.yaw == 0.0
     for i in range(4):
         hip = marker_pos(m, m.hip_markers[i])
@@ -80,11 +80,11 @@ def test_kinematics_initial_posture():
         assert fc - tip == pytest.approx([0.0, 0.0, p.foot_radius], abs=1e-12)
     # COG of measure() against link-COM markers of Exudyn
     mbs = m.mbs
-    mk = [mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=5, localPosition=[0, 0, 0]))]
+    mk = [mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=TRUNK_LINK, localPosition=[0, 0, 0]))]
     masses = [p.trunk_mass]
     for i in range(4):
-        mk.append(mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=6 + 2 * i, localPosition=[0, 0, -p.thigh_length / 2])))
-        mk.append(mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=7 + 2 * i, localPosition=[0, 0, -p.shank_length / 2])))
+        mk.append(mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=thigh_link(i), localPosition=[0, 0, -p.thigh_length / 2])))
+        mk.append(mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=shank_link(i), localPosition=[0, 0, -p.shank_length / 2])))
         masses += [p.thigh_mass, p.shank_mass]
     mbs.Assemble()
     cog = sum(mm * marker_pos(m, k) for mm, k in zip(masses, mk)) / sum(masses)
@@ -97,7 +97,7 @@ def test_equilibrium_start_and_foot_forces():
     me = m.measure()
     W = m.params.total_mass * m.params.gravity
     assert me.foot_forces.sum() == pytest.approx(W, rel=1e-3)
-    assert me.trunk_position[2] == pytest.approx(0.632, abs=5e-3)  # sag by servo + contact: mm
+    assert me.trunk_position[2] == pytest.approx(STANDING_HIP_HEIGHT, abs=5e-3)  # sag by servo + contact: mm
 
 
 # ---------------------------------------------------------------- 2. standing
@@ -111,7 +111,7 @@ def test_standing_cog_drift():
         model.set_position_targets(q0, np.zeros(8))
 
     t0 = time.perf_counter()
-    m.run(5.0, cb)
+    run_on_grid(m, 5.0, cb)
     wall = time.perf_counter() - t0
     cog = np.array(cog)
     drift = np.abs(cog - cog[0]).max(0)
@@ -129,7 +129,7 @@ def test_positive_hip_moves_foot_forward_and_knee_flexes_back():
     cmd = q.copy()
     cmd[0] += 0.3  # LF hip forward
     cmd[3] += 0.3  # RF knee more flexion
-    m.run(1.0, lambda model, t: model.set_position_targets(cmd))
+    run_on_grid(m, 1.0, lambda model, t: model.set_position_targets(cmd))
     me = m.measure()
     rel = [marker_pos(m, m.tip_markers[i]) - marker_pos(m, m.hip_markers[i]) for i in range(4)]
     assert me.q[0] == pytest.approx(q[0] + 0.3, abs=1e-3)
@@ -164,7 +164,7 @@ def test_torque_limit_with_huge_step():
         taus.append(model.measure().tau)
         model.set_position_targets(step if t >= 0.01 else q)
 
-    m.run(0.3, cb)
+    run_on_grid(m, 0.3, cb)
     taus = np.abs(np.array(taus))
     lim = m.params.torque_limit
     assert taus.max() <= lim + 1e-9
@@ -173,7 +173,7 @@ def test_torque_limit_with_huge_step():
     heights = {}
     for L in (15.0, 300.0):
         m = QuadrupedModel(RobotParams(torque_limit=L))
-        m.run(1.0, lambda model, t: model.set_position_targets(q))
+        run_on_grid(m, 1.0, lambda model, t: model.set_position_targets(q))
         heights[L] = m.measure().trunk_position[2]
     assert heights[300.0] > 0.62 and heights[15.0] < heights[300.0] - 0.05
 
@@ -190,7 +190,7 @@ def test_torque_mode_external_pd():
         model.set_joint_torques(kp * (q0 - me.q) - kd * me.qd)
         z.append(me.trunk_position[2])
 
-    m.run(1.0, cb)
+    run_on_grid(m, 1.0, cb)
     assert m.mode == "torque"
     assert abs(z[-1] - z[0]) < 0.01
 
@@ -199,14 +199,16 @@ def test_torque_mode_external_pd():
 def test_communication_grid_and_early_stop():
     m = QuadrupedModel()
     times = []
-    m.run(0.2, lambda model, t: times.append((t, model.measure().time)), h_comm=5e-3)
-    assert len(times) == 40
+    grid = CommunicationGrid(5e-3, lambda model, t: times.append((t, model.measure().time)))
+    assert grid.run(m, 0.2)
+    assert len(times) == 40 and grid.points == 40
     assert np.allclose([a for a, _ in times], 5e-3 * np.arange(40), atol=1e-12)
     assert np.allclose([a for a, b in times], [b for a, b in times], atol=1e-12)
     assert m.time == pytest.approx(0.2)
+    assert grid.late_points == 0 and grid.solver_steps >= 200  # 1 ms solver steps, none over a grid point
     # continuing runs keep the grid; returning False stops
     n = []
-    ok = m.run(1.0, lambda model, t: n.append(t) or t < 0.3 - 1e-9)
+    ok = run_on_grid(m, 1.0, lambda model, t: n.append(t) or t < 0.3 - 1e-9)
     assert not ok and n[0] == pytest.approx(0.2) and n[-1] == pytest.approx(0.3)
     assert m.time == pytest.approx(0.301, abs=1e-9)  # the solver finishes the current step
 
@@ -224,7 +226,7 @@ def test_open_loop_walk():
         return abs(me.pitch) < 0.5 and abs(me.roll) < 0.5
 
     t0 = time.perf_counter()
-    ok = m.run(5.0, cb)
+    ok = run_on_grid(m, 5.0, cb)
     wall = time.perf_counter() - t0
     L = np.array(rows)
     dx, dy = L[-1, 1] - L[0, 1], L[-1, 2] - L[0, 2]
@@ -248,7 +250,7 @@ def test_trunk_clearance_geometry():
     c = trunk_clearance(w, [w.x_face + 0.1, 0.0, 0.25], np.eye(3), p)
     assert c.in_wall and c.top == pytest.approx(0.4 - 0.325) and c.side == pytest.approx(0.04)
     # far from the wall
-    assert not trunk_clearance(w, [0.0, 0.0, 0.632], np.eye(3), p).in_wall
+    assert not trunk_clearance(w, [0.0, 0.0, STANDING_HIP_HEIGHT], np.eye(3), p).in_wall
     # rotated trunk: compare with dense sampling of the box volume clipped to the slab
     rng = np.random.default_rng(1)
     for _ in range(5):
@@ -273,7 +275,7 @@ def test_trunk_hits_wall():
     # standing height (trunk bottom 0.557 m > hole 0.4 m), trunk front 5 mm from the wall, 1 m/s
     m.reset_state(trunk_position=[w.x_face - 0.525 - 0.005, 0.0, m.q0[2]], trunk_velocity=[1.0, 0.0, 0.0])
     front = []
-    m.run(0.3, lambda model, t: front.append(model.measure().trunk_position[0] + 0.525))
+    run_on_grid(m, 0.3, lambda model, t: front.append(model.measure().trunk_position[0] + 0.525))
     assert max(front) - w.x_face < 0.01  # stopped by the wall within 1 cm
-    assert m.stats["wall_contact_steps"] > 0
+    assert m.wall_contact_steps > 0 and m.max_wall_penetration > 0.0
     assert front[-1] < w.x_face

@@ -1,0 +1,253 @@
+"""The paper's quadruped robot (Wu, Shao, Wang, sec. IV): its parameters, its
+generalized coordinates and its kinematics, without any simulator.
+
+Robot (with the choices the paper leaves open)
+----------------------------------------------
+* Trunk: a box 1.05 m long (x), 0.72 m wide (y), 0.15 m thick (z, chosen),
+  36 kg (chosen), uniform density. Its frame is at the box centre; the box is
+  centred on the hip plane (hips at z = 0 in the trunk frame), so the trunk top
+  is 0.075 m above the hip axes.
+* Hips at x = +/-0.45 m, y = +/-0.30 m in the trunk frame (chosen). The legs
+  move in vertical planes y = +/-0.30 m; with foot spheres of radius 0.03 m the
+  whole robot is 0.72 m wide (the trunk's width): it fits through the 0.8 m hole.
+* 12 DOF in the paper, hip yaw locked at 0 in all its experiments: the hip yaw
+  joints are **not modelled** (rigidly locked). 8 driven joints remain: hip
+  pitch and knee per leg, both rotations about the trunk's y axis.
+* Thigh 0.35 m, 1.8 kg; shank 0.38 m, 1.2 kg (chosen); each a uniform rod of
+  radius ``link_radius`` (0.03 m) for the inertia, COM at mid-length.
+  Total mass 36 + 4 * (1.8 + 1.2) = 48 kg.
+* Initial posture hip = pi/6, knee = pi/3 (trunk-thigh pi/3, thigh-shank
+  2 pi/3): the shank tip is 0.632 m below and 0.015 m behind the hip.
+* Foot: a sphere of radius 0.03 m. **Choice**: with ``foot_contact_at_tip=True``
+  (default) the sphere centre is fixed in the shank 0.03 m *above the shank tip
+  in the initial posture* (i.e. shank tip + r * world-up at the initial posture,
+  expressed in the shank frame). The ground contact point of the initial
+  posture is then exactly the shank tip, the hip height is exactly the
+  contract's 0.632 m and the foot is exactly 0.015 m behind the hip. When the
+  shank turns by ``d`` from its initial direction the contact point moves by
+  about ``r * d`` (< 1 cm for the gait's +/-0.3 rad) from the tip: the foot is a
+  small "heel ball". With ``foot_contact_at_tip=False`` the sphere centre is the
+  shank tip and the hip height of the initial posture is 0.662 m.
+* Initial state: by default (``start_in_equilibrium=True``) the robot starts in
+  an estimate of its static equilibrium under the initial position commands
+  (:func:`equilibrium_coordinates`): foot loads from the moment balance, contact
+  compression F/k, servo deflection tau/kp of every joint, trunk height and a
+  small pitch (~1 mrad, the COG is 2 cm ahead of the hips' centre) from the
+  front and hind foot heights.
+
+Generalized coordinates (the floating-base tree; "tree signs")
+-------------------------------------------------------------
+``[x, y, z, yaw, q4, roll, LF.hip, LF.knee, RF.hip, ..., RH.knee]``: a floating
+base of three translations and the rotations ``Rz(yaw) Ry(q4) Rx(roll)`` (ZYX
+Tait-Bryan), then every joint as a right-handed rotation about the trunk's +y
+axis, in the contract's joint order (:data:`cosim.contract.JOINT_NAMES`).
+``q4`` is nose-down positive; the contract pitch is nose-up positive:
+``pitch = -q4``, ``roll = q5`` (left side up positive), ``yaw = q3``. A positive
+rotation about +y turns a downward vector toward -x, hence the contract hip
+angle is ``-q_hip`` and the contract knee angle ``+q_knee`` (:data:`JOINT_SIGN`);
+torques convert with the same signs (the power ``tau * qdot`` is invariant).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .contract import FRONT_LEGS, HIND_LEGS, JOINT_NAMES, JOINTS, LEGS, is_front, is_left
+
+# Indices of the floating base in the generalized coordinates.
+X, Y, Z, YAW, PITCH_DOWN, ROLL = range(6)
+N_BASE = 6  #: floating-base coordinates
+N_JOINTS = len(JOINT_NAMES)  #: driven joints (8)
+N_COORD = N_BASE + N_JOINTS
+N_LEGS = len(LEGS)
+JOINTS_PER_LEG = len(JOINTS)
+HIP, KNEE = JOINTS.index("hip"), JOINTS.index("knee")  #: a joint's index within its leg
+
+#: contract angle = JOINT_SIGN * tree joint coordinate (and the same for torques)
+JOINT_SIGN = np.array([-1.0 if joint == "hip" else 1.0 for _ in LEGS for joint in JOINTS])
+#: (front +1 / hind -1, left +1 / right -1) per leg, in LEGS order
+LEG_SIDES = np.array([[1.0 if is_front(leg) else -1.0, 1.0 if is_left(leg) else -1.0] for leg in LEGS])
+IS_FRONT = np.array([is_front(leg) for leg in LEGS])
+#: one front and one hind leg (indices into LEGS): the equilibrium's moment balance about y
+A_FRONT_LEG, A_HIND_LEG = LEGS.index(FRONT_LEGS[0]), LEGS.index(HIND_LEGS[0])
+
+
+@dataclass
+class RobotParams:
+    """All model parameters (SI units; defaults as documented in the module docstring)."""
+
+    trunk_length: float = 1.05  #: m, along x
+    trunk_width: float = 0.72  #: m, along y
+    trunk_height: float = 0.15  #: m, thickness along z (chosen)
+    hip_x: float = 0.45  #: m, |x| of the hip axes in the trunk frame
+    hip_y: float = 0.30  #: m, |y| of the leg planes in the trunk frame
+    hip_z: float = 0.0  #: m, z of the hip axes in the trunk frame (trunk centred on them)
+    thigh_length: float = 0.35  #: m
+    shank_length: float = 0.38  #: m
+    link_radius: float = 0.03  #: m, rod radius for thigh/shank inertia and drawing
+    trunk_mass: float = 36.0  #: kg
+    thigh_mass: float = 1.8  #: kg
+    shank_mass: float = 1.2  #: kg
+    gravity: float = 9.81  #: m/s^2
+    hip0: float = math.pi / 6  #: rad, initial contract hip angle
+    knee0: float = math.pi / 3  #: rad, initial contract knee angle
+    foot_radius: float = 0.03  #: m
+    foot_contact_at_tip: bool = True  #: see module docstring ("Foot")
+    contact_stiffness: float = 1e5  #: N/m
+    contact_damping: float = 2e3  #: N s/m
+    friction: float = 0.8  #: dynamic friction coefficient
+    friction_zone: float = 0.01  #: m/s, friction proportional zone (regularisation)
+    kp: float = 3000.0  #: N m/rad, servo stiffness (position mode)
+    kd: float = 120.0  #: N m s/rad, servo damping (position mode)
+    torque_limit: float = 300.0  #: N m, |joint torque| limit (position and torque mode)
+    servo: str = "limited"  #: "limited" (user-function PD with limit) or "builtin" (Exudyn PD, no limit)
+    start_in_equilibrium: bool = True  #: start in the estimated static equilibrium
+    step_size: float = 1e-3  #: s, maximum solver step
+    min_step_size: float = 1e-6  #: s, adaptive step lower bound
+    relative_tolerance: float = 1e-6  #: Newton relative tolerance
+    absolute_tolerance: float = 1e-6  #: Newton absolute tolerance (residual units, N); the default 1e-10 fails at rest
+    spectral_radius: float = 0.8  #: generalized-alpha rho_infinity (Exudyn default 0.8)
+    wall_contact: bool = True  #: model trunk/wall contact when a wall is given
+    wall_contact_stiffness: float = 2e4  #: N/m per penetrating sample point (spacing wall_sample_spacing)
+    wall_contact_damping: float = 200.0  #: N s/m per penetrating sample point
+    wall_friction: float = 0.3  #: trunk/wall friction coefficient
+    wall_sample_spacing: float = 0.05  #: m, spacing of the contact sample points on trunk and hole edges
+
+    @property
+    def total_mass(self) -> float:
+        """kg, whole robot."""
+        return self.trunk_mass + N_LEGS * (self.thigh_mass + self.shank_mass)
+
+
+# ---------------------------------------------------------------------- rotations
+def rot_y(a: np.ndarray | float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def drot_y(a: float) -> np.ndarray:
+    """d rot_y / da."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[-s, 0.0, c], [0.0, 0.0, 0.0], [-c, 0.0, -s]])
+
+
+def rot_zyx(yaw: float, q4: float, roll: float) -> np.ndarray:
+    """Trunk rotation Rz(yaw) Ry(q4) Rx(roll) (the floating base's joint order)."""
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cy, sy = math.cos(q4), math.sin(q4)
+    cx, sx = math.cos(roll), math.sin(roll)
+    return np.array(
+        [
+            [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+            [-sy, cy * sx, cy * cx],
+        ]
+    )
+
+
+def trunk_rotation(q: np.ndarray) -> np.ndarray:
+    """Trunk rotation matrix (trunk to world, 3 x 3) of generalized coordinates q."""
+    return rot_zyx(q[YAW], q[PITCH_DOWN], q[ROLL])
+
+
+def omega_world(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """rad/s, trunk angular velocity in the world for base Rz(q3) Ry(q4) Rx(q5)."""
+    cz, sz = math.cos(q[YAW]), math.sin(q[YAW])
+    cy, sy = math.cos(q[PITCH_DOWN]), math.sin(q[PITCH_DOWN])
+    ey = np.array([-sz, cz, 0.0])  # Rz e_y
+    ex = np.array([cz * cy, sz * cy, -sy])  # Rz Ry e_x
+    return qd[YAW] * np.array([0.0, 0.0, 1.0]) + qd[PITCH_DOWN] * ey + qd[ROLL] * ex
+
+
+# ---------------------------------------------------------------------- legs
+class LegPoints(NamedTuple):
+    """Trunk-frame points of the four legs, each (4, 3) in LEGS order, m."""
+
+    hips: np.ndarray
+    knees: np.ndarray
+    tips: np.ndarray  #: shank tips
+    thigh_coms: np.ndarray
+    shank_coms: np.ndarray
+    foot_centres: np.ndarray  #: foot-sphere centres
+
+
+def initial_joint_angles(p: RobotParams) -> np.ndarray:
+    """rad, the contract initial posture (8): hip = hip0, knee = knee0 per leg."""
+    return np.array([p.hip0, p.knee0] * N_LEGS)
+
+
+def foot_centre_local(p: RobotParams) -> np.ndarray:
+    """m, foot-sphere centre in the shank's frame (module docstring, "Foot")."""
+    c = np.array([0.0, 0.0, -p.shank_length])
+    if p.foot_contact_at_tip:
+        b0 = -p.hip0 + p.knee0  # absolute shank angle (tree signs) in the initial posture
+        c = c + p.foot_radius * np.array([-math.sin(b0), 0.0, math.cos(b0)])
+    return c
+
+
+def leg_points(p: RobotParams, qj: np.ndarray) -> LegPoints:
+    """Trunk-frame leg points for tree joint angles qj (8)."""
+    hips = np.column_stack(
+        [LEG_SIDES[:, 0] * p.hip_x, LEG_SIDES[:, 1] * p.hip_y, np.full(N_LEGS, p.hip_z)]
+    )
+    a = qj[HIP::JOINTS_PER_LEG]  # thigh angle about +y
+    b = a + qj[KNEE::JOINTS_PER_LEG]  # shank angle about +y
+    zero = np.zeros(N_LEGS)
+    d1 = np.column_stack([-np.sin(a), zero, -np.cos(a)])
+    d2 = np.column_stack([-np.sin(b), zero, -np.cos(b)])
+    knees = hips + p.thigh_length * d1
+    tips = knees + p.shank_length * d2
+    fc = foot_centre_local(p)
+    # shank frame: x axis (cos b, 0, -sin b), z axis (sin b, 0, cos b) (rotation about y)
+    centres = knees + fc[0] * np.column_stack([np.cos(b), zero, -np.sin(b)]) + fc[2] * np.column_stack(
+        [np.sin(b), zero, np.cos(b)]
+    )
+    return LegPoints(hips, knees, tips, hips + 0.5 * p.thigh_length * d1, knees + 0.5 * p.shank_length * d2, centres)
+
+
+def equilibrium_coordinates(p: RobotParams) -> np.ndarray:
+    """Generalized coordinates (14) of the estimated static equilibrium under the
+    initial position commands (module docstring, "Initial state"); with
+    ``start_in_equilibrium=False`` the nominal posture with its feet on the ground."""
+    q_cmd = JOINT_SIGN * initial_joint_angles(p)
+    qj = q_cmd.copy()
+    W = p.total_mass * p.gravity
+    loads = np.full(N_LEGS, W / N_LEGS)
+    for _ in range(4) if p.start_in_equilibrium else []:
+        pts = leg_points(p, qj)
+        knees, cth, csh = pts.knees, pts.thigh_coms, pts.shank_coms
+        # the lowest sphere point is below the centre: contact x = centre x (level trunk)
+        xf = pts.foot_centres[:, 0]
+        cog_x = (p.thigh_mass * cth[:, 0].sum() + p.shank_mass * csh[:, 0].sum()) / p.total_mass
+        front, hind = xf[A_FRONT_LEG], xf[A_HIND_LEG]
+        f_front = W * (cog_x - hind) / (front - hind)  # both front feet together
+        loads = np.where(IS_FRONT, f_front / len(FRONT_LEGS), (W - f_front) / len(HIND_LEGS))
+        # joint torques (about +y, tree signs) holding the load: tau = sum r_x F_z - r_x m g
+        g = p.gravity
+        tau_knee = (xf - knees[:, 0]) * loads - (csh[:, 0] - knees[:, 0]) * p.shank_mass * g
+        tau_hip = (xf - pts.hips[:, 0]) * loads - (csh[:, 0] - pts.hips[:, 0]) * p.shank_mass * g - (
+            cth[:, 0] - pts.hips[:, 0]
+        ) * p.thigh_mass * g
+        tau = np.column_stack([tau_hip, tau_knee]).ravel()
+        kp = np.broadcast_to(np.asarray(p.kp, dtype=float), q_cmd.shape)
+        qj = np.where(kp > 0, q_cmd - tau / np.where(kp > 0, kp, 1.0), q_cmd)  # PD: tau = kp (q_cmd - q)
+    cen = leg_points(p, qj).foot_centres
+    penetration = loads / p.contact_stiffness if p.start_in_equilibrium else np.zeros(N_LEGS)
+    # sphere bottoms at -penetration for front and hind legs: solve for trunk height z0 and
+    # pitch q4 (small angle): z0 - q4 * x_c + z_c - r = -pen
+    cf, ch = cen[A_FRONT_LEG], cen[A_HIND_LEG]
+    pf, ph = penetration[A_FRONT_LEG], penetration[A_HIND_LEG]
+    A = np.array([[1.0, -cf[0]], [1.0, -ch[0]]])
+    rhs = np.array([p.foot_radius - cf[2] - pf, p.foot_radius - ch[2] - ph])
+    z0, q4 = np.linalg.solve(A, rhs)
+    for _ in range(3):  # exact rotation instead of the small-angle form
+        R = rot_y(q4)
+        bottoms = z0 + cen @ R[2] - p.foot_radius + penetration
+        J = np.array([[1.0, (cf @ drot_y(q4)[2])], [1.0, (ch @ drot_y(q4)[2])]])
+        dz, dq = np.linalg.solve(J, -bottoms[[A_FRONT_LEG, A_HIND_LEG]])
+        z0, q4 = z0 + dz, q4 + dq
+    return np.concatenate([[0.0, 0.0, z0, 0.0, q4, 0.0], qj])
