@@ -53,7 +53,9 @@ def run_bench(duration: float = 20.0, fmu_path: Path | str = DEFAULT_FMU, out: O
 
     model = QuadrupedModel(RobotParams())
     t0 = time.perf_counter()
-    CommunicationGrid(config.step, CommandReplay(table).at_point).run(model, len(table) * config.step + 0.5 * config.step)
+    CommunicationGrid(config.step, CommandReplay(table).at_point).run(
+        model, len(table) * config.step + 0.5 * config.step
+    )
     floor = time.perf_counter() - t0
     simulated = len(table) * config.step
     result = {

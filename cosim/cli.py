@@ -42,12 +42,24 @@ def _positive(text: str) -> float:
 
 def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--out", type=Path, default=Path(out_default), help=f"output folder (default {out_default})")
-    p.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU (default: the one `make fmu` builds)")
+    p.add_argument(
+        "--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU (default: the one `make fmu` builds)"
+    )
     p.add_argument("--step", type=_positive, default=1e-3, help="communication step, s (default 0.001)")
-    p.add_argument("--mode", choices=("position", "torque"), default="position",
-                   help="actuation: FMU angle commands into the joint servos, or the FMU's PD torques (default position)")
-    p.add_argument("--param", type=_parse_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="an FMU parameter or input start value by its FMI name, e.g. mu=0.04 (repeatable)")
+    p.add_argument(
+        "--mode",
+        choices=("position", "torque"),
+        default="position",
+        help="actuation: FMU angle commands into the joint servos, or the FMU's PD torques (default position)",
+    )
+    p.add_argument(
+        "--param",
+        type=_parse_param,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an FMU parameter or input start value by its FMI name, e.g. mu=0.04 (repeatable)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -58,50 +70,73 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    walk = sub.add_parser("walk", help="closed-loop walk on flat ground",
-                          description="Closed-loop walk: the Exudyn robot driven by the FMU through fmpy. "
-                                      "Writes record.csv, settings.json, summary.json and walk.png.")
+    walk = sub.add_parser(
+        "walk",
+        help="closed-loop walk on flat ground",
+        description="Closed-loop walk: the Exudyn robot driven by the FMU through fmpy. "
+        "Writes record.csv, settings.json, summary.json and walk.png.",
+    )
     walk.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
     walk.add_argument("--gait", choices=tuple(GAITS), default="walk", help="gait (default walk)")
-    walk.add_argument("--no-heading-hold", action="store_true",
-                      help="do not hold the heading and the lateral line through the FMU's steer input "
-                           "(held by default: open loop, the walk drifts and may turn into walking backwards)")
+    walk.add_argument(
+        "--no-heading-hold",
+        action="store_true",
+        help="do not hold the heading and the lateral line through the FMU's steer input "
+        "(held by default: open loop, the walk drifts and may turn into walking backwards)",
+    )
     _add_common(walk, "results/walk")
 
-    fig2 = sub.add_parser("fig2", help="Fig. 2: the medium-value transition of the FMU alone",
-                          description="Steps of a target medium value with different transition times, FMU alone through fmpy.")
+    fig2 = sub.add_parser(
+        "fig2",
+        help="Fig. 2: the medium-value transition of the FMU alone",
+        description="Steps of a target medium value with different transition times, FMU alone through fmpy.",
+    )
     fig2.add_argument("--out", type=Path, default=Path("results/fig2"), help="output folder (default results/fig2)")
     fig2.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU")
 
-    cog = sub.add_parser("cog-study", help="experiment 1 (Figs. 4-5): COG adjustment with the three control structures",
-                         description="Walking while the front legs bend, then the hind legs, then both extend, with the "
-                                     "basic structure, basic + bias compensation, and the complete approach.")
+    cog = sub.add_parser(
+        "cog-study",
+        help="experiment 1 (Figs. 4-5): COG adjustment with the three control structures",
+        description="Walking while the front legs bend, then the hind legs, then both extend, with the "
+        "basic structure, basic + bias compensation, and the complete approach.",
+    )
     cog.add_argument("--duration", type=_positive, default=18.0, help="simulated time per structure, s (default 18)")
     cog.add_argument("--out", type=Path, default=Path("results/cog_study"), help="output folder")
     cog.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU")
     cog.add_argument("--mode", choices=("position", "torque"), default="position", help="actuation mode")
     cog.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    tr = sub.add_parser("traverse", help="experiment 2 (Figs. 6-9): plan and traverse a hole in a wall",
-                        description="Plans the five phases from the obstacle's geometry, then traverses the hole in "
-                                    "closed loop. Impossible geometry is refused before any simulation.")
+    tr = sub.add_parser(
+        "traverse",
+        help="experiment 2 (Figs. 6-9): plan and traverse a hole in a wall",
+        description="Plans the five phases from the obstacle's geometry, then traverses the hole in "
+        "closed loop. Impossible geometry is refused before any simulation.",
+    )
     _add_obstacle_args(tr)
     tr.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     _add_common(tr, "results/traversal")
 
-    bench = sub.add_parser("bench", help="computing time of the closed loop against replayed commands without the FMU",
-                           description="Times the closed-loop walk (and its FMU/fmpy calls), then the same model "
-                                       "replaying the recorded commands with no FMU: the physical floor.")
+    bench = sub.add_parser(
+        "bench",
+        help="computing time of the closed loop against replayed commands without the FMU",
+        description="Times the closed-loop walk (and its FMU/fmpy calls), then the same model "
+        "replaying the recorded commands with no FMU: the physical floor.",
+    )
     bench.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
     bench.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU")
     bench.add_argument("--out", type=Path, default=Path("results/bench.json"), help="JSON file for the figures")
 
-    rep = sub.add_parser("report", help="the main job: Fig. 2, experiment 1 and the traversal, with report.md",
-                         description="Runs Fig. 2, experiment 1 (three structures) and experiment 2 with the paper's "
-                                     "defaults, writes every figure, CSV and results/report.md.")
+    rep = sub.add_parser(
+        "report",
+        help="the main job: Fig. 2, experiment 1 and the traversal, with report.md",
+        description="Runs Fig. 2, experiment 1 (three structures) and experiment 2 with the paper's "
+        "defaults, writes every figure, CSV and results/report.md.",
+    )
     rep.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     rep.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU")
-    rep.add_argument("--cog-duration", type=_positive, default=18.0, help="simulated time per structure of experiment 1, s")
+    rep.add_argument(
+        "--cog-duration", type=_positive, default=18.0, help="simulated time per structure of experiment 1, s"
+    )
     _add_obstacle_args(rep)
     rep.add_argument("--no-progress", action="store_true", help="no progress bars")
     return parser
@@ -110,7 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_obstacle_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hole-height", type=_positive, default=0.4, help="m (default 0.4)")
     p.add_argument("--hole-width", type=_positive, default=0.8, help="m (default 0.8)")
-    p.add_argument("--wall-distance", type=_positive, default=1.3, help="m from the trunk's front to the wall (default 1.3)")
+    p.add_argument(
+        "--wall-distance", type=_positive, default=1.3, help="m from the trunk's front to the wall (default 1.3)"
+    )
     p.add_argument("--wall-thickness", type=_positive, default=0.2, help="m (default 0.2)")
 
 
@@ -120,15 +157,20 @@ def _fail(message: str) -> int:
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
+    from .description import read_variables, start_value
     from .master import CosimConfig, HeadingHold, run_cosim, save_result
     from .metrics import expected_speed, format_summary, walk_summary
-    from .description import read_variables, start_value
 
     params = dict(args.param)
     params["gait"] = GAITS[args.gait]
     config = CosimConfig(
-        duration=args.duration, step=args.step, mode=args.mode, fmu_path=args.fmu, parameters=params,
-        heading=None if args.no_heading_hold else HeadingHold(), progress=not args.no_progress,
+        duration=args.duration,
+        step=args.step,
+        mode=args.mode,
+        fmu_path=args.fmu,
+        parameters=params,
+        heading=None if args.no_heading_hold else HeadingHold(),
+        progress=not args.no_progress,
     )
     try:
         config.validate()
@@ -163,8 +205,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
 def _obstacle(args):
     from .planner import Obstacle
 
-    return Obstacle(wall_distance=args.wall_distance, wall_thickness=args.wall_thickness,
-                    hole_width=args.hole_width, hole_height=args.hole_height)
+    return Obstacle(
+        wall_distance=args.wall_distance,
+        wall_thickness=args.wall_thickness,
+        hole_width=args.hole_width,
+        hole_height=args.hole_height,
+    )
 
 
 def _plan_or_fail(args, params: dict):
@@ -175,8 +221,11 @@ def _plan_or_fail(args, params: dict):
 
     params = {**TRAVERSAL_PARAMETERS, **params}
     variables = read_variables(args.fmu)
-    return plan_traversal(_obstacle(args), mu=start_value(variables, "mu", params),
-                          omega_stance=start_value(variables, "omegaStance", params))
+    return plan_traversal(
+        _obstacle(args),
+        mu=start_value(variables, "mu", params),
+        omega_stance=start_value(variables, "omegaStance", params),
+    )
 
 
 def cmd_fig2(args) -> int:
@@ -187,8 +236,12 @@ def cmd_fig2(args) -> int:
     except FmuError as e:
         return _fail(str(e))
     for s in r["steps"]:
-        print(f"step at {s['time_s']:4.1f} s to {s['target_rad']:+.2f} rad, T = {s['transition_time_s']} s: "
-              f"y(t+T)/step = {s['share_at_T']:.5f}" if s["share_at_T"] is not None else "")
+        print(
+            f"step at {s['time_s']:4.1f} s to {s['target_rad']:+.2f} rad, T = {s['transition_time_s']} s: "
+            f"y(t+T)/step = {s['share_at_T']:.5f}"
+            if s["share_at_T"] is not None
+            else ""
+        )
     print(f"eq. (7): {r['eq7_share_at_T']:.5f}; wrote {args.out}/fig2_transition.png and .csv")
     return 0
 
@@ -201,7 +254,10 @@ def cmd_cog_study(args) -> int:
     r = run_cog_study(args.out, args.fmu, duration=args.duration, mode=args.mode, progress=not args.no_progress)
     print(f"{'structure':<10} {'height RMS':>11} {'height max':>11} {'fwd RMS':>9} {'fwd max':>9}  (m)")
     for name, m in r.items():
-        print(f"{name:<10} {m['height_rms_m']:11.4f} {m['height_max_m']:11.4f} {m['forward_rms_m']:9.4f} {m['forward_max_m']:9.4f}")
+        print(
+            f"{name:<10} {m['height_rms_m']:11.4f} {m['height_max_m']:11.4f} "
+            f"{m['forward_rms_m']:9.4f} {m['forward_max_m']:9.4f}"
+        )
     print(f"wrote {args.out}")
     return 0
 
@@ -217,8 +273,15 @@ def cmd_traverse(args) -> int:
         _plan_or_fail(args, params)
     except (FmuError, PlanError) as e:
         return _fail(str(e))
-    r = run_traversal(args.out, _obstacle(args), args.fmu, mode=args.mode, progress=not args.no_progress,
-                      animate=not args.no_gif, parameters=params)
+    r = run_traversal(
+        args.out,
+        _obstacle(args),
+        args.fmu,
+        mode=args.mode,
+        progress=not args.no_progress,
+        animate=not args.no_gif,
+        parameters=params,
+    )
     m = r["metrics"]
     from .metrics import format_summary
 
@@ -247,8 +310,10 @@ def cmd_report(args) -> int:
     tr = run_traversal(out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress)
     path = write_report(out, fig2, cog, tr)
     m = tr["metrics"]
-    print(f"traversal: {'success' if m['success'] else 'NOT a success'}; min clearance top "
-          f"{m['min_top_clearance_m']}, left {m['min_left_clearance_m']}, right {m['min_right_clearance_m']} m")
+    print(
+        f"traversal: {'success' if m['success'] else 'NOT a success'}; min clearance top "
+        f"{m['min_top_clearance_m']}, left {m['min_left_clearance_m']}, right {m['min_right_clearance_m']} m"
+    )
     for name, c in cog.items():
         print(f"COG study {name}: height RMS {c['height_rms_m']:.4f} m, forward RMS {c['forward_rms_m']:.4f} m")
     print(f"wrote {path}")
@@ -268,7 +333,14 @@ def cmd_bench(args) -> int:
     return 0
 
 
-COMMANDS = {"bench": cmd_bench, "walk": cmd_walk, "fig2": cmd_fig2, "cog-study": cmd_cog_study, "traverse": cmd_traverse, "report": cmd_report}
+COMMANDS = {
+    "bench": cmd_bench,
+    "walk": cmd_walk,
+    "fig2": cmd_fig2,
+    "cog-study": cmd_cog_study,
+    "traverse": cmd_traverse,
+    "report": cmd_report,
+}
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

@@ -104,7 +104,9 @@ def leg_length(l1: float, l2: float, knee: float) -> float:
     return math.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(knee))
 
 
-def contract_foot_offset(hip: float, knee: float, l1: float = THIGH_LENGTH, l2: float = SHANK_LENGTH) -> tuple[float, float]:
+def contract_foot_offset(
+    hip: float, knee: float, l1: float = THIGH_LENGTH, l2: float = SHANK_LENGTH
+) -> tuple[float, float]:
     """Contract kinematics: shank tip relative to the hip in the trunk's x-z plane.
 
     Args:

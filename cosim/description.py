@@ -78,7 +78,9 @@ def variables_of(md) -> dict[str, Variable]:
     return out
 
 
-def start_value(variables: Mapping[str, Variable], name: str, overrides: Optional[Mapping[str, object]] = None) -> float:
+def start_value(
+    variables: Mapping[str, Variable], name: str, overrides: Optional[Mapping[str, object]] = None
+) -> float:
     """The value ``name`` starts with: from ``overrides`` or the model description, as a float."""
     if overrides and name in overrides:
         return float(overrides[name])  # type: ignore[arg-type]
@@ -88,8 +90,9 @@ def start_value(variables: Mapping[str, Variable], name: str, overrides: Optiona
     return 1.0 if start == "true" else 0.0 if start == "false" else float(start)
 
 
-def check_values(variables: Mapping[str, Variable], values: Mapping[str, object],
-                 settable: Iterable[str] = ("parameter", "input")) -> None:
+def check_values(
+    variables: Mapping[str, Variable], values: Mapping[str, object], settable: Iterable[str] = ("parameter", "input")
+) -> None:
     """Raises FmuError naming the first unknown, non-settable or out-of-range value."""
     allowed = tuple(settable)
     for name, value in values.items():

@@ -39,7 +39,9 @@ def robot_lines(record: Record, i: int, robot: RobotParams) -> tuple[np.ndarray,
         hip_angle, knee_angle = record[joint_var(leg, "hip", "angle")][i], record[joint_var(leg, "knee", "angle")][i]
         hip = centre + R @ np.array([(1.0 if is_front(leg) else -1.0) * robot.hip_x, robot.hip_z])
         knee = hip + R @ (robot.thigh_length * np.array([math.sin(hip_angle), -math.cos(hip_angle)]))
-        foot = knee + R @ (robot.shank_length * np.array([math.sin(hip_angle - knee_angle), -math.cos(hip_angle - knee_angle)]))
+        foot = knee + R @ (
+            robot.shank_length * np.array([math.sin(hip_angle - knee_angle), -math.cos(hip_angle - knee_angle)])
+        )
         legs.append(np.array([hip, knee, foot]))
     return trunk, legs
 
@@ -47,8 +49,11 @@ def robot_lines(record: Record, i: int, robot: RobotParams) -> tuple[np.ndarray,
 def _draw_wall(ax, wall: Optional[Wall]) -> None:
     if wall is None:
         return
-    ax.add_patch(plt.Rectangle((wall.x_face, wall.hole_height), wall.thickness, wall.height - wall.hole_height,
-                               color="0.55", zorder=1))
+    ax.add_patch(
+        plt.Rectangle(
+            (wall.x_face, wall.hole_height), wall.thickness, wall.height - wall.hole_height, color="0.55", zorder=1
+        )
+    )
 
 
 def draw_side(ax, record: Record, i: int, robot: RobotParams, wall: Optional[Wall] = None, xlim=None) -> None:
@@ -58,7 +63,15 @@ def draw_side(ax, record: Record, i: int, robot: RobotParams, wall: Optional[Wal
     ax.fill(trunk[:, 0], trunk[:, 1], color="tab:blue", alpha=0.8, zorder=3)
     for k, leg in enumerate(legs):
         near = is_left(LEGS[k])  # the left legs face the viewer (looking from +y)
-        ax.plot(leg[:, 0], leg[:, 1], "-o", color="k" if near else "0.6", lw=2.5 if near else 1.5, ms=3, zorder=4 if near else 2)
+        ax.plot(
+            leg[:, 0],
+            leg[:, 1],
+            "-o",
+            color="k" if near else "0.6",
+            lw=2.5 if near else 1.5,
+            ms=3,
+            zorder=4 if near else 2,
+        )
     ax.axhline(0.0, color="0.3", lw=1)
     ax.set_aspect("equal")
     if xlim is not None:
@@ -68,8 +81,14 @@ def draw_side(ax, record: Record, i: int, robot: RobotParams, wall: Optional[Wal
     ax.tick_params(labelsize=7)
 
 
-def snapshot_strip(record: Record, path: Path | str, robot: RobotParams, wall: Optional[Wall] = None,
-                   times: Optional[Sequence[float]] = None, count: int = 8) -> Path:
+def snapshot_strip(
+    record: Record,
+    path: Path | str,
+    robot: RobotParams,
+    wall: Optional[Wall] = None,
+    times: Optional[Sequence[float]] = None,
+    count: int = 8,
+) -> Path:
     """A row of ``count`` side views (numbered like Fig. 7) at ``times`` (default: evenly spread)."""
     t = record.time
     if times is None:
@@ -81,7 +100,7 @@ def snapshot_strip(record: Record, path: Path | str, robot: RobotParams, wall: O
         x = record["trunk.x"][i]
         draw_side(ax, record, i, robot, wall, xlim=(x - 1.0, x + 1.0))
         ax.text(0.03, 0.9, str(n), transform=ax.transAxes, fontsize=11, weight="bold")
-    for ax in axes[len(rows):]:
+    for ax in axes[len(rows) :]:
         ax.axis("off")
     fig.tight_layout()
     path = Path(path)
@@ -90,8 +109,14 @@ def snapshot_strip(record: Record, path: Path | str, robot: RobotParams, wall: O
     return path
 
 
-def animation_gif(record: Record, path: Path | str, robot: RobotParams, wall: Optional[Wall] = None,
-                  fps: int = 10, speedup: float = 2.0) -> Path:
+def animation_gif(
+    record: Record,
+    path: Path | str,
+    robot: RobotParams,
+    wall: Optional[Wall] = None,
+    fps: int = 10,
+    speedup: float = 2.0,
+) -> Path:
     """An animated GIF of the run's side view, ``speedup`` times faster than real time."""
     t = record.time
     frame_times = np.arange(t[0], t[-1], speedup / fps)

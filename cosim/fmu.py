@@ -143,7 +143,9 @@ class ControllerFmu:
         self.time = 0.0
         self._vr_measured = self._refs(["pitch"] + joint_vars("angle") + joint_vars("velocity"))
         self._vr_commands = self._refs(joint_vars("command") + joint_vars("commandRate") + joint_vars("torque"))
-        self.diagnostic_names = joint_vars("medium") + [name for s in ("x", "z", "amplitude", "legLength") for name in leg_vars(s)]
+        self.diagnostic_names = joint_vars("medium") + [
+            name for signal in ("x", "z", "amplitude", "legLength") for name in leg_vars(signal)
+        ]
         self._vr_diagnostics = self._refs(self.diagnostic_names)
         self._vr_stance = self._refs(leg_vars("stance"))
         self._instantiated = False

@@ -153,7 +153,9 @@ class CosimResult:
             "mode": c.mode,
             "fmu": str(c.fmu_path),
             "fmu_parameters": c.parameters,
-            "events": [{"time_s": e.time, "at_x_m": e.at_x, "label": e.label, "values": dict(e.values)} for e in c.events],
+            "events": [
+                {"time_s": e.time, "at_x_m": e.at_x, "label": e.label, "values": dict(e.values)} for e in c.events
+            ],
             "events_fired": [{"time_s": t, "label": label} for t, label in self.fired],
             "robot": asdict(c.robot),
             "wall": asdict(c.wall) if c.wall is not None else None,
@@ -253,9 +255,12 @@ class CommunicationGrid:
         return True
 
 
-def run_on_grid(model: QuadrupedModel, t_end: float,
-                on_point: Optional[Callable[[QuadrupedModel, float], Optional[bool]]] = None,
-                h: float = 1e-3) -> bool:
+def run_on_grid(
+    model: QuadrupedModel,
+    t_end: float,
+    on_point: Optional[Callable[[QuadrupedModel, float], Optional[bool]]] = None,
+    h: float = 1e-3,
+) -> bool:
     """Simulates ``model`` to ``t_end`` (s) with ``on_point(model, t_k)`` at every
     t_k = k·h (see :class:`CommunicationGrid`); True if it reached t_end."""
     return CommunicationGrid(h, on_point).run(model, t_end)
@@ -283,8 +288,16 @@ class ClosedLoop:
     """What the master does at each communication point (module docstring, 1-4),
     and the loop's state in named fields."""
 
-    def __init__(self, config: CosimConfig, fmu: ControllerFmu, recorder: Recorder, n_steps: int,
-                 on_record: Optional[Callable] = None, on_step: Optional[Callable] = None, progress=None):
+    def __init__(
+        self,
+        config: CosimConfig,
+        fmu: ControllerFmu,
+        recorder: Recorder,
+        n_steps: int,
+        on_record: Optional[Callable] = None,
+        on_step: Optional[Callable] = None,
+        progress=None,
+    ):
         self.config = config
         self.fmu = fmu
         self.recorder = recorder
@@ -312,8 +325,12 @@ class ClosedLoop:
         k = self.points
         if k >= self.n_steps:
             return False
-        if config.end_after_last_event is not None and self.events and self.next_event == len(self.events) \
-                and t >= self.fired[-1][0] + config.end_after_last_event:
+        if (
+            config.end_after_last_event is not None
+            and self.events
+            and self.next_event == len(self.events)
+            and t >= self.fired[-1][0] + config.end_after_last_event
+        ):
             self.ended_after_last_event = True
             return False
         m = model.measure()
@@ -354,8 +371,9 @@ class ClosedLoop:
         return True
 
 
-def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None,
-              on_step: Optional[Callable] = None) -> CosimResult:
+def run_cosim(
+    config: CosimConfig, on_record: Optional[Callable] = None, on_step: Optional[Callable] = None
+) -> CosimResult:
     """Runs the closed loop of ``config`` and returns its record.
 
     ``on_record(model, fmu, t)``, if given, is called at every recorded point
@@ -377,8 +395,14 @@ def run_cosim(config: CosimConfig, on_record: Optional[Callable] = None,
     if config.progress and config.duration > 3.0:
         from tqdm import tqdm
 
-        bar = tqdm(total=n_steps, unit="step", unit_scale=h, desc="co-simulation", leave=False,
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]")
+        bar = tqdm(
+            total=n_steps,
+            unit="step",
+            unit_scale=h,
+            desc="co-simulation",
+            leave=False,
+            bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]",
+        )
     loop = ClosedLoop(config, fmu, recorder, n_steps, on_record=on_record, on_step=on_step, progress=bar)
     wall0 = _time.perf_counter()
     try:

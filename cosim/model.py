@@ -267,7 +267,8 @@ class QuadrupedModel:
         coms = [[0.0, 0.0, 0.0]] * N_BASE
         L, B, H = p.trunk_length, p.trunk_width, p.trunk_height
         m = p.trunk_mass
-        inertias = [np.zeros((3, 3))] * TRUNK_LINK + [np.diag([m * (B**2 + H**2), m * (L**2 + H**2), m * (L**2 + B**2)]) / 12]
+        trunk_inertia = np.diag([m * (B**2 + H**2), m * (L**2 + H**2), m * (L**2 + B**2)]) / 12
+        inertias = [np.zeros((3, 3))] * TRUNK_LINK + [trunk_inertia]
 
         def rod(mass: float, length: float) -> np.ndarray:
             r = p.link_radius
@@ -332,13 +333,18 @@ class QuadrupedModel:
             # trunk/wall contact force and torque: loads on a marker at the trunk centre (global
             # frame); ObjectKinematicTree.linkForces did not act as documented in 1.13.6.
             mt = self._link_marker(TRUNK_LINK, [0.0, 0.0, 0.0])
-            self._wall_load_f = mbs.AddLoad(eii.LoadForceVector(markerNumber=mt, loadVector=[0.0, 0.0, 0.0], bodyFixed=False))
-            self._wall_load_t = mbs.AddLoad(eii.LoadTorqueVector(markerNumber=mt, loadVector=[0.0, 0.0, 0.0], bodyFixed=False))
+            self._wall_load_f = mbs.AddLoad(
+                eii.LoadForceVector(markerNumber=mt, loadVector=[0.0, 0.0, 0.0], bodyFixed=False)
+            )
+            self._wall_load_t = mbs.AddLoad(
+                eii.LoadTorqueVector(markerNumber=mt, loadVector=[0.0, 0.0, 0.0], bodyFixed=False)
+            )
         mbs.Assemble()
 
     def _link_marker(self, link: int, local_position) -> int:
-        return self.mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=self.oKT, linkNumber=link,
-                                                               localPosition=list(local_position)))
+        return self.mbs.AddMarker(
+            eii.MarkerKinematicTreeRigid(objectNumber=self.oKT, linkNumber=link, localPosition=list(local_position))
+        )
 
     def _add_feet(self, q0: np.ndarray) -> None:
         """Ground and one sphere/triangle contact per foot, starting with the gap of state q0."""
@@ -357,7 +363,9 @@ class QuadrupedModel:
         self.foot_data = []
         for i in range(N_LEGS):
             mk = self._link_marker(shank_link(i), fc)
-            nd = mbs.AddNode(eii.NodeGenericData(initialCoordinates=[float(gaps0[i]), 0.0, 0.0, 0.0], numberOfDataCoordinates=4))
+            nd = mbs.AddNode(
+                eii.NodeGenericData(initialCoordinates=[float(gaps0[i]), 0.0, 0.0, 0.0], numberOfDataCoordinates=4)
+            )
             oc = mbs.AddObject(
                 eii.ObjectContactSphereTriangle(
                     markerNumbers=[mk, self.mGround],
@@ -384,14 +392,25 @@ class QuadrupedModel:
             return []
         p = self.params
         gl = [[] for _ in range(N_COORD)]
-        gl[TRUNK_LINK] = [graphics.Brick(size=[p.trunk_length, p.trunk_width, p.trunk_height], color=graphics.color.steelblue)]
+        gl[TRUNK_LINK] = [
+            graphics.Brick(size=[p.trunk_length, p.trunk_width, p.trunk_height], color=graphics.color.steelblue)
+        ]
         for i in range(N_LEGS):
             gl[thigh_link(i)] = [
-                graphics.Cylinder(pAxis=[0, 0, 0], vAxis=[0, 0, -p.thigh_length], radius=p.link_radius, color=graphics.color.orange)
+                graphics.Cylinder(
+                    pAxis=[0, 0, 0], vAxis=[0, 0, -p.thigh_length], radius=p.link_radius, color=graphics.color.orange
+                )
             ]
             gl[shank_link(i)] = [
-                graphics.Cylinder(pAxis=[0, 0, 0], vAxis=[0, 0, -p.shank_length], radius=0.8 * p.link_radius, color=graphics.color.grey),
-                graphics.Sphere(point=list(foot_centre_local(p)), radius=p.foot_radius, color=graphics.color.red, nTiles=12),
+                graphics.Cylinder(
+                    pAxis=[0, 0, 0],
+                    vAxis=[0, 0, -p.shank_length],
+                    radius=0.8 * p.link_radius,
+                    color=graphics.color.grey,
+                ),
+                graphics.Sphere(
+                    point=list(foot_centre_local(p)), radius=p.foot_radius, color=graphics.color.red, nTiles=12
+                ),
             ]
         return gl
 
@@ -399,9 +418,13 @@ class QuadrupedModel:
         """Wall graphics (bricks on the ground) and, if enabled, trunk/wall contact."""
         import exudyn.graphics as graphics
 
-        g = [graphics.Brick(centerPoint=list((lo + hi) / 2), size=list(hi - lo), color=graphics.color.lightgrey)
-             for lo, hi in w.blocks()]
-        self.mbs.AddObject(eii.ObjectGround(referencePosition=[0.0, 0.0, 0.0], visualization=eii.VObjectGround(graphicsData=g)))
+        g = [
+            graphics.Brick(centerPoint=list((lo + hi) / 2), size=list(hi - lo), color=graphics.color.lightgrey)
+            for lo, hi in w.blocks()
+        ]
+        self.mbs.AddObject(
+            eii.ObjectGround(referencePosition=[0.0, 0.0, 0.0], visualization=eii.VObjectGround(graphicsData=g))
+        )
         if self.params.wall_contact:
             self._wall_contacts.append(WallContact(w, self.params))
 
@@ -434,8 +457,12 @@ class QuadrupedModel:
                 self.mbs.SetObjectParameter(self.oKT, "jointForceVector", np.zeros(N_COORD))
         if self.params.servo == "builtin":
             mbs = self.mbs
-            mbs.SetObjectParameter(self.oKT, "jointPositionOffsetVector", np.concatenate([np.zeros(N_BASE), self._q_cmd]))
-            mbs.SetObjectParameter(self.oKT, "jointVelocityOffsetVector", np.concatenate([np.zeros(N_BASE), self._qd_cmd]))
+            mbs.SetObjectParameter(
+                self.oKT, "jointPositionOffsetVector", np.concatenate([np.zeros(N_BASE), self._q_cmd])
+            )
+            mbs.SetObjectParameter(
+                self.oKT, "jointVelocityOffsetVector", np.concatenate([np.zeros(N_BASE), self._qd_cmd])
+            )
 
     def _set_builtin_gains(self, on: bool) -> None:
         p = self.params
@@ -457,7 +484,9 @@ class QuadrupedModel:
             if p.servo == "builtin":
                 self._set_builtin_gains(False)
         if p.servo == "builtin":
-            self.mbs.SetObjectParameter(self.oKT, "jointForceVector", np.concatenate([np.zeros(N_BASE), self._tau_hold]))
+            self.mbs.SetObjectParameter(
+                self.oKT, "jointForceVector", np.concatenate([np.zeros(N_BASE), self._tau_hold])
+            )
 
     # ------------------------------------------------------------------ measurement
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:

@@ -280,18 +280,41 @@ def plan_traversal(
 
     phases = [
         Phase(1, "flex the front legs to approach", s1, T, posture_targets(FRONT_LEGS, crouch_hip, crouch_knee)),
-        Phase(2, "flex the hind legs until the body squeezes in", s2, T, posture_targets(HIND_LEGS, crouch_hip, crouch_knee)),
+        Phase(
+            2,
+            "flex the hind legs until the body squeezes in",
+            s2,
+            T,
+            posture_targets(HIND_LEGS, crouch_hip, crouch_knee),
+        ),
         Phase(3, "crouched walking in the tight space", x_entry, T, {}),
-        Phase(4, "extend the front legs as the body goes out", s4, T, posture_targets(FRONT_LEGS, robot.hip0, robot.knee0)),
-        Phase(5, "extend the hind legs back to the initial posture", s5, T, posture_targets(HIND_LEGS, robot.hip0, robot.knee0)),
+        Phase(
+            4, "extend the front legs as the body goes out", s4, T, posture_targets(FRONT_LEGS, robot.hip0, robot.knee0)
+        ),
+        Phase(
+            5,
+            "extend the hind legs back to the initial posture",
+            s5,
+            T,
+            posture_targets(HIND_LEGS, robot.hip0, robot.knee0),
+        ),
     ]
     for p in phases:
         p.predicted_time = (p.trigger_x - x_centre0) / v
     end_x = max(s5 + 2 * dx_transition, x_exit + 0.5)
     return TraversalPlan(
-        obstacle=obstacle, speed=v, crouch_hip_height=crouch_leg, crouch_knee=crouch_knee, crouch_hip=crouch_hip,
-        stand_knee=robot.knee0, stand_hip=robot.hip0, phases=phases, predicted_min_top_clearance=predicted,
-        side_margin=side_margin, duration=(end_x - x_centre0) / v, x_front0=x_front0,
+        obstacle=obstacle,
+        speed=v,
+        crouch_hip_height=crouch_leg,
+        crouch_knee=crouch_knee,
+        crouch_hip=crouch_hip,
+        stand_knee=robot.knee0,
+        stand_hip=robot.hip0,
+        phases=phases,
+        predicted_min_top_clearance=predicted,
+        side_margin=side_margin,
+        duration=(end_x - x_centre0) / v,
+        x_front0=x_front0,
     )
 
 

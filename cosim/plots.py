@@ -28,13 +28,20 @@ def _save(fig, path: Path, title: Optional[str] = None) -> Path:
     return path
 
 
-def plot_walk(record: Record, path: Path | str, expected_speed: Optional[float] = None, title: str = "closed-loop walk") -> Path:
+def plot_walk(
+    record: Record, path: Path | str, expected_speed: Optional[float] = None, title: str = "closed-loop walk"
+) -> Path:
     """COG, attitude, joint tracking and foot forces of a run, in one PNG."""
     t = record.time
     fig, ax = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
     ax[0].plot(t, record["cog.x"], label="COG x")
     if expected_speed is not None:
-        ax[0].plot(t, record["cog.x"][0] + expected_speed * (t - t[0]), "--", label=f"2·L·sin(A)/T_stance = {expected_speed:.3f} m/s")
+        ax[0].plot(
+            t,
+            record["cog.x"][0] + expected_speed * (t - t[0]),
+            "--",
+            label=f"2·L·sin(A)/T_stance = {expected_speed:.3f} m/s",
+        )
     ax[0].set_ylabel("forward position (m)")
     ax[0].legend(loc="upper left")
     ax[1].plot(t, record["cog.y"], label="COG y (lateral)")
@@ -49,7 +56,7 @@ def plot_walk(record: Record, path: Path | str, expected_speed: Optional[float] 
     leg = LEGS[0]
     for joint in JOINTS:
         name = f"{leg}.{joint}"
-        line, = ax[3].plot(t, record[joint_var(leg, joint, "commandIn")], "-", label=f"{name} command")
+        (line,) = ax[3].plot(t, record[joint_var(leg, joint, "commandIn")], "-", label=f"{name} command")
         ax[3].plot(t, record[joint_var(leg, joint, "angle")], ":", color=line.get_color(), label=f"{name} angle")
     ax[3].set_ylabel("rad")
     ax[3].set_xlabel("time (s)")
@@ -99,7 +106,13 @@ def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
         a.set_ylabel(label)
         a.legend(loc="best", fontsize=8)
     ax[-1].set_xlabel("time (s)")
-    paths.append(_save(fig, out / "fig4_hip_signals.png", "Fig. 4: hip control signals without and with bias compensation + amplitude adjustment"))
+    paths.append(
+        _save(
+            fig,
+            out / "fig4_hip_signals.png",
+            "Fig. 4: hip control signals without and with bias compensation + amplitude adjustment",
+        )
+    )
 
     fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
     first = True
@@ -137,7 +150,9 @@ def plot_traversal(record: Record, out_dir: Path | str, plan, wall, robot) -> li
     ax[1].set_ylabel("knee command (rad)")
     ax[1].set_xlabel("time (s)")
     ax[0].legend(ncol=4, fontsize=8)
-    paths.append(_save(fig, out / "fig8_joint_signals.png", "Fig. 8: output signals of the hip (top) and knee (bottom) joints"))
+    paths.append(
+        _save(fig, out / "fig8_joint_signals.png", "Fig. 8: output signals of the hip (top) and knee (bottom) joints")
+    )
 
     fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     ax[0].plot(record["cog.x"], record["cog.y"])

@@ -42,19 +42,22 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
         parts += ["## Fig. 2: rhythmic medium value transition (FMU alone)", "",
                   "![Fig. 2](fig2/fig2_transition.png)", "",
                   _table(["step at (s)", "target (rad)", "T (s)", "y(t+T) / step"],
-                         [[s["time_s"], s["target_rad"], s["transition_time_s"], s["share_at_T"]] for s in fig2["steps"]]),
+                         [[s["time_s"], s["target_rad"], s["transition_time_s"], s["share_at_T"]]
+                          for s in fig2["steps"]]),
                   "", f"Eq. (7) (corrected) gives 1 − 9·e⁻⁸ = {fig2['eq7_share_at_T']:.5f}.", ""]
     if cog is not None:
         parts += ["## Experiment 1: COG adjustment with the three control structures (Figs. 4–5)", "",
                   "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again. "
-                  "Reference height: the COG height of the posture the medium values ask for (leg kinematics and masses); "
+                  "Reference height: the COG height of the posture the medium values ask for "
+                  "(leg kinematics and masses); "
                   "reference forward position: the constant-speed line of the walk before the modulation. "
                   "Errors from the start of the modulation to the end.", "",
                   "![Fig. 4](cog_study/fig4_hip_signals.png)", "", "![Fig. 5](cog_study/fig5_cog.png)", "",
                   _table(["structure", "height RMS (m)", "height max (m)", "forward RMS (m)", "forward max (m)",
                           "COG RMS (m)", "pitch min (rad)", "pitch max (rad)", "completed"],
                          [[name, m["height_rms_m"], m["height_max_m"], m["forward_rms_m"], m["forward_max_m"],
-                           m["cog_rms_m"], m["pitch_min_rad"], m["pitch_max_rad"], m["completed"]] for name, m in cog.items()]), ""]
+                           m["cog_rms_m"], m["pitch_min_rad"], m["pitch_max_rad"], m["completed"]]
+                          for name, m in cog.items()]), ""]
         if "basic" in cog and "complete" in cog:
             b, c = cog["basic"], cog["complete"]
             goal_h = c["height_rms_m"] <= 0.01
@@ -64,7 +67,8 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
             parts += [f"- Goal: complete approach within 1 cm RMS of the reference height: "
                       f"{'met' if goal_h else 'not met'} ({c['height_rms_m'] * 100:.2f} cm).",
                       f"- Goal: forward position within 2 cm of the constant-speed line: "
-                      f"{'met' if goal_x else 'not met'} (max {c['forward_max_m'] * 100:.2f} cm, RMS {c['forward_rms_m'] * 100:.2f} cm).",
+                      f"{'met' if goal_x else 'not met'} (max {c['forward_max_m'] * 100:.2f} cm, "
+                      f"RMS {c['forward_rms_m'] * 100:.2f} cm).",
                       f"- Basic / complete error ratio: height RMS {ratio_h:.2f}×, forward RMS {ratio_x:.2f}× "
                       f"(goal ≥ 2×: {'met' if min(ratio_h, ratio_x) >= 2 else 'not met'}).", ""]
             if "basic+RBC" in cog:
@@ -85,13 +89,15 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   f"hip {plan.crouch_hip:.3f} rad); predicted speed {plan.speed:.3f} m/s; side margin "
                   f"{plan.side_margin * 100:.1f} cm each side.", "",
                   _table(["phase", "trigger: trunk centre x (m)", "predicted time (s)", "transition time (s)"],
-                         [[f"{p.number}. {p.name}", p.trigger_x, p.predicted_time, p.transition_time] for p in plan.phases]),
+                         [[f"{p.number}. {p.name}", p.trigger_x, p.predicted_time, p.transition_time]
+                          for p in plan.phases]),
                   "", "![Fig. 7](traversal/fig7_snapshots.png)", "", "![traversal](traversal/traversal.gif)", "",
                   "![Fig. 8](traversal/fig8_joint_signals.png)", "", "![Fig. 9](traversal/fig9_cog.png)", "",
                   "![clearance](traversal/clearance.png)", "",
                   _table(["metric", "value"], [[k, v] for k, v in m.items() if k != "events_fired"]), "",
-                  "Result: **success** (the trunk never touched the wall, the robot came out and stands at "
-                  f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"] else "Result: **not a success**: see the metrics above.", ""]
+                  ("Result: **success** (the trunk never touched the wall, the robot came out and stands at "
+                   f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"]
+                   else "Result: **not a success**: see the metrics above."), ""]
     path = out / "report.md"
     path.write_text("\n".join(parts))
     return path

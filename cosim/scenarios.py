@@ -12,7 +12,6 @@ Each returns a dict of measured figures and writes its CSV and PNG files.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Optional
 
@@ -85,8 +84,16 @@ def run_fig2(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU) -> dict:
         k0 = int(round(ts / h))
         k1 = int(round((ts + T) / h))
         start = y[k0]
-        shares.append({"time_s": ts, "target_rad": o, "transition_time_s": T,
-                       "share_at_T": float((y[k1] - start) / (o - start)) if i + 1 == len(steps) or ts + T <= steps[i + 1][0] else None})
+        shares.append(
+            {
+                "time_s": ts,
+                "target_rad": o,
+                "transition_time_s": T,
+                "share_at_T": float((y[k1] - start) / (o - start))
+                if i + 1 == len(steps) or ts + T <= steps[i + 1][0]
+                else None,
+            }
+        )
     fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [1, 2]})
     ax[0].step(t, ttime, where="post", color="tab:orange")
     ax[0].set_ylabel("transition time T (s)")
@@ -99,13 +106,16 @@ def run_fig2(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU) -> dict:
     fig.tight_layout()
     fig.savefig(out / "fig2_transition.png", dpi=110)
     plt.close(fig)
-    Record(columns=["time", "transitionTime", "target", "medium"], data=np.column_stack([t, ttime, target, y])).to_csv(out / "fig2_transition.csv")
+    Record(columns=["time", "transitionTime", "target", "medium"], data=np.column_stack([t, ttime, target, y])).to_csv(
+        out / "fig2_transition.csv"
+    )
     return {"steps": shares, "eq7_share_at_T": eq7_share(1.0, 1.0, tc)}
 
 
 # --------------------------------------------------------------------------- experiment 1
-def cog_study_events(robot: RobotParams, crouch_knee: float = 1.9, transition_time: float = 2.0,
-                     times=(4.0, 7.0, 10.0, 13.0)) -> list[Event]:
+def cog_study_events(
+    robot: RobotParams, crouch_knee: float = 1.9, transition_time: float = 2.0, times=(4.0, 7.0, 10.0, 13.0)
+) -> list[Event]:
     """Bend the front legs, then the hind legs, then extend the front, then the hind legs."""
     crouch_hip = hip_for_knee(robot, crouch_knee)
     T = transition_time
@@ -131,7 +141,9 @@ def posture_cog_height(robot: RobotParams, hip: np.ndarray, knee: np.ndarray) ->
     return total / robot.total_mass
 
 
-def cog_errors(record: Record, modulation_start: float, reference_window: tuple[float, float], robot: RobotParams) -> dict:
+def cog_errors(
+    record: Record, modulation_start: float, reference_window: tuple[float, float], robot: RobotParams
+) -> dict:
     """COG errors against the preset reference of Fig. 5.
 
     Height reference: the COG height of the posture the medium values ask for
@@ -153,11 +165,11 @@ def cog_errors(record: Record, modulation_start: float, reference_window: tuple[
     ez, ex = (z - z_ref)[sel], (x - x_ref)[sel]
     return {
         "reference_speed_m_s": float(v),
-        "height_rms_m": float(np.sqrt(np.mean(ez ** 2))),
+        "height_rms_m": float(np.sqrt(np.mean(ez**2))),
         "height_max_m": float(np.max(np.abs(ez))),
-        "forward_rms_m": float(np.sqrt(np.mean(ex ** 2))),
+        "forward_rms_m": float(np.sqrt(np.mean(ex**2))),
         "forward_max_m": float(np.max(np.abs(ex))),
-        "cog_rms_m": float(np.sqrt(np.mean(ex ** 2 + ez ** 2))),
+        "cog_rms_m": float(np.sqrt(np.mean(ex**2 + ez**2))),
         "pitch_min_rad": float(np.min(record["pitch"][sel])),
         "pitch_max_rad": float(np.max(record["pitch"][sel])),
         "_z_ref": z_ref,
@@ -165,9 +177,15 @@ def cog_errors(record: Record, modulation_start: float, reference_window: tuple[
     }
 
 
-def run_cog_study(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU, duration: float = 18.0,
-                  mode: str = "position", progress: bool = True, structures=tuple(STRUCTURES),
-                  times=(4.0, 7.0, 10.0, 13.0)) -> dict:
+def run_cog_study(
+    out_dir: Path | str,
+    fmu_path: Path | str = DEFAULT_FMU,
+    duration: float = 18.0,
+    mode: str = "position",
+    progress: bool = True,
+    structures=tuple(STRUCTURES),
+    times=(4.0, 7.0, 10.0, 13.0),
+) -> dict:
     """Experiment 1 with each control structure: COG errors, Figs. 4 and 5."""
     from .plots import plot_cog_study
 
@@ -176,16 +194,27 @@ def run_cog_study(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU, durat
     robot = RobotParams()
     results, records = {}, {}
     for name in structures:
-        config = CosimConfig(duration=duration, mode=mode, fmu_path=Path(fmu_path), parameters=dict(STRUCTURES[name]),
-                             events=cog_study_events(robot, times=times), robot=robot, heading=HeadingHold(), progress=progress)
+        config = CosimConfig(
+            duration=duration,
+            mode=mode,
+            fmu_path=Path(fmu_path),
+            parameters=dict(STRUCTURES[name]),
+            events=cog_study_events(robot, times=times),
+            robot=robot,
+            heading=HeadingHold(),
+            progress=progress,
+        )
         result = run_cosim(config)
         save_result(result, out / name)
         # The speed before the modulation: from when the gait has grown to its amplitude.
         metrics = cog_errors(result.record, times[0], (times[0] - 1.5, times[0]), robot)
         records[name] = (result.record, metrics)
         results[name] = {k: v for k, v in metrics.items() if not k.startswith("_")}
-        results[name].update(completed=result.completed, fell_at_s=result.fell_at,
-                             computing_s_per_simulated_s=result.seconds_per_simulated_second)
+        results[name].update(
+            completed=result.completed,
+            fell_at_s=result.fell_at,
+            computing_s_per_simulated_s=result.seconds_per_simulated_second,
+        )
     plot_cog_study(records, out)
     with open(out / "cog_study.json", "w") as f:
         json.dump(results, f, indent=2)
@@ -194,12 +223,22 @@ def run_cog_study(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU, durat
 
 # --------------------------------------------------------------------------- experiment 2
 def traversal_events(plan) -> list[Event]:
-    return [Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}") for p in plan.phases if p.targets]
+    return [
+        Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}") for p in plan.phases if p.targets
+    ]
 
 
-def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path: Path | str = DEFAULT_FMU,
-                  mode: str = "position", progress: bool = True, settings: PlannerSettings = PlannerSettings(),
-                  settle_time: float = 3.0, animate: bool = True, parameters: Optional[dict] = None) -> dict:
+def run_traversal(
+    out_dir: Path | str,
+    obstacle: Obstacle = Obstacle(),
+    fmu_path: Path | str = DEFAULT_FMU,
+    mode: str = "position",
+    progress: bool = True,
+    settings: PlannerSettings = PlannerSettings(),
+    settle_time: float = 3.0,
+    animate: bool = True,
+    parameters: Optional[dict] = None,
+) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 
     Raises PlanError before any simulation when the geometry cannot be passed.
@@ -210,9 +249,14 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
     robot = RobotParams()
     params = {**TRAVERSAL_PARAMETERS, **(parameters or {})}
     variables = read_variables(fmu_path)
-    plan = plan_traversal(obstacle, robot, mu=start_value(variables, "mu", params),
-                          omega_stance=start_value(variables, "omegaStance", params), settings=settings,
-                          tc=start_value(variables, "Tc", params))
+    plan = plan_traversal(
+        obstacle,
+        robot,
+        mu=start_value(variables, "mu", params),
+        omega_stance=start_value(variables, "omegaStance", params),
+        settings=settings,
+        tc=start_value(variables, "Tc", params),
+    )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "plan.json", "w") as f:
@@ -221,10 +265,18 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
     # The phases fire on the measured position: run until the last one is
     # ``settle_time`` beyond its transition, within twice the predicted time.
     last_T = plan.phases[-1].transition_time
-    config = CosimConfig(duration=2.0 * plan.duration, mode=mode, fmu_path=Path(fmu_path),
-                         parameters={**STRUCTURES["complete"], **params}, events=traversal_events(plan),
-                         robot=robot, wall=wall, heading=HeadingHold(), progress=progress,
-                         end_after_last_event=last_T + settle_time)
+    config = CosimConfig(
+        duration=2.0 * plan.duration,
+        mode=mode,
+        fmu_path=Path(fmu_path),
+        parameters={**STRUCTURES["complete"], **params},
+        events=traversal_events(plan),
+        robot=robot,
+        wall=wall,
+        heading=HeadingHold(),
+        progress=progress,
+        end_after_last_event=last_T + settle_time,
+    )
     result = run_cosim(config)
     save_result(result, out)
     rec = result.record
@@ -252,8 +304,12 @@ def run_traversal(out_dir: Path | str, obstacle: Obstacle = Obstacle(), fmu_path
         "computing_s_per_simulated_s": result.seconds_per_simulated_second,
         "events_fired": [{"time_s": tt, "label": label} for tt, label in result.fired],
     }
-    metrics["success"] = bool(result.completed and metrics["came_out"] and not metrics["trunk_touched_wall"]
-                              and abs(hip_height_end - STANDING_HIP_HEIGHT) <= STAND_TOLERANCE)
+    metrics["success"] = bool(
+        result.completed
+        and metrics["came_out"]
+        and not metrics["trunk_touched_wall"]
+        and abs(hip_height_end - STANDING_HIP_HEIGHT) <= STAND_TOLERANCE
+    )
     with open(out / "traversal.json", "w") as f:
         json.dump(metrics, f, indent=2)
     plot_traversal(rec, out, plan, wall, robot)

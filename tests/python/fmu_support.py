@@ -124,4 +124,5 @@ def step_many(s: FMU2Slave, n: int, t0: float = 0.0, inputs=None) -> list[list[f
 
 def varying_inputs(k: int) -> dict[str, float]:
     t = k * H
-    return {"pitch": 0.05 * math.sin(3 * t), "LF.hip.angle": 0.5 + 0.1 * math.sin(2 * t), "RH.knee.velocity": math.cos(t)}
+    return {"pitch": 0.05 * math.sin(3 * t), "LF.hip.angle": 0.5 + 0.1 * math.sin(2 * t),
+            "RH.knee.velocity": math.cos(t)}

@@ -61,7 +61,10 @@ def test_walk_in_torque_mode(fmu_path):
     r = run_cosim(CosimConfig(duration=10.0, mode="torque", fmu_path=fmu_path, heading=HeadingHold(), progress=False))
     assert r.completed, f"fell at {r.fell_at} s"
     s = walk_summary(r.record)
-    print(f"torque mode 10 s: {s['distance_m']:.3f} m, |pitch| ≤ {s['max_abs_pitch_rad']:.4f}, |roll| ≤ {s['max_abs_roll_rad']:.4f}")
+    print(
+        f"torque mode 10 s: {s['distance_m']:.3f} m, |pitch| ≤ {s['max_abs_pitch_rad']:.4f}, "
+        f"|roll| ≤ {s['max_abs_roll_rad']:.4f}"
+    )
     assert s["distance_m"] > 1.0
     assert s["max_abs_pitch_rad"] < 0.1 and s["max_abs_roll_rad"] < 0.1
     # The robot applied the FMU's saturated PD torques.
@@ -77,8 +80,9 @@ def test_communication_is_on_the_grid_and_records_are_complete(walk_20s):
 
 
 def test_gait_change_at_run_time_keeps_walking(fmu_path):
-    r = run_cosim(CosimConfig(duration=8.0, fmu_path=fmu_path, progress=False,
-                              events=[Event(3.0, {"gait": 2}, label="trot")]))
+    r = run_cosim(
+        CosimConfig(duration=8.0, fmu_path=fmu_path, progress=False, events=[Event(3.0, {"gait": 2}, label="trot")])
+    )
     assert r.completed and r.fired and r.fired[0][1] == "trot"
     cmd = r.record["LF.hip.commandIn"]
     # No jump in the command at the change (5 ms between recorded points).
@@ -88,14 +92,16 @@ def test_gait_change_at_run_time_keeps_walking(fmu_path):
 def test_heading_hold_reduces_the_sideways_drift(walk_20s, fmu_path):
     held = run_cosim(CosimConfig(duration=20.0, fmu_path=fmu_path, heading=HeadingHold(), progress=False))
     free_drift = abs(walk_20s.record["cog.y"][-1])
-    held_drift = float(np.max(np.abs(held.record["cog.y"][len(held.record) // 4:])))
+    held_drift = float(np.max(np.abs(held.record["cog.y"][len(held.record) // 4 :])))
     print(f"lateral: open loop {free_drift:.3f} m at 20 s, with heading hold ≤ {held_drift:.3f} m")
     assert held.completed
     assert held_drift < 0.03
 
 
 def _cli(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "cosim", *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "cosim", *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def test_cli_help_for_every_command():

@@ -55,8 +55,13 @@ def test_planner_refuses_impossible_holes(obstacle, reason):
 
 
 def test_cli_refuses_an_impossible_hole_before_simulating(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "cosim", "traverse", "--hole-height", "0.25", "--out", str(tmp_path / "o")],
-                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "cosim", "traverse", "--hole-height", "0.25", "--out", str(tmp_path / "o")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2 and "cannot pass" in r.stderr, r.stderr
     assert not (tmp_path / "o").exists()
 
@@ -75,8 +80,17 @@ def test_traversal_passes_the_hole_without_touching_it(traversal):
 
 def test_traversal_writes_its_figures(traversal):
     out, _ = traversal
-    for name in ("fig7_snapshots.png", "fig8_joint_signals.png", "fig9_cog.png", "clearance.png", "traversal.gif",
-                 "record.csv", "settings.json", "plan.json", "traversal.json"):
+    for name in (
+        "fig7_snapshots.png",
+        "fig8_joint_signals.png",
+        "fig9_cog.png",
+        "clearance.png",
+        "traversal.gif",
+        "record.csv",
+        "settings.json",
+        "plan.json",
+        "traversal.json",
+    ):
         assert (out / name).stat().st_size > 1000, name
 
 
@@ -91,7 +105,9 @@ def test_fig2_transition_reaches_0_997_at_T(tmp_path):
 
 def test_complete_approach_beats_the_basic_structure_on_cog_error(tmp_path):
     # Shortened for CI: bend and extend the legs faster than the report's run.
-    r = run_cog_study(tmp_path, duration=13.0, structures=("basic", "complete"), progress=False, times=(3.0, 5.0, 7.0, 9.0))
+    r = run_cog_study(
+        tmp_path, duration=13.0, structures=("basic", "complete"), progress=False, times=(3.0, 5.0, 7.0, 9.0)
+    )
     b, c = r["basic"], r["complete"]
     print(json.dumps(r, indent=1))
     assert b["completed"] and c["completed"]

@@ -65,9 +65,9 @@ LEGS, JOINTS = contract_vocabulary()
 def test_the_contract_copy_is_the_shared_design():
     if not DESIGN.exists():
         pytest.skip(f"{DESIGN} is not beside the repository (only the project's own machines have it)")
-    assert _contract_section(CONTRACT.read_text(encoding="utf-8")) == _contract_section(DESIGN.read_text(encoding="utf-8")), (
-        "fmu/contract.md differs from the contract section of DESIGN.md: copy it again"
-    )
+    assert _contract_section(CONTRACT.read_text(encoding="utf-8")) == _contract_section(
+        DESIGN.read_text(encoding="utf-8")
+    ), "fmu/contract.md differs from the contract section of DESIGN.md: copy it again"
 
 
 def contract_rows():

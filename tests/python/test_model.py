@@ -80,11 +80,25 @@ def test_kinematics_initial_posture():
         assert fc - tip == pytest.approx([0.0, 0.0, p.foot_radius], abs=1e-12)
     # COG of measure() against link-COM markers of Exudyn
     mbs = m.mbs
-    mk = [mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=TRUNK_LINK, localPosition=[0, 0, 0]))]
+    mk = [
+        mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=TRUNK_LINK, localPosition=[0, 0, 0]))
+    ]
     masses = [p.trunk_mass]
     for i in range(4):
-        mk.append(mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=thigh_link(i), localPosition=[0, 0, -p.thigh_length / 2])))
-        mk.append(mbs.AddMarker(eii.MarkerKinematicTreeRigid(objectNumber=m.oKT, linkNumber=shank_link(i), localPosition=[0, 0, -p.shank_length / 2])))
+        mk.append(
+            mbs.AddMarker(
+                eii.MarkerKinematicTreeRigid(
+                    objectNumber=m.oKT, linkNumber=thigh_link(i), localPosition=[0, 0, -p.thigh_length / 2]
+                )
+            )
+        )
+        mk.append(
+            mbs.AddMarker(
+                eii.MarkerKinematicTreeRigid(
+                    objectNumber=m.oKT, linkNumber=shank_link(i), localPosition=[0, 0, -p.shank_length / 2]
+                )
+            )
+        )
         masses += [p.thigh_mass, p.shank_mass]
     mbs.Assemble()
     cog = sum(mm * marker_pos(m, k) for mm, k in zip(masses, mk)) / sum(masses)
@@ -255,11 +269,24 @@ def test_trunk_clearance_geometry():
     rng = np.random.default_rng(1)
     for _ in range(5):
         a = rng.normal(scale=0.1, size=3)
-        cz, sz, cy, sy, cx, sx = math.cos(a[2]), math.sin(a[2]), math.cos(a[1]), math.sin(a[1]), math.cos(a[0]), math.sin(a[0])
-        R = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]]) @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]) @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+        cz, sz, cy, sy, cx, sx = (
+            math.cos(a[2]),
+            math.sin(a[2]),
+            math.cos(a[1]),
+            math.sin(a[1]),
+            math.cos(a[0]),
+            math.sin(a[0]),
+        )
+        R = (
+            np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+            @ np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+            @ np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+        )
         pos = np.array([w.x_face + rng.uniform(-0.4, 0.6), rng.uniform(-0.05, 0.05), 0.25])  # overlap >= 0.1 m
         c = trunk_clearance(w, pos, R, p)
-        g = np.stack(np.meshgrid(*[np.linspace(-h, h, n) for h, n in ((0.525, 211), (0.36, 73), (0.075, 31))], indexing="ij"), -1).reshape(-1, 3)
+        g = np.stack(
+            np.meshgrid(*[np.linspace(-h, h, n) for h, n in ((0.525, 211), (0.36, 73), (0.075, 31))], indexing="ij"), -1
+        ).reshape(-1, 3)
         P = pos + g @ R.T
         P = P[(P[:, 0] >= w.x_face) & (P[:, 0] <= w.x_back)]
         assert len(P) > 0 and c.in_wall
