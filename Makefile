@@ -12,7 +12,7 @@ export BINDGEN_EXTRA_CLANG_ARGS := -I$(shell gcc -print-file-name=include)
 
 FMU := target/fmu/QuadrupedCpg.fmu
 
-.PHONY: setup demo test test-rust test-python test-valgrind fmu model-description bench clean
+.PHONY: setup demo test lint test-rust test-python test-valgrind fmu model-description bench clean
 
 $(VENV)/.installed: requirements.txt
 	$(PYTHON_BOOT) -m venv $(VENV)
@@ -26,7 +26,13 @@ setup: $(VENV)/.installed
 demo: setup fmu
 	$(PY) -m cosim report --out results
 
-test: test-rust test-python test-valgrind
+test: lint test-rust test-python test-valgrind
+
+# Format and lint gates: rustfmt, clippy (warnings are errors) and ruff.
+lint: setup
+	cargo fmt --check
+	cargo clippy --release --all-targets -- -D warnings
+	$(VENV)/bin/ruff check cosim tests
 
 # The Rust tests load the packaged FMU (tests/fmu.rs): build it first.
 test-rust: setup fmu
