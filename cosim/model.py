@@ -166,6 +166,10 @@ class Measurement:
         foot_contact_forces: N, full ground force per foot incl. friction (4 x 3)
         wall_force: N, trunk/wall contact force on the trunk (3; zeros without a wall)
         wall_penetration: m, largest trunk/wall penetration (0 = no contact)
+        foot_centres: m, foot-sphere centres in the world (4 x 3, LEGS order); the flat-ground
+            contact point is the centre minus foot_radius along world z
+        shank_pitch: rad, each shank's absolute pitch in the world (4): its rotation about
+            world +y from pointing straight down, positive when the foot swings back (-x)
     """
 
     time: float
@@ -183,6 +187,8 @@ class Measurement:
     foot_contact_forces: np.ndarray
     wall_force: np.ndarray
     wall_penetration: float
+    foot_centres: np.ndarray
+    shank_pitch: np.ndarray
 
 
 class SolverStep:
@@ -377,6 +383,9 @@ class QuadrupedModel:
                     frictionProportionalZone=p.friction_zone,
                     contactStiffness=p.contact_stiffness,
                     contactDamping=p.contact_damping,
+                    impactModel=p.contact_impact_model,
+                    restitutionCoefficient=p.contact_restitution,
+                    minimumImpactVelocity=p.contact_min_impact_velocity,
                     visualization=eii.VObjectContactSphereTriangle(show=False),
                 )
             )
@@ -541,6 +550,9 @@ class QuadrupedModel:
             foot_contact_forces=fvec,
             wall_force=self.wall_force.copy(),
             wall_penetration=self.wall_penetration,
+            foot_centres=pos + pts.foot_centres @ R.T,
+            # trunk (Exudyn's pitch, nose down) + hip + knee, all about +y in Exudyn's signs
+            shank_pitch=q[PITCH_DOWN] + q[N_BASE + HIP :: 2] + q[N_BASE + KNEE :: 2],
         )
 
     def clearance(self, wall: Optional[Wall] = None) -> Clearance:

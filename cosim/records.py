@@ -4,8 +4,12 @@ Columns (SI units, angles in rad): ``time``; ``cog.x/y/z`` (whole-robot centre
 of mass); ``trunk.x/y/z``, ``roll``, ``pitch`` (nose up positive), ``yaw``;
 per joint ``<joint>.angle``, ``<joint>.commandIn`` (the command the robot
 received), ``<joint>.torqueApplied``; ``<leg>.footForce`` (N, ground normal
-force); the FMU's diagnostic outputs by their FMI names (``<joint>.medium``,
-``<leg>.x``, ``<leg>.z``, ``<leg>.amplitude``, ``<leg>.legLength``,
+force); ``<leg>.foot.x/z`` (shank tip); ``<leg>.footCentre.x/y/z`` (foot-sphere
+centre, world; the flat-ground contact point is it minus the sphere radius in z),
+``<leg>.footForce.x/y`` (tangential ground force, N), ``<leg>.shankPitch`` (rad,
+the shank's absolute pitch about world +y, positive with the foot swung back);
+the FMU's diagnostic outputs by their FMI names (``<joint>.medium``, ``<leg>.x``,
+``<leg>.z``, ``<leg>.amplitude``, ``<leg>.legLength``,
 ``<leg>.stance``); with a wall, ``clearance.top/left/right`` (m, trunk to the
 hole's edges, +inf while the trunk is outside the wall).
 """
@@ -74,6 +78,9 @@ class Recorder:
             + joint_vars("torqueApplied")
             + leg_vars("footForce")
             + [f"{name}.{a}" for name in leg_vars("foot") for a in "xz"]
+            + [f"{name}.{a}" for name in leg_vars("footCentre") for a in "xyz"]
+            + [f"{name}.{a}" for name in leg_vars("footForce") for a in "xy"]
+            + leg_vars("shankPitch")
             + self.fmu_names
             + (["clearance.top", "clearance.left", "clearance.right"] if self.walls else [])
         )
@@ -86,6 +93,9 @@ class Recorder:
         row = [m.time, *m.cog, *m.trunk_position, m.roll, m.pitch, m.yaw]
         row += list(m.q) + list(command) + list(torque) + list(m.foot_forces)
         row += [c for foot in m.feet for c in (foot[0], foot[2])]
+        row += list(m.foot_centres.ravel())
+        row += [c for f in m.foot_contact_forces for c in (f[0], f[1])]
+        row += list(m.shank_pitch)
         row += list(fmu.diagnostics()) + list(fmu.stance().astype(float))
         if self.walls:
             c = clearance

@@ -101,6 +101,12 @@ class RobotParams:
     contact_damping: float = 2e3  #: N s/m
     friction: float = 0.8  #: dynamic friction coefficient
     friction_zone: float = 0.01  #: m/s, friction proportional zone (regularisation)
+    #: Exudyn impactModel of the foot contact: 0 linear spring-damper (contact_damping; it pulls the foot
+    #: down while it lifts off), 1 Hunt-Crossley, 2 Gonthier (damping proportional to the penetration, no
+    #: tensile force at separation); contact_damping is added in every model (set it to 0 with 1 or 2)
+    contact_impact_model: int = 0
+    contact_restitution: float = 1.0  #: coefficient of restitution of impactModel 1 and 2 (> 0)
+    contact_min_impact_velocity: float = 0.0  #: m/s, lower bound of the impact velocity in impactModel 1 and 2
     kp: float = 3000.0  #: N m/rad, servo stiffness (position mode)
     kd: float = 120.0  #: N m s/rad, servo damping (position mode)
     torque_limit: float = 300.0  #: N m, |joint torque| limit (position and torque mode)
