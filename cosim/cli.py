@@ -182,12 +182,12 @@ def cmd_walk(args: argparse.Namespace) -> int:
         result = run_cosim(config)
     except FmuError as e:
         return _fail(f"the FMU refused a call: {e}")
-    from .plots import plot_walk
+    from .gait import gait_metrics
+    from .plots import plot_footfall, plot_walk
 
     paths = save_result(result, args.out)
-    summary = walk_summary(result.record)
+    summary = walk_summary(result.record, expected=v_expected)
     extra = {
-        "expected_speed_m_s": v_expected,
         "completed": result.completed,
         "fell_at_s": result.fell_at if result.fell_at is not None else "-",
         "computing_s_per_simulated_s": result.seconds_per_simulated_second,
@@ -195,10 +195,16 @@ def cmd_walk(args: argparse.Namespace) -> int:
     }
     with open(args.out / "summary.json", "w") as f:
         json.dump({**summary, **extra}, f, indent=2)
-    plot_walk(result.record, args.out / "walk.png", expected_speed=v_expected, title=f"{args.gait}, {args.mode} mode")
+    with open(args.out / "gait.json", "w") as f:
+        json.dump(gait_metrics(result.record)["legs"], f, indent=2)
+    title = f"{args.gait}, {args.mode} mode"
+    plot_walk(result.record, args.out / "walk.png", expected_speed=v_expected, title=title)
+    plot_footfall(result.record, args.out / "footfall.png", title=title)
     print(f"{args.gait} ({args.mode} mode), {result.simulated_time:.2f} s simulated:")
     print(format_summary(summary, extra))
-    print(f"wrote {paths['csv']}, {paths['json']}, {args.out / 'summary.json'}, {args.out / 'walk.png'}")
+    written = [paths["csv"], paths["json"]] + [args.out / n for n in ("summary.json", "gait.json", "walk.png",
+                                                                      "footfall.png")]
+    print("wrote " + ", ".join(str(p) for p in written))
     return 0 if result.completed else 1
 
 

@@ -31,7 +31,7 @@ only complete commanded stances/swings inside the window are counted. The
 record may be sampled at any (uniform or not) interval; time shares are
 weighted by the sample spacing.
 
-:func:`plot_footfall` draws the footfall (gait) diagram: per leg, the commanded
+:func:`cosim.plots.plot_footfall` draws the footfall (gait) diagram: per leg, the commanded
 stance beside the measured contact over time.
 """
 
@@ -39,18 +39,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 
 from .contract import LEGS
-from .metrics import fit_speed
-from .records import Record
+from .records import LOAD_THRESHOLD, Record
 from .robot import RobotParams
 
-#: N, a foot counts as loaded above this normal force
-LOAD_THRESHOLD = 5.0
 #: m, the model's foot-sphere radius
 FOOT_RADIUS = RobotParams().foot_radius
 
@@ -68,8 +64,6 @@ __all__ = [
     "leg_gait",
     "gait_metrics",
     "cog_setback",
-    "walk_quality",
-    "plot_footfall",
 ]
 
 
@@ -324,78 +318,3 @@ def cog_setback(t: np.ndarray, x: np.ndarray, t0: float = -math.inf, t1: float =
     if xs.size == 0:
         return float("nan")
     return float(np.max(np.maximum.accumulate(xs) - xs))
-
-
-def walk_quality(record: Record, v_kinematic: float, settle: float = 2.0, foot_radius: float = FOOT_RADIUS,
-                 threshold: float = LOAD_THRESHOLD) -> dict:
-    """The headline figures of a walk: speed against the kinematic speed, the gait means
-    of :func:`gait_metrics`, lateral drift, attitude extremes and the COG's setback
-    (all over t ≥ settle, drift over the whole run)."""
-    t = record.time
-    sel = t >= min(settle, t[-1] * 0.5)
-    g = gait_metrics(record, foot_radius, threshold, settle)
-    v = fit_speed(t[sel], record["cog.x"][sel])
-    return {
-        "speed_m_s": v,
-        "kinematic_speed_m_s": v_kinematic,
-        "speed_ratio": v / v_kinematic if v_kinematic else float("nan"),
-        "loaded_share": g["loaded_stance_share"],
-        "swing_loaded_share": g["swing_loaded_share"],
-        "slip_mm_mean": 1e3 * g["slip_mean_m"],
-        "slip_mm_max": 1e3 * g["slip_max_m"],
-        "slip_net_mm_mean": 1e3 * g["slip_net_mean_m"],
-        "clearance_m_min": g["clearance_min_m"],
-        "clearance_m_mean": g["clearance_mean_m"],
-        "touchdown_delay_s": g["touchdown_delay_s"],
-        "liftoff_delay_s": g["liftoff_delay_s"],
-        "duty_commanded": g["duty_commanded"],
-        "duty_measured": g["duty_measured"],
-        "dragged_swings": g["dragged_swings"],
-        "lateral_drift_m": float(record["cog.y"][-1] - record["cog.y"][0]),
-        "max_abs_pitch_rad": float(np.max(np.abs(record["pitch"][sel]))),
-        "max_abs_roll_rad": float(np.max(np.abs(record["roll"][sel]))),
-        "cog_setback_m": cog_setback(t, record["cog.x"], t0=float(t[sel][0])),
-    }
-
-
-# --------------------------------------------------------------------------- footfall diagram
-def plot_footfall(record: Record, path: Path | str, t_range: Optional[tuple[float, float]] = None,
-                  threshold: float = LOAD_THRESHOLD, title: str = "") -> Path:
-    """Footfall (gait) diagram: per leg, a bar of the commanded stance (CPG z > 0) and
-    beneath it a bar of the measured contact (normal force > threshold), over time.
-    Writes a PNG and returns its path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = record.time
-    sel = np.ones_like(t, dtype=bool)
-    if t_range is not None:
-        sel = (t >= t_range[0]) & (t <= t_range[1])
-    ts = t[sel]
-    w = sample_weights(ts)
-    fig, ax = plt.subplots(figsize=(10, 3.2))
-    yticks, ylabels = [], []
-    for i, leg in enumerate(LEGS):
-        y0 = (len(LEGS) - 1 - i) * 3.0
-        for j, (mask, color, label) in enumerate((
-                (record[f"{leg}.stance"][sel] > 0.5, "#9ecae1", "commanded stance"),
-                (record[f"{leg}.footForce"][sel] > threshold, "#08306b", f"contact (> {threshold:g} N)"))):
-            bars = [(ts[a], ts[b - 1] + w[b - 1] - ts[a]) for a, b in intervals(mask)]
-            yy = y0 + 1.0 - j * 1.0
-            ax.broken_barh(bars, (yy, 0.85), facecolors=color, label=label if i == 0 else None)
-        yticks += [y0 + 1.4, y0 + 0.4]
-        ylabels += [f"{leg} cmd", f"{leg} contact"]
-    ax.set_yticks(yticks)
-    ax.set_yticklabels(ylabels)
-    ax.set_xlabel("time (s)")
-    ax.set_xlim(ts[0], ts[-1] + w[-1])
-    ax.legend(loc="upper right", fontsize=8, ncol=2, bbox_to_anchor=(1.0, 1.18))
-    ax.set_title(title or "footfall diagram: commanded stance vs measured contact", loc="left", fontsize=10)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out

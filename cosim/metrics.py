@@ -8,6 +8,7 @@ from typing import Mapping, Optional
 import numpy as np
 
 from .contract import STANDING_LEG_LENGTH
+from .gait import cog_setback, gait_metrics
 from .records import Record
 
 
@@ -28,26 +29,49 @@ def fit_speed(t: np.ndarray, x: np.ndarray) -> float:
     return float(np.polyfit(t, x, 1)[0])
 
 
-def walk_summary(record: Record, settle: float = 2.0) -> dict:
-    """Distance, speeds, drift and attitude extremes of a walk.
+def walk_summary(record: Record, settle: float = 2.0, expected: Optional[float] = None) -> dict:
+    """Distance, speeds, drift, attitude extremes and the gait's quality of a walk.
 
-    ``settle`` (s) is left out of the speed fit (the start-up of the gait).
+    ``settle`` (s) is left out of the speed fit and the gait figures (the
+    start-up of the gait); the attitude extremes are over the whole run. With ``expected`` (m/s, see
+    :func:`expected_speed`) the steady speed is also given as its ratio. The gait
+    figures (:func:`cosim.gait.gait_metrics`) are the means over the legs;
+    ``cog_setback_m`` is the largest drop of the COG's x below its running maximum
+    after ``settle`` (0 for a walk that never moves back).
     """
     t = record.time
     x, y, z = record["cog.x"], record["cog.y"], record["cog.z"]
     steady = t >= min(settle, t[-1] * 0.5)
-    return {
+    speed = fit_speed(t[steady], x[steady])
+    g = gait_metrics(record, settle=settle)
+    summary = {
         "duration_s": float(t[-1] - t[0]),
         "distance_m": float(x[-1] - x[0]),
         "mean_speed_m_s": float((x[-1] - x[0]) / max(t[-1] - t[0], 1e-12)),
-        "steady_speed_m_s": fit_speed(t[steady], x[steady]),
+        "steady_speed_m_s": speed,
         "lateral_drift_m": float(y[-1] - y[0]),
         "heading_change_rad": float(record["yaw"][-1] - record["yaw"][0]),
         "max_abs_pitch_rad": float(np.max(np.abs(record["pitch"]))),
         "max_abs_roll_rad": float(np.max(np.abs(record["roll"]))),
         "cog_height_min_m": float(np.min(z)),
         "cog_height_max_m": float(np.max(z)),
+        "cog_setback_m": cog_setback(t, x, t0=float(t[steady][0])),
+        "stance_loaded_share": g["loaded_stance_share"],
+        "swing_loaded_share": g["swing_loaded_share"],
+        "slip_per_stance_mean_m": g["slip_mean_m"],
+        "slip_per_stance_max_m": g["slip_max_m"],
+        "swing_clearance_min_m": g["clearance_min_m"],
+        "swing_clearance_mean_m": g["clearance_mean_m"],
+        "touchdown_delay_s": g["touchdown_delay_s"],
+        "liftoff_delay_s": g["liftoff_delay_s"],
+        "duty_commanded": g["duty_commanded"],
+        "duty_measured": g["duty_measured"],
+        "dragged_swings": g["dragged_swings"],
     }
+    if expected is not None:
+        summary["expected_speed_m_s"] = expected
+        summary["speed_ratio"] = speed / expected if expected else float("nan")
+    return summary
 
 
 def format_summary(summary: Mapping[str, float], extra: Optional[Mapping[str, object]] = None) -> str:

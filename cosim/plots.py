@@ -12,7 +12,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .contract import JOINTS, LEGS, joint_var, leg_var  # noqa: E402
-from .records import Record  # noqa: E402
+from .gait import intervals, sample_weights  # noqa: E402
+from .records import LOAD_THRESHOLD, Record  # noqa: E402
 
 #: the legs whose hip commands the paper's Fig. 4 shows
 FIG4_LEGS = ("LF", "RH")
@@ -181,3 +182,37 @@ def plot_traversal(record: Record, out_dir: Path | str, plan, wall, robot) -> li
         ax.legend()
         paths.append(_save(fig, out / "clearance.png"))
     return paths
+
+
+def plot_footfall(record: Record, path: Path | str, t_range: Optional[tuple[float, float]] = None,
+                  threshold: float = LOAD_THRESHOLD, title: str = "") -> Path:
+    """Footfall (gait) diagram: per leg, a bar of the commanded stance (CPG z > 0) and
+    beneath it a bar of the measured contact (normal force > threshold), over time.
+    Writes a PNG and returns its path."""
+    t = record.time
+    sel = np.ones_like(t, dtype=bool)
+    if t_range is not None:
+        sel = (t >= t_range[0]) & (t <= t_range[1])
+    ts = t[sel]
+    w = sample_weights(ts)
+    fig, ax = plt.subplots(figsize=(10, 3.2))
+    yticks, ylabels = [], []
+    for i, leg in enumerate(LEGS):
+        y0 = (len(LEGS) - 1 - i) * 3.0
+        for j, (mask, color, label) in enumerate((
+                (record[f"{leg}.stance"][sel] > 0.5, "#9ecae1", "commanded stance"),
+                (record[f"{leg}.footForce"][sel] > threshold, "#08306b", f"contact (> {threshold:g} N)"))):
+            bars = [(ts[a], ts[b - 1] + w[b - 1] - ts[a]) for a, b in intervals(mask)]
+            yy = y0 + 1.0 - j * 1.0
+            ax.broken_barh(bars, (yy, 0.85), facecolors=color, label=label if i == 0 else None)
+        yticks += [y0 + 1.4, y0 + 0.4]
+        ylabels += [f"{leg} cmd", f"{leg} contact"]
+    ax.set_yticks(yticks)
+    ax.set_yticklabels(ylabels)
+    ax.set_xlabel("time (s)")
+    ax.set_xlim(ts[0], ts[-1] + w[-1])
+    ax.legend(loc="upper right", fontsize=8, ncol=2, bbox_to_anchor=(1.0, 1.18))
+    ax.set_title(title or "footfall diagram: commanded stance vs measured contact", loc="left", fontsize=10)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return _save(fig, out)

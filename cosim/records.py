@@ -7,7 +7,8 @@ received), ``<joint>.torqueApplied``; ``<leg>.footForce`` (N, ground normal
 force); ``<leg>.foot.x/z`` (shank tip); ``<leg>.footCentre.x/y/z`` (foot-sphere
 centre, world; the flat-ground contact point is it minus the sphere radius in z),
 ``<leg>.footForce.x/y`` (tangential ground force, N), ``<leg>.shankPitch`` (rad,
-the shank's absolute pitch about world +y, positive with the foot swung back);
+the shank's absolute pitch about world +y, positive with the foot swung back),
+``<leg>.loaded`` (1 while the normal force exceeds LOAD_THRESHOLD);
 the FMU's diagnostic outputs by their FMI names (``<joint>.medium``, ``<leg>.x``,
 ``<leg>.z``, ``<leg>.amplitude``, ``<leg>.legLength``,
 ``<leg>.stance``); with a wall, ``clearance.top/left/right`` (m, trunk to the
@@ -24,6 +25,9 @@ from typing import Sequence
 import numpy as np
 
 from .contract import joint_vars, leg_vars
+
+#: N, a foot counts as loaded (in contact, carrying weight) above this ground normal force
+LOAD_THRESHOLD = 5.0
 
 
 @dataclass
@@ -81,6 +85,7 @@ class Recorder:
             + [f"{name}.{a}" for name in leg_vars("footCentre") for a in "xyz"]
             + [f"{name}.{a}" for name in leg_vars("footForce") for a in "xy"]
             + leg_vars("shankPitch")
+            + leg_vars("loaded")
             + self.fmu_names
             + (["clearance.top", "clearance.left", "clearance.right"] if self.walls else [])
         )
@@ -96,6 +101,7 @@ class Recorder:
         row += list(m.foot_centres.ravel())
         row += [c for f in m.foot_contact_forces for c in (f[0], f[1])]
         row += list(m.shank_pitch)
+        row += list((m.foot_forces > LOAD_THRESHOLD).astype(float))
         row += list(fmu.diagnostics()) + list(fmu.stance().astype(float))
         if self.walls:
             c = clearance

@@ -6,19 +6,15 @@ carries the columns the metrics need and that the figures come out finite.
 """
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
-
-from cosim import gait  # noqa: E402
-from cosim.contract import LEGS, STANDING_LEG_LENGTH  # noqa: E402
-from cosim.metrics import expected_speed  # noqa: E402
-from cosim.records import Record  # noqa: E402
+from cosim import gait
+from cosim.contract import LEGS, STANDING_LEG_LENGTH
+from cosim.metrics import expected_speed, walk_summary
+from cosim.plots import plot_footfall
+from cosim.records import Record
 
 DT = 0.005
 PERIOD = 1.0
@@ -150,14 +146,14 @@ def test_walk_quality_and_kinematic_speed():
     rec = synthetic_record()
     v = expected_speed(0.0225, 4 * math.pi / 3)
     assert v == pytest.approx(2 * STANDING_LEG_LENGTH * math.sin(0.15) / 0.75)
-    q = gait.walk_quality(rec, 0.2, settle=1.0, foot_radius=R)
+    q = walk_summary(rec, settle=1.0, expected=0.2)
     assert q["speed_ratio"] == pytest.approx(1.0)
     assert q["cog_setback_m"] == pytest.approx(0.0)
-    assert q["loaded_share"] == pytest.approx(1.0)
+    assert q["stance_loaded_share"] == pytest.approx(1.0)
 
 
 def test_footfall_diagram_is_written(tmp_path):
-    p = gait.plot_footfall(synthetic_record(td_delay=0.1), tmp_path / "footfall.png", t_range=(1.0, 4.0))
+    p = plot_footfall(synthetic_record(td_delay=0.1), tmp_path / "footfall.png", t_range=(1.0, 4.0))
     assert p.is_file() and p.stat().st_size > 5000
 
 
@@ -175,10 +171,11 @@ def test_short_real_walk_has_the_gait_columns_and_finite_figures(tmp_path):
     # standing still at t = 0: the sphere bottoms are at the ground (within the static compression)
     z0 = [gait.contact_point(rec, leg)[0, 2] for leg in LEGS]
     assert np.all(np.abs(z0) < 3e-3), z0
-    q = gait.walk_quality(rec, expected_speed(0.0225, 4 * math.pi / 3), settle=2.5)
+    q = walk_summary(rec, settle=2.5, expected=expected_speed(0.0225, 4 * math.pi / 3))
     print({k: round(v, 4) if isinstance(v, float) else v for k, v in q.items()})
-    for k in ("loaded_share", "slip_mm_mean", "clearance_m_min", "duty_measured", "speed_ratio"):
+    for k in ("stance_loaded_share", "slip_per_stance_mean_m", "swing_clearance_min_m", "duty_measured",
+              "speed_ratio"):
         assert math.isfinite(q[k]), k
-    assert 0.0 < q["loaded_share"] <= 1.0
+    assert 0.0 < q["stance_loaded_share"] <= 1.0
     assert q["speed_ratio"] > 0.0  # it walks forward
-    gait.plot_footfall(rec, tmp_path / "footfall.png", t_range=(2.5, 5.0))
+    plot_footfall(rec, tmp_path / "footfall.png", t_range=(2.5, 5.0))
