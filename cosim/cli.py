@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser(
         "report",
-        help="the main job: Fig. 2, experiment 1 and the traversal, with report.md",
+        help="the main job: Fig. 2, the walk's gait, experiment 1 and the traversal, with report.md",
         description="Runs Fig. 2, experiment 1 (three structures) and experiment 2 with the paper's "
         "defaults, writes every figure, CSV and results/report.md.",
     )
@@ -299,7 +299,7 @@ def cmd_traverse(args) -> int:
 def cmd_report(args) -> int:
     from .planner import PlanError
     from .report import write_report
-    from .scenarios import run_cog_study, run_fig2, run_traversal
+    from .scenarios import run_cog_study, run_fig2, run_gait_walk, run_traversal
 
     try:
         if not args.fmu.is_file():
@@ -310,16 +310,21 @@ def cmd_report(args) -> int:
     out = args.out
     print("Fig. 2: medium-value transition (FMU alone)")
     fig2 = run_fig2(out / "fig2", args.fmu)
+    print("the walk's gait: default walk")
+    gait = run_gait_walk(out / "walk", args.fmu, progress=not args.no_progress)
     print("experiment 1: COG study, three control structures")
     cog = run_cog_study(out / "cog_study", args.fmu, duration=args.cog_duration, progress=not args.no_progress)
     print("experiment 2: traversal of the hole")
     tr = run_traversal(out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress)
-    path = write_report(out, fig2, cog, tr)
+    path = write_report(out, fig2, cog, tr, gait)
     m = tr["metrics"]
     print(
         f"traversal: {'success' if m['success'] else 'NOT a success'}; min clearance top "
         f"{m['min_top_clearance_m']}, left {m['min_left_clearance_m']}, right {m['min_right_clearance_m']} m"
     )
+    g = gait["summary"]
+    print(f"walk: stance loaded {g['stance_loaded_share'] * 100:.0f} %, slip {g['slip_per_stance_mean_m'] * 1e3:.1f} "
+          f"mm per stance, speed {g['speed_ratio']:.2f} × expected")
     for name, c in cog.items():
         print(f"COG study {name}: height RMS {c['height_rms_m']:.4f} m, forward RMS {c['forward_rms_m']:.4f} m")
     print(f"wrote {path}")

@@ -28,7 +28,37 @@ def _table(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
-def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict], traversal: Optional[dict]) -> Path:
+#: The walking goals of the project (issue 9): stance loaded share, slip per stance (m), speed ratio band.
+GAIT_GOALS = {"stance_loaded_share": 0.90, "slip_per_stance_mean_m": 0.005, "speed_ratio": (0.9, 1.1)}
+
+
+def _gait_section(gait: dict) -> list[str]:
+    s, legs = gait["summary"], gait["legs"]
+    lo, hi = GAIT_GOALS["speed_ratio"]
+    goals = [
+        ("stance loaded ≥ 90 % of the commanded stance", s["stance_loaded_share"] >= GAIT_GOALS["stance_loaded_share"],
+         f"{s['stance_loaded_share'] * 100:.0f} %"),
+        ("mean slip ≤ 5 mm per stance", s["slip_per_stance_mean_m"] <= GAIT_GOALS["slip_per_stance_mean_m"],
+         f"{s['slip_per_stance_mean_m'] * 1e3:.1f} mm"),
+        ("speed within ±10 % of 2·L·sin(A)/T_stance", lo <= s["speed_ratio"] <= hi,
+         f"{s['speed_ratio']:.2f} × {s['expected_speed_m_s']:.3f} m/s"),
+    ]
+    return ["## The walk's gait (FMU defaults, heading hold)", "",
+            "Commanded stance (the CPG's z > 0) beside measured contact (ground normal force > 5 N); "
+            "slip is the travel of the foot sphere's contact point while loaded (rolling excluded).", "",
+            "![footfall diagram](walk/footfall.png)", "",
+            _table(["leg", "stance loaded", "slip/stance (mm)", "swing clearance min (mm)", "touch-down delay (s)",
+                    "lift-off delay (s)", "duty commanded", "duty measured"],
+                   [[leg, g["loaded_stance_share"], g["slip_mean"] * 1e3, g["clearance_min"] * 1e3,
+                     g["touchdown_delay"], g["liftoff_delay"], g["duty_commanded"], g["duty_measured"]]
+                    for leg, g in legs.items()]), "",
+            *[f"- Goal: {name}: {'met' if ok else 'not met'} ({value})." for name, ok, value in goals],
+            f"- Lateral drift {s['lateral_drift_m']:.3f} m, |pitch| ≤ {s['max_abs_pitch_rad']:.3f} rad, "
+            f"|roll| ≤ {s['max_abs_roll_rad']:.3f} rad, COG setback {s['cog_setback_m'] * 100:.1f} cm.", ""]
+
+
+def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict], traversal: Optional[dict],
+                 gait: Optional[dict] = None) -> Path:
     """Writes report.md with the figures and the metrics of both experiments."""
     out = Path(out_dir)
     parts = ["# QuadrupedCpg: the paper's experiments, reproduced",
@@ -45,6 +75,8 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                          [[s["time_s"], s["target_rad"], s["transition_time_s"], s["share_at_T"]]
                           for s in fig2["steps"]]),
                   "", f"Eq. (7) (corrected) gives 1 − 9·e⁻⁸ = {fig2['eq7_share_at_T']:.5f}.", ""]
+    if gait is not None:
+        parts += _gait_section(gait)
     if cog is not None:
         parts += ["## Experiment 1: COG adjustment with the three control structures (Figs. 4–5)", "",
                   "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again. "
@@ -54,9 +86,10 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   "Errors from the start of the modulation to the end.", "",
                   "![Fig. 4](cog_study/fig4_hip_signals.png)", "", "![Fig. 5](cog_study/fig5_cog.png)", "",
                   _table(["structure", "height RMS (m)", "height max (m)", "forward RMS (m)", "forward max (m)",
-                          "COG RMS (m)", "pitch min (rad)", "pitch max (rad)", "completed"],
+                          "COG RMS (m)", "setback max (m)", "pitch min (rad)", "pitch max (rad)", "completed"],
                          [[name, m["height_rms_m"], m["height_max_m"], m["forward_rms_m"], m["forward_max_m"],
-                           m["cog_rms_m"], m["pitch_min_rad"], m["pitch_max_rad"], m["completed"]]
+                           m["cog_rms_m"], m["setback_max_m"], m["pitch_min_rad"], m["pitch_max_rad"],
+                           m["completed"]]
                           for name, m in cog.items()]), ""]
         if "basic" in cog and "complete" in cog:
             b, c = cog["basic"], cog["complete"]

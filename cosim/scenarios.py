@@ -1,6 +1,7 @@
 """The paper's experiments (section IV) on the Exudyn model with the FMU.
 
 - :func:`run_fig2`: the medium-value transition of the FMU alone (Fig. 2).
+- :func:`run_gait_walk`: the default walk's gait quality (footfall diagram).
 - :func:`run_cog_study`: experiment 1, the "extreme case" of Figs. 4–5 with the
   three control structures.
 - :func:`run_traversal`: experiment 2, the hole in the wall (Figs. 6–9), with
@@ -20,8 +21,9 @@ import numpy as np
 from .contract import FRONT_LEGS, HIND_LEGS, LEGS, STANDING_HIP_HEIGHT, joint_var, posture_targets
 from .description import DEFAULT_FMU, read_variables, start_value
 from .fmu import ControllerFmu
+from .gait import cog_setback, gait_metrics
 from .master import CosimConfig, Event, HeadingHold, run_cosim, save_result
-from .metrics import fit_speed, walk_summary
+from .metrics import expected_speed, fit_speed, walk_summary
 from .planner import Obstacle, PlannerSettings, eq7_share, hip_for_knee, plan_traversal
 from .records import Record
 from .robot import RobotParams
@@ -112,6 +114,50 @@ def run_fig2(out_dir: Path | str, fmu_path: Path | str = DEFAULT_FMU) -> dict:
     return {"steps": shares, "eq7_share_at_T": eq7_share(1.0, 1.0, tc)}
 
 
+# --------------------------------------------------------------------------- the walk's gait
+def run_gait_walk(
+    out_dir: Path | str,
+    fmu_path: Path | str = DEFAULT_FMU,
+    duration: float = 12.0,
+    mode: str = "position",
+    parameters: Optional[dict] = None,
+    robot: Optional[RobotParams] = None,
+    progress: bool = True,
+) -> dict:
+    """A walk with the FMU's defaults (and ``parameters``) and the heading hold: its
+    summary with the gait figures (:func:`walk_summary`), the per-leg figures, the
+    footfall diagram and the walk plot."""
+    from .plots import plot_footfall, plot_walk
+
+    params = dict(parameters or {})
+    variables = read_variables(fmu_path)
+    v_expected = expected_speed(start_value(variables, "mu", params), start_value(variables, "omegaStance", params))
+    config = CosimConfig(
+        duration=duration,
+        mode=mode,
+        fmu_path=Path(fmu_path),
+        parameters=params,
+        robot=robot or RobotParams(),
+        heading=HeadingHold(),
+        progress=progress,
+    )
+    result = run_cosim(config)
+    out = Path(out_dir)
+    save_result(result, out)
+    summary = walk_summary(result.record, expected=v_expected)
+    summary.update(completed=result.completed, fell_at_s=result.fell_at,
+                   computing_s_per_simulated_s=result.seconds_per_simulated_second)
+    legs = gait_metrics(result.record)["legs"]
+    for g in legs.values():
+        g.pop("slips", None)
+    with open(out / "gait.json", "w") as f:
+        json.dump({"summary": summary, "legs": legs}, f, indent=2)
+    plot_footfall(result.record, out / "footfall.png", t_range=(max(0.0, duration - 6.0), duration),
+                  title=f"footfall diagram, last 6 s of a {duration:g} s walk ({mode} mode)")
+    plot_walk(result.record, out / "walk.png", expected_speed=v_expected, title=f"walk, {mode} mode")
+    return {"summary": summary, "legs": legs}
+
+
 # --------------------------------------------------------------------------- experiment 1
 def cog_study_events(
     robot: RobotParams, crouch_knee: float = 1.9, transition_time: float = 2.0, times=(4.0, 7.0, 10.0, 13.0)
@@ -170,6 +216,7 @@ def cog_errors(
         "forward_rms_m": float(np.sqrt(np.mean(ex**2))),
         "forward_max_m": float(np.max(np.abs(ex))),
         "cog_rms_m": float(np.sqrt(np.mean(ex**2 + ez**2))),
+        "setback_max_m": cog_setback(t, x, t0=modulation_start),
         "pitch_min_rad": float(np.min(record["pitch"][sel])),
         "pitch_max_rad": float(np.max(record["pitch"][sel])),
         "_z_ref": z_ref,
@@ -298,6 +345,7 @@ def run_traversal(
         "max_abs_pitch_rad": summary["max_abs_pitch_rad"],
         "max_abs_roll_rad": summary["max_abs_roll_rad"],
         "lateral_drift_m": summary["lateral_drift_m"],
+        "cog_setback_m": cog_setback(t, rec["cog.x"], t0=result.fired[0][0] if result.fired else 0.0),
         "max_abs_lateral_m": float(np.max(np.abs(rec["cog.y"]))),
         "predicted_speed_m_s": plan.speed,
         "measured_speed_m_s": fit_speed(t[t >= 1.0], rec["cog.x"][t >= 1.0]),
