@@ -10,6 +10,7 @@ pub mod codec;
 pub mod cpg;
 pub mod kinematics;
 pub mod params;
+pub mod stance;
 pub mod table;
 pub mod transition;
 
