@@ -52,6 +52,8 @@ def synthetic_record(duration=6.0, td_delay=0.0, lo_delay=0.0, slip_speed=0.0, r
         cols[f"{leg}.shankPitch"] = roll_speed * t / R  # rolling shows in the shank's pitch only
     cols["cog.x"] = 0.2 * t
     cols["cog.y"] = np.zeros_like(t)
+    cols["cog.z"] = np.full_like(t, 0.55)
+    cols["yaw"] = np.zeros_like(t)
     cols["pitch"] = np.zeros_like(t)
     cols["roll"] = np.zeros_like(t)
     names = list(cols)
