@@ -228,3 +228,31 @@ pub fn from_hex(text: &str) -> Vec<u8> {
         .map(|p| u8::from_str_radix(std::str::from_utf8(p).unwrap(), 16).unwrap())
         .collect()
 }
+
+/// Every variable of the committed modelDescription.xml: (name, value
+/// reference, FMI type element, causality).
+#[must_use]
+pub fn variables() -> Vec<(String, u32, String, String)> {
+    let xml = include_str!("../../modelDescription.xml");
+    let attr = |line: &str, key: &str| -> Option<String> {
+        let k = format!("{key}=\"");
+        let s = line.find(&k)? + k.len();
+        let e = s + line[s..].find('"')?;
+        Some(line[s..e].to_owned())
+    };
+    let lines: Vec<&str> = xml.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        if line.contains("<ScalarVariable ") {
+            let ty = lines[i + 1].trim().trim_start_matches('<');
+            let ty = ty.split([' ', '/']).next().unwrap_or("").to_owned();
+            out.push((
+                attr(line, "name").unwrap(),
+                attr(line, "valueReference").unwrap().parse().unwrap(),
+                ty,
+                attr(line, "causality").unwrap(),
+            ));
+        }
+    }
+    out
+}
