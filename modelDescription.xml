@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="QuadrupedCpg"
-  guid="{3cb9582e-e408-2e03-1a97-69f769594025}"
+  guid="{313e4a75-f72b-4c62-ba1d-3026d8e34ae0}"
   description="Hopf-oscillator central pattern generator for a quadruped with medium-value transition, rhythmic bias compensation and hip amplitude adjustment (Wu, Shao, Wang: Stable Quadruped Walking with the Adjustment of the Center of Gravity): joint angle commands and PD torques for 4 legs x (hip, knee)"
   author="The quadruped-cpg authors"
   version="0.1.0"
@@ -97,7 +97,7 @@
     <Category name="logAll" description="every category above, and a trace of every FMI call (verbose)"/>
   </LogCategories>
 
-  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>
+  <DefaultExperiment startTime="0" stopTime="10" tolerance="0.0001" stepSize="0.001"/>
 
   <ModelVariables>
     <!-- 1 -->
@@ -321,230 +321,234 @@
       <Real min="-0.9" max="0.9" start="0"/>
     </ScalarVariable>
     <!-- 56 -->
+    <ScalarVariable name="gaitNumber" valueReference="137" description="the gait as an Integer, for importers that ignore Enumeration variables (libcosim, ecos): 0 = follow `gait`; 1 walk, 2 trot, 3 pace, 4 bound, which then overrides `gait`" causality="input" variability="discrete">
+      <Integer min="0" max="4" start="0"/>
+    </ScalarVariable>
+    <!-- 57 -->
     <ScalarVariable name="LF.hip.command" valueReference="1000" description="LF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 57 -->
+    <!-- 58 -->
     <ScalarVariable name="LF.knee.command" valueReference="1001" description="LF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 58 -->
+    <!-- 59 -->
     <ScalarVariable name="RF.hip.command" valueReference="1002" description="RF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 59 -->
+    <!-- 60 -->
     <ScalarVariable name="RF.knee.command" valueReference="1003" description="RF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 60 -->
+    <!-- 61 -->
     <ScalarVariable name="LH.hip.command" valueReference="1004" description="LH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 61 -->
+    <!-- 62 -->
     <ScalarVariable name="LH.knee.command" valueReference="1005" description="LH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 62 -->
+    <!-- 63 -->
     <ScalarVariable name="RH.hip.command" valueReference="1006" description="RH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 63 -->
+    <!-- 64 -->
     <ScalarVariable name="RH.knee.command" valueReference="1007" description="RH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 64 -->
+    <!-- 65 -->
     <ScalarVariable name="LF.hip.commandRate" valueReference="1008" description="time derivative of the LF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 65 -->
+    <!-- 66 -->
     <ScalarVariable name="LF.knee.commandRate" valueReference="1009" description="time derivative of the LF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 66 -->
+    <!-- 67 -->
     <ScalarVariable name="RF.hip.commandRate" valueReference="1010" description="time derivative of the RF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 67 -->
+    <!-- 68 -->
     <ScalarVariable name="RF.knee.commandRate" valueReference="1011" description="time derivative of the RF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 68 -->
+    <!-- 69 -->
     <ScalarVariable name="LH.hip.commandRate" valueReference="1012" description="time derivative of the LH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 69 -->
+    <!-- 70 -->
     <ScalarVariable name="LH.knee.commandRate" valueReference="1013" description="time derivative of the LH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 70 -->
+    <!-- 71 -->
     <ScalarVariable name="RH.hip.commandRate" valueReference="1014" description="time derivative of the RH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 71 -->
+    <!-- 72 -->
     <ScalarVariable name="RH.knee.commandRate" valueReference="1015" description="time derivative of the RH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 72 -->
+    <!-- 73 -->
     <ScalarVariable name="LF.hip.torque" valueReference="1016" description="PD torque of LF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 73 -->
+    <!-- 74 -->
     <ScalarVariable name="LF.knee.torque" valueReference="1017" description="PD torque of LF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 74 -->
+    <!-- 75 -->
     <ScalarVariable name="RF.hip.torque" valueReference="1018" description="PD torque of RF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 75 -->
+    <!-- 76 -->
     <ScalarVariable name="RF.knee.torque" valueReference="1019" description="PD torque of RF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 76 -->
+    <!-- 77 -->
     <ScalarVariable name="LH.hip.torque" valueReference="1020" description="PD torque of LH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 77 -->
+    <!-- 78 -->
     <ScalarVariable name="LH.knee.torque" valueReference="1021" description="PD torque of LH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 78 -->
+    <!-- 79 -->
     <ScalarVariable name="RH.hip.torque" valueReference="1022" description="PD torque of RH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 79 -->
+    <!-- 80 -->
     <ScalarVariable name="RH.knee.torque" valueReference="1023" description="PD torque of RH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 80 -->
+    <!-- 81 -->
     <ScalarVariable name="LF.hip.medium" valueReference="1024" description="y of eq. (6): medium value of LF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 81 -->
+    <!-- 82 -->
     <ScalarVariable name="LF.knee.medium" valueReference="1025" description="y of eq. (6): medium value of LF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 82 -->
+    <!-- 83 -->
     <ScalarVariable name="RF.hip.medium" valueReference="1026" description="y of eq. (6): medium value of RF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 83 -->
+    <!-- 84 -->
     <ScalarVariable name="RF.knee.medium" valueReference="1027" description="y of eq. (6): medium value of RF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 84 -->
+    <!-- 85 -->
     <ScalarVariable name="LH.hip.medium" valueReference="1028" description="y of eq. (6): medium value of LH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 85 -->
+    <!-- 86 -->
     <ScalarVariable name="LH.knee.medium" valueReference="1029" description="y of eq. (6): medium value of LH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 86 -->
+    <!-- 87 -->
     <ScalarVariable name="RH.hip.medium" valueReference="1030" description="y of eq. (6): medium value of RH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 87 -->
+    <!-- 88 -->
     <ScalarVariable name="RH.knee.medium" valueReference="1031" description="y of eq. (6): medium value of RH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 88 -->
+    <!-- 89 -->
     <ScalarVariable name="LF.x" valueReference="1032" description="oscillator state x of LF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 89 -->
+    <!-- 90 -->
     <ScalarVariable name="RF.x" valueReference="1033" description="oscillator state x of RF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 90 -->
+    <!-- 91 -->
     <ScalarVariable name="LH.x" valueReference="1034" description="oscillator state x of LH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 91 -->
+    <!-- 92 -->
     <ScalarVariable name="RH.x" valueReference="1035" description="oscillator state x of RH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 92 -->
+    <!-- 93 -->
     <ScalarVariable name="LF.z" valueReference="1036" description="oscillator state z of LF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 93 -->
+    <!-- 94 -->
     <ScalarVariable name="RF.z" valueReference="1037" description="oscillator state z of RF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 94 -->
+    <!-- 95 -->
     <ScalarVariable name="LH.z" valueReference="1038" description="oscillator state z of LH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 95 -->
+    <!-- 96 -->
     <ScalarVariable name="RH.z" valueReference="1039" description="oscillator state z of RH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 96 -->
+    <!-- 97 -->
     <ScalarVariable name="LF.amplitude" valueReference="1040" description="hip oscillation amplitude in effect for LF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 97 -->
+    <!-- 98 -->
     <ScalarVariable name="RF.amplitude" valueReference="1041" description="hip oscillation amplitude in effect for RF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 98 -->
+    <!-- 99 -->
     <ScalarVariable name="LH.amplitude" valueReference="1042" description="hip oscillation amplitude in effect for LH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 99 -->
+    <!-- 100 -->
     <ScalarVariable name="RH.amplitude" valueReference="1043" description="hip oscillation amplitude in effect for RH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 100 -->
+    <!-- 101 -->
     <ScalarVariable name="LF.legLength" valueReference="1044" description="L_cur of LF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 102 -->
     <ScalarVariable name="RF.legLength" valueReference="1045" description="L_cur of RF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 103 -->
     <ScalarVariable name="LH.legLength" valueReference="1046" description="L_cur of LH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 103 -->
+    <!-- 104 -->
     <ScalarVariable name="RH.legLength" valueReference="1047" description="L_cur of RH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 104 -->
+    <!-- 105 -->
     <ScalarVariable name="LF.stance" valueReference="1048" description="LF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 105 -->
+    <!-- 106 -->
     <ScalarVariable name="RF.stance" valueReference="1049" description="RF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 106 -->
+    <!-- 107 -->
     <ScalarVariable name="LH.stance" valueReference="1050" description="LH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 107 -->
+    <!-- 108 -->
     <ScalarVariable name="RH.stance" valueReference="1051" description="RH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 108 -->
+    <!-- 109 -->
     <ScalarVariable name="LF.amplitudeClamped" valueReference="1052" description="the hip amplitude of LF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 109 -->
+    <!-- 110 -->
     <ScalarVariable name="RF.amplitudeClamped" valueReference="1053" description="the hip amplitude of RF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 111 -->
     <ScalarVariable name="LH.amplitudeClamped" valueReference="1054" description="the hip amplitude of LH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 111 -->
+    <!-- 112 -->
     <ScalarVariable name="RH.amplitudeClamped" valueReference="1055" description="the hip amplitude of RH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 112 -->
+    <!-- 113 -->
     <ScalarVariable name="compensationPitch" valueReference="1056" description="the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime; 0 with biasCompensation off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
@@ -552,7 +556,6 @@
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="56" dependencies=""/>
       <Unknown index="57" dependencies=""/>
       <Unknown index="58" dependencies=""/>
       <Unknown index="59" dependencies=""/>
@@ -609,9 +612,9 @@
       <Unknown index="110" dependencies=""/>
       <Unknown index="111" dependencies=""/>
       <Unknown index="112" dependencies=""/>
+      <Unknown index="113" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="56"/>
       <Unknown index="57"/>
       <Unknown index="58"/>
       <Unknown index="59"/>
@@ -668,6 +671,7 @@
       <Unknown index="110"/>
       <Unknown index="111"/>
       <Unknown index="112"/>
+      <Unknown index="113"/>
     </InitialUnknowns>
   </ModelStructure>
 

@@ -174,6 +174,11 @@ medium + x &minus; pitch.</li>
 <li>Gaits (lag of each leg behind LF as a fraction of the period, legs LF RF LH RH): walk (1) 0 0.5 0.75 0.25,
 trot (2) 0 0.5 0.5 0, pace (3) 0 0.5 0 0.5, bound (4) 0 0 0.5 0.5. A change of <code>gait</code> is a smooth
 transition over <code>gaitTransitionTime</code>.</li>
+<li><code>gaitNumber</code> (Integer input, 0&ndash;4, start 0): libcosim (Open Simulation Platform) and Vico/ecos
+ignore Enumeration variables, so <code>gait</code> cannot be set there. Set <code>gaitNumber</code> instead: 0 follows
+<code>gait</code>; 1 walk, 2 trot, 3 pace, 4 bound take precedence over <code>gait</code> while nonzero (the gait in
+effect is <code>gaitNumber</code> if nonzero, else <code>gait</code>). A change of the gait in effect is a smooth
+transition, as for <code>gait</code>.</li>
 <li><code>steer</code>: left hip amplitudes &times;(1 &minus; steer), right &times;(1 + steer); positive turns left.</li>
 </ul>
 
@@ -187,7 +192,7 @@ end of the last step. No output depends directly on an input (<code>dependencies
 communication step size is supported. <code>currentCommunicationPoint</code> must equal the FMU's time within a
 relative 1e-9; steps must be &gt; 0 and not pass a defined stop time.</li>
 <li>A value that is not finite or outside its <code>[min, max]</code> (or a Boolean other than 0/1, a gait other than
-1&ndash;4) is rejected: the call returns <code>fmi2Error</code>, logs the variable's name, the value and the valid
+1&ndash;4, a <code>gaitNumber</code> other than 0&ndash;4) is rejected: the call returns <code>fmi2Error</code>, logs the variable's name, the value and the valid
 range, applies none of the values of that call, and the instance stays usable (stricter than the standard).
 Fixed parameters can be set only before <code>fmi2ExitInitializationMode</code>; <code>biasCompensation</code> and
 <code>amplitudeAdjustment</code> also between steps. Invalid combinations of parameters (e.g. sqrt(mu) &gt;

@@ -675,3 +675,39 @@ fn the_compensated_pitch_is_the_raw_pitch_or_its_two_stage_low_pass() {
     c.set_params(p).unwrap();
     assert_eq!(c.outputs().compensation_pitch_rad, 0.0);
 }
+
+#[test]
+fn a_nonzero_gait_number_overrides_the_gait_enumeration() {
+    let trot = Inputs {
+        gait: Gait::Trot,
+        ..Inputs::default()
+    };
+    let by_number = Inputs {
+        gait: Gait::Walk,
+        gait_number: 2,
+        ..Inputs::default()
+    };
+    assert_eq!(by_number.effective_gait(), Gait::Trot);
+    let mut a = controller(Params::default(), trot);
+    let mut b = controller(Params::default(), by_number.clone());
+    let (ra, rb) = (run(&mut a, 2.0), run(&mut b, 2.0));
+    assert_eq!(ra, rb, "gaitNumber 2 runs exactly as gait = trot");
+    // Back to 0: `gait` (walk) is followed again, through a smooth transition.
+    let mut back = by_number;
+    back.gait_number = 0;
+    b.set_inputs(back).unwrap();
+    assert_eq!(b.state().gait, Gait::Walk);
+    assert!(b.state().network.blend < 1.0, "a gait transition started");
+    // Out of range: refused by name, with the range, nothing changes.
+    let bad = Inputs {
+        gait_number: 5,
+        ..Inputs::default()
+    };
+    let before = b.clone();
+    let e = b.set_inputs(bad).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "`gaitNumber` = 5 is out of its valid range [0, 4]"
+    );
+    assert!(b == before);
+}

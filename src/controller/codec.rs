@@ -19,6 +19,7 @@
 //! refused.
 
 use nalgebra::Vector2;
+use std::f64::consts::PI;
 use std::fmt;
 
 use super::cpg::Network;
@@ -43,6 +44,11 @@ pub const FORMAT: Format = Format {
         },
     ],
 };
+
+/// Largest magnitude accepted for an oscillator state (rad) or a leg length
+/// (m) when decoding: far beyond any valid state, small enough to keep the
+/// arithmetic finite.
+const BOUND: f64 = 100.0;
 
 /// Rows of [`PARAMS`] in format version 1.
 pub const V1_PARAM_ROWS: usize = 18;
@@ -136,8 +142,19 @@ fn decode_state(r: &mut Reader) -> Result<State, PayloadError> {
         let [x, z] = r.f64s("oscillator")?;
         *v = Vector2::new(x, z);
     }
+    if let Some(v) = q.iter().flat_map(|v| [v.x, v.y]).find(|v| v.abs() > BOUND) {
+        return Err(bad("oscillator", v));
+    }
     let offsets_from = r.f64s::<LEG_COUNT>("offsetsFrom")?;
     let offsets_to = r.f64s::<LEG_COUNT>("offsetsTo")?;
+    // Phase offsets stay within a few turns (eqs. 4-5 with the gait blends).
+    if let Some(v) = offsets_from
+        .iter()
+        .chain(&offsets_to)
+        .find(|v| v.abs() > 8.0 * PI)
+    {
+        return Err(bad("phase offset", v));
+    }
     let blend = r.f64("blend")?;
     if !(0.0..=1.0).contains(&blend) {
         return Err(bad("blend", blend));
@@ -150,6 +167,9 @@ fn decode_state(r: &mut Reader) -> Result<State, PayloadError> {
     let g = r.u8("state.gait")?;
     let gait = super::Gait::from_value(i64::from(g)).map_err(|_| bad("state.gait", g))?;
     let l_org_m = r.f64s::<LEG_COUNT>("lOrg")?;
+    if let Some(v) = l_org_m.iter().find(|l| !(**l > 0.0 && **l <= BOUND)) {
+        return Err(bad("lOrg", v));
+    }
     let amplitude_clamped = r.bools::<LEG_COUNT>("amplitudeClamped")?;
     let pitch_filter = r.f64s::<2>("pitchFilter")?;
     Ok(State {

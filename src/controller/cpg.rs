@@ -118,6 +118,11 @@ fn wrap_positive(mut a: f64) -> f64 {
     if !a.is_finite() {
         return a;
     }
+    // Far from [0, 2π) (only a damaged state gets there), subtracting 2π
+    // would take forever or change nothing: reduce first.
+    if !(-4.0 * TAU..4.0 * TAU).contains(&a) {
+        a = a.rem_euclid(TAU);
+    }
     while a >= TAU {
         a -= TAU;
     }

@@ -288,14 +288,14 @@ impl Controller {
             state: State {
                 time_s: 0.0,
                 network: Network::new(
-                    inputs.gait,
+                    inputs.effective_gait(),
                     [0.0; LEG_COUNT],
                     inputs.omega_swing_rad_s,
                     inputs.omega_stance_rad_s,
                     0.0,
                 ),
                 medium,
-                gait: inputs.gait,
+                gait: inputs.effective_gait(),
                 l_org_m,
                 amplitude_clamped: [false; LEG_COUNT],
                 pitch_filter: [inputs.pitch_rad; 2],
@@ -306,7 +306,7 @@ impl Controller {
         };
         let (amplitude, clamped) = controller.amplitudes();
         controller.state.network = Network::new(
-            controller.inputs.gait,
+            controller.inputs.effective_gait(),
             amplitude,
             controller.inputs.omega_swing_rad_s,
             controller.inputs.omega_stance_rad_s,
@@ -342,12 +342,13 @@ impl Controller {
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), ConfigError> {
         inputs.validate()?;
         params::check_stiffness(&self.params, &inputs)?;
-        if inputs.gait != self.state.gait {
-            self.state.network.change_gait(inputs.gait);
-            self.state.gait = inputs.gait;
+        let gait = inputs.effective_gait();
+        if gait != self.state.gait {
+            self.state.network.change_gait(gait);
+            self.state.gait = gait;
         }
         // Amplitudes and coupling rotations depend on these inputs only.
-        if inputs.gait != self.inputs.gait
+        if gait != self.inputs.effective_gait()
             || inputs.steer != self.inputs.steer
             || inputs.omega_swing_rad_s != self.inputs.omega_swing_rad_s
             || inputs.omega_stance_rad_s != self.inputs.omega_stance_rad_s

@@ -279,11 +279,16 @@ pub struct Inputs {
     pub omega_swing_rad_s: f64,
     /// ω_stance of eq. (3), rad/s.
     pub omega_stance_rad_s: f64,
-    /// The gait; a change starts a smooth transition.
+    /// The gait; a change starts a smooth transition. Overridden by a
+    /// nonzero [`Inputs::gait_number`].
     pub gait: Gait,
     /// Steering: the left hip amplitudes are scaled by (1 − steer), the right
     /// ones by (1 + steer); positive turns left (yaw about +z). Dimensionless.
     pub steer: f64,
+    /// The gait as a plain integer, for importers that ignore Enumeration
+    /// variables (libcosim, ecos): 0 = follow [`Inputs::gait`]; 1..=4 = walk,
+    /// trot, pace, bound, which then takes precedence over `gait`.
+    pub gait_number: i64,
 }
 
 /// The paper's initial posture (section IV): trunk–thigh π/3 and thigh–shank
@@ -315,11 +320,21 @@ impl Default for Inputs {
             omega_stance_rad_s: 4.0 * PI / 3.0,
             gait: Gait::Walk,
             steer: 0.0,
+            gait_number: 0,
         }
     }
 }
 
 impl Inputs {
+    /// The gait in effect: `gait_number` when it is nonzero (1..=4), else `gait`.
+    #[must_use]
+    pub fn effective_gait(&self) -> Gait {
+        match self.gait_number {
+            0 => self.gait,
+            n => Gait::from_value(n).unwrap_or(self.gait),
+        }
+    }
+
     /// Checks every value against its range ([`INPUTS`]).
     pub fn validate(&self) -> Result<(), ConfigError> {
         table::check(INPUTS, self)?;
@@ -544,5 +559,16 @@ pub const INPUTS: &[Row<Inputs>] = &[
         Scope::One,
         "steering: left hip amplitudes x (1 - steer), right x (1 + steer); positive turns left",
         real!(steer, ranges::STEER),
+    ),
+    input(
+        "gaitNumber",
+        Scope::One,
+        "the gait as an Integer, for importers that ignore Enumeration variables (libcosim, ecos): 0 = follow `gait`; 1 walk, 2 trot, 3 pace, 4 bound, which then overrides `gait`",
+        Value::Int {
+            min: 0,
+            max: 4,
+            get: |t, _| t.gait_number,
+            set: |t, _, v| t.gait_number = v,
+        },
     ),
 ];

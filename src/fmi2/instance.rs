@@ -125,6 +125,18 @@ pub const TIME_TOLERANCE: f64 = 1e-9;
 /// foreign `fmi2Component`.
 pub const INSTANCE_MAGIC: u64 = 0x5143_5047_494e_5354; // "QCPGINST"
 
+/// The experiment as a person reads it, e.g. "startTime = 0 s, stopTime = 10 s,
+/// tolerance = 0.0001 (not used: fixed-step RK4)"; an undefined value is
+/// "not defined".
+#[must_use]
+pub fn experiment_text(start: f64, stop: Option<f64>, tolerance: Option<f64>) -> String {
+    let stop = stop.map_or_else(|| "not defined".to_owned(), |s| format!("{s} s"));
+    let tolerance = tolerance.map_or_else(|| "not defined".to_owned(), |t| t.to_string());
+    format!(
+        "startTime = {start} s, stopTime = {stop}, tolerance = {tolerance} (not used: fixed-step RK4)"
+    )
+}
+
 /// One FMU instance.
 #[derive(Debug)]
 pub struct Instance {
@@ -207,9 +219,8 @@ impl Instance {
         self.start_time = start;
         self.stop_time = stop;
         self.time = start;
-        self.logger.event(|| {
-            format!("{CALL}: startTime = {start} s, stopTime = {stop:?} s, tolerance = {tolerance:?} (not used: fixed-step RK4)")
-        });
+        self.logger
+            .event(|| format!("{CALL}: {}", experiment_text(start, stop, tolerance)));
         fmi2Status_fmi2OK
     }
 
@@ -301,13 +312,10 @@ impl Instance {
             }
         };
         self.time = t + h;
-        if gait_before != Some(self.model.inputs.gait) {
-            self.logger.event(|| {
-                format!(
-                    "{CALL}: gait change to {} at t = {t} s",
-                    self.model.inputs.gait.name()
-                )
-            });
+        let gait = self.model.inputs.effective_gait();
+        if gait_before != Some(gait) {
+            self.logger
+                .event(|| format!("{CALL}: gait change to {} at t = {t} s", gait.name()));
         }
         if report.clamp_started.iter().any(|&c| c) {
             self.logger.status(fmi2Status_fmi2Warning, || {
@@ -623,5 +631,24 @@ impl Instance {
         }
         self.logger.set(on, &categories);
         fmi2Status_fmi2OK
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::experiment_text;
+
+    #[test]
+    fn the_experiment_is_logged_as_a_person_writes_it() {
+        assert_eq!(
+            experiment_text(0.0, None, Some(1e-4)),
+            "startTime = 0 s, stopTime = not defined, tolerance = 0.0001 (not used: fixed-step RK4)"
+        );
+        let both = experiment_text(0.5, Some(10.0), None);
+        assert_eq!(
+            both,
+            "startTime = 0.5 s, stopTime = 10 s, tolerance = not defined (not used: fixed-step RK4)"
+        );
+        assert!(!both.contains("Some") && !both.contains("None"));
     }
 }

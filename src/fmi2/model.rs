@@ -87,7 +87,9 @@ impl Model {
     /// The gait the controller last stepped with, once initialized.
     #[must_use]
     pub fn controller_gait(&self) -> Option<Gait> {
-        self.controller.as_ref().map(|c| c.inputs().gait)
+        self.controller
+            .as_ref()
+            .map(|c| c.inputs().effective_gait())
     }
 
     /// The value of a Real variable (`slot` of `var.kind`).

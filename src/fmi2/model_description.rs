@@ -202,7 +202,7 @@ fn generate(guid: &str) -> String {
     let _ = writeln!(
         x,
         r#"
-  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>"#
+  <DefaultExperiment startTime="0" stopTime="10" tolerance="0.0001" stepSize="0.001"/>"#
     );
 
     let _ = writeln!(x, "\n  <ModelVariables>");
