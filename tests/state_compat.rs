@@ -1,9 +1,9 @@
 //! Bytes written by earlier builds still decode to the same state.
 //!
 //! `tests/data/*.hex` were written by the code of the commit that added them
-//! (`WRITE_STATE_FIXTURES=1 cargo test --release --test state_compat` rewrites
-//! them with the current code: do that only when a format's version is bumped,
-//! into a new file, and keep the old ones). Each test rebuilds the same state
+//! (`WRITE_STATE_FIXTURES=1 cargo test --release --test state_compat` writes
+//! the fixtures that are missing with the current code: when a format's
+//! version is bumped, add a test with a new file name and keep the old ones). Each test rebuilds the same state
 //! by the same deterministic procedure and checks that the decoded one is
 //! equal to it and goes on bit for bit.
 
@@ -21,7 +21,8 @@ fn data(name: &str) -> std::path::PathBuf {
 }
 
 fn fixture(name: &str, current: impl FnOnce() -> Vec<u8>) -> Vec<u8> {
-    if std::env::var_os("WRITE_STATE_FIXTURES").is_some() {
+    // Only new fixtures are written: an existing one holds an older build's bytes.
+    if std::env::var_os("WRITE_STATE_FIXTURES").is_some() && !data(name).exists() {
         std::fs::write(data(name), to_hex(&current())).expect("write fixture");
     }
     from_hex(&std::fs::read_to_string(data(name)).expect("fixture present"))
@@ -54,18 +55,15 @@ fn controller_procedure() -> Controller {
     c
 }
 
-#[test]
-fn controller_state_of_format_1_decodes_to_the_same_state() {
-    let bytes = fixture("controller_state_v1.hex", || {
-        controller_procedure().encode()
-    });
+fn controller_state_decodes_to_the_same_state(file: &str, version: u16) {
+    let bytes = fixture(file, || controller_procedure().encode());
     assert_eq!(&bytes[0..8], b"QCPGSTAT");
     assert_eq!(
         u16::from_le_bytes([bytes[8], bytes[9]]),
-        1,
-        "format version 1"
+        version,
+        "format version"
     );
-    let mut decoded = Controller::decode(&bytes).expect("format 1 decodes");
+    let mut decoded = Controller::decode(&bytes).expect("decodes");
     let mut expected = controller_procedure();
     assert!(decoded == expected, "decoded state differs");
     for _ in 0..500 {
@@ -76,6 +74,16 @@ fn controller_state_of_format_1_decodes_to_the_same_state() {
             expected.outputs().command_rad.map(f64::to_bits)
         );
     }
+}
+
+#[test]
+fn controller_state_of_format_1_decodes_to_the_same_state() {
+    controller_state_decodes_to_the_same_state("controller_state_v1.hex", 1);
+}
+
+#[test]
+fn controller_state_of_format_2_decodes_to_the_same_state() {
+    controller_state_decodes_to_the_same_state("controller_state_v2.hex", 2);
 }
 
 fn measured(k: usize) -> Vec<f64> {
@@ -129,9 +137,8 @@ fn output_vrs() -> Vec<u32> {
     v
 }
 
-#[test]
-fn fmu_state_of_format_1_decodes_to_the_same_state() {
-    let bytes = fixture("fmu_state_v1.hex", || {
+fn fmu_state_decodes_to_the_same_state(file: &str, version: u16) {
+    let bytes = fixture(file, || {
         let f = Fmu::instantiate("writer");
         fmu_procedure(&f);
         f.serialize()
@@ -139,15 +146,11 @@ fn fmu_state_of_format_1_decodes_to_the_same_state() {
     assert_eq!(&bytes[0..8], b"QCPGFMU2");
     assert_eq!(
         u16::from_le_bytes([bytes[8], bytes[9]]),
-        1,
-        "format version 1"
+        version,
+        "format version"
     );
     let restored = Fmu::instantiate("restored");
-    assert_eq!(
-        restored.restore(&bytes),
-        fmi2Status_fmi2OK,
-        "format 1 decodes"
-    );
+    assert_eq!(restored.restore(&bytes), fmi2Status_fmi2OK, "decodes");
     let expected = Fmu::instantiate("expected");
     fmu_procedure(&expected);
     let outs = output_vrs();
@@ -175,4 +178,62 @@ fn fmu_state_of_format_1_decodes_to_the_same_state() {
             bits(expected.get_real(&outs).1)
         );
     }
+}
+
+#[test]
+fn fmu_state_of_format_1_decodes_to_the_same_state() {
+    fmu_state_decodes_to_the_same_state("fmu_state_v1.hex", 1);
+}
+
+#[test]
+fn fmu_state_of_format_2_decodes_to_the_same_state() {
+    fmu_state_decodes_to_the_same_state("fmu_state_v2.hex", 2);
+}
+
+/// FNV-1a 64 of every output bit of a 4 s closed-loop-like run of the paper's
+/// CPG (time-varying measured inputs), with `params`.
+fn paper_run_hash(params: Params, inputs: Inputs) -> u64 {
+    let mut c = Controller::new(params, inputs).expect("valid");
+    let mut bytes = Vec::new();
+    for k in 0..4000 {
+        let m = measured(k);
+        let mut i = c.inputs().clone();
+        i.pitch_rad = m[0];
+        i.joint_angle_rad.copy_from_slice(&m[1..]);
+        c.set_inputs(i).expect("valid");
+        c.step(H).expect("step");
+        let o = c.outputs();
+        for v in o
+            .command_rad
+            .iter()
+            .chain(&o.command_rate_rad_s)
+            .chain(&o.torque_nm)
+            .chain(&o.medium_rad)
+            .chain(&o.x)
+            .chain(&o.z)
+            .chain(&o.amplitude_rad)
+            .chain(&o.leg_length_m)
+        {
+            bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+        bytes.extend(o.stance.map(u8::from));
+    }
+    quadruped_cpg::frame::fnv1a64(&bytes)
+}
+
+/// The outputs of the paper's CPG, as this project computed them before the
+/// contact feedback existed, bit for bit (a hash in `tests/data`).
+#[test]
+fn the_paper_cpg_gives_the_outputs_it_always_gave() {
+    let hash = fixture("paper_cpg_outputs.hex", || {
+        paper_run_hash(Params::default(), Inputs::default())
+            .to_le_bytes()
+            .to_vec()
+    });
+    let mut expected = [0u8; 8];
+    expected.copy_from_slice(&hash);
+    assert_eq!(
+        paper_run_hash(Params::default(), Inputs::default()),
+        u64::from_le_bytes(expected)
+    );
 }
