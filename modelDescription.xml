@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="QuadrupedCpg"
-  guid="{313e4a75-f72b-4c62-ba1d-3026d8e34ae0}"
+  guid="{1a082971-dd46-0684-44a9-f36a7454580b}"
   description="Hopf-oscillator central pattern generator for a quadruped with medium-value transition, rhythmic bias compensation and hip amplitude adjustment (Wu, Shao, Wang: Stable Quadruped Walking with the Adjustment of the Center of Gravity): joint angle commands and PD torques for 4 legs x (hip, knee)"
   author="The quadruped-cpg authors"
   version="0.1.0"
@@ -51,6 +51,9 @@
     <Unit name="m">
       <BaseUnit m="1"/>
     </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
     </Unit>
@@ -71,6 +74,9 @@
     </SimpleType>
     <SimpleType name="Torque">
       <Real quantity="Torque" unit="N.m"/>
+    </SimpleType>
+    <SimpleType name="Force">
+      <Real quantity="Force" unit="N"/>
     </SimpleType>
     <SimpleType name="Length">
       <Real quantity="Length" unit="m"/>
@@ -173,397 +179,437 @@
       <Real min="1" max="4" start="2"/>
     </ScalarVariable>
     <!-- 19 -->
+    <ScalarVariable name="contactFeedback" valueReference="19" description="contact feedback into the CPG (Righetti &amp; Ijspeert 2008) on/off: hold a leg's oscillator at lift-off while its foot is loaded and at touch-down until it is, push it to stance on early contact; off = the paper's CPG exactly" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="loadThreshold" valueReference="20" description="contact feedback: a foot force above it counts as loaded" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Force" unit="N" min="0" max="10000" start="10"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="maxHoldTime" valueReference="21" description="contact feedback: longest hold of an oscillator at a switch, after which it is released (0 = no holds)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Time" unit="s" min="0" max="10" start="0.2"/>
+    </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="touchdownRate" valueReference="22" description="contact feedback: added to dz/dt of a loaded leg in the second half of swing (x &gt; 0), toward stance" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="AngularVelocity" unit="rad/s" min="0" max="100" start="2"/>
+    </ScalarVariable>
+    <!-- 23 -->
     <ScalarVariable name="pitch" valueReference="100" description="measured body pitch, nose up positive" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0"/>
     </ScalarVariable>
-    <!-- 20 -->
+    <!-- 24 -->
     <ScalarVariable name="LF.hip.angle" valueReference="101" description="measured LF.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 21 -->
+    <!-- 25 -->
     <ScalarVariable name="LF.knee.angle" valueReference="102" description="measured LF.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 22 -->
+    <!-- 26 -->
     <ScalarVariable name="RF.hip.angle" valueReference="103" description="measured RF.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 23 -->
+    <!-- 27 -->
     <ScalarVariable name="RF.knee.angle" valueReference="104" description="measured RF.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 24 -->
+    <!-- 28 -->
     <ScalarVariable name="LH.hip.angle" valueReference="105" description="measured LH.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 25 -->
+    <!-- 29 -->
     <ScalarVariable name="LH.knee.angle" valueReference="106" description="measured LH.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 26 -->
+    <!-- 30 -->
     <ScalarVariable name="RH.hip.angle" valueReference="107" description="measured RH.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 27 -->
+    <!-- 31 -->
     <ScalarVariable name="RH.knee.angle" valueReference="108" description="measured RH.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 28 -->
+    <!-- 32 -->
     <ScalarVariable name="LF.hip.velocity" valueReference="109" description="measured LF.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 29 -->
+    <!-- 33 -->
     <ScalarVariable name="LF.knee.velocity" valueReference="110" description="measured LF.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 30 -->
+    <!-- 34 -->
     <ScalarVariable name="RF.hip.velocity" valueReference="111" description="measured RF.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 31 -->
+    <!-- 35 -->
     <ScalarVariable name="RF.knee.velocity" valueReference="112" description="measured RF.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 32 -->
+    <!-- 36 -->
     <ScalarVariable name="LH.hip.velocity" valueReference="113" description="measured LH.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 33 -->
+    <!-- 37 -->
     <ScalarVariable name="LH.knee.velocity" valueReference="114" description="measured LH.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 34 -->
+    <!-- 38 -->
     <ScalarVariable name="RH.hip.velocity" valueReference="115" description="measured RH.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 35 -->
+    <!-- 39 -->
     <ScalarVariable name="RH.knee.velocity" valueReference="116" description="measured RH.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 36 -->
+    <!-- 40 -->
     <ScalarVariable name="LF.hip.target" valueReference="117" description="O of eq. (6): target medium value of LF.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 37 -->
+    <!-- 41 -->
     <ScalarVariable name="LF.knee.target" valueReference="118" description="O of eq. (6): target medium value of LF.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 38 -->
+    <!-- 42 -->
     <ScalarVariable name="RF.hip.target" valueReference="119" description="O of eq. (6): target medium value of RF.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 39 -->
+    <!-- 43 -->
     <ScalarVariable name="RF.knee.target" valueReference="120" description="O of eq. (6): target medium value of RF.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 40 -->
+    <!-- 44 -->
     <ScalarVariable name="LH.hip.target" valueReference="121" description="O of eq. (6): target medium value of LH.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 41 -->
+    <!-- 45 -->
     <ScalarVariable name="LH.knee.target" valueReference="122" description="O of eq. (6): target medium value of LH.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 42 -->
+    <!-- 46 -->
     <ScalarVariable name="RH.hip.target" valueReference="123" description="O of eq. (6): target medium value of RH.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 43 -->
+    <!-- 47 -->
     <ScalarVariable name="RH.knee.target" valueReference="124" description="O of eq. (6): target medium value of RH.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 44 -->
+    <!-- 48 -->
     <ScalarVariable name="LF.hip.transitionTime" valueReference="125" description="T of eq. (6): transition time of the medium value of LF.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 45 -->
+    <!-- 49 -->
     <ScalarVariable name="LF.knee.transitionTime" valueReference="126" description="T of eq. (6): transition time of the medium value of LF.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 46 -->
+    <!-- 50 -->
     <ScalarVariable name="RF.hip.transitionTime" valueReference="127" description="T of eq. (6): transition time of the medium value of RF.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 47 -->
+    <!-- 51 -->
     <ScalarVariable name="RF.knee.transitionTime" valueReference="128" description="T of eq. (6): transition time of the medium value of RF.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 48 -->
+    <!-- 52 -->
     <ScalarVariable name="LH.hip.transitionTime" valueReference="129" description="T of eq. (6): transition time of the medium value of LH.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 49 -->
+    <!-- 53 -->
     <ScalarVariable name="LH.knee.transitionTime" valueReference="130" description="T of eq. (6): transition time of the medium value of LH.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 50 -->
+    <!-- 54 -->
     <ScalarVariable name="RH.hip.transitionTime" valueReference="131" description="T of eq. (6): transition time of the medium value of RH.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 51 -->
+    <!-- 55 -->
     <ScalarVariable name="RH.knee.transitionTime" valueReference="132" description="T of eq. (6): transition time of the medium value of RH.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 52 -->
+    <!-- 56 -->
     <ScalarVariable name="omegaSwing" valueReference="133" description="omega_swing of eq. (3): oscillator frequency in swing (z &lt; 0)" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="0.01" max="100" start="12.566370614359172"/>
     </ScalarVariable>
-    <!-- 53 -->
+    <!-- 57 -->
     <ScalarVariable name="omegaStance" valueReference="134" description="omega_stance of eq. (3): oscillator frequency in stance (z &gt; 0)" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="0.01" max="100" start="4.1887902047863905"/>
     </ScalarVariable>
-    <!-- 54 -->
+    <!-- 58 -->
     <ScalarVariable name="gait" valueReference="135" description="the gait; a change starts a smooth transition of the phase lags" causality="input" variability="discrete">
       <Enumeration declaredType="Gait" min="1" max="4" start="1"/>
     </ScalarVariable>
-    <!-- 55 -->
+    <!-- 59 -->
     <ScalarVariable name="steer" valueReference="136" description="steering: left hip amplitudes x (1 - steer), right x (1 + steer); positive turns left" causality="input" variability="continuous">
       <Real min="-0.9" max="0.9" start="0"/>
     </ScalarVariable>
-    <!-- 56 -->
+    <!-- 60 -->
     <ScalarVariable name="gaitNumber" valueReference="137" description="the gait as an Integer, for importers that ignore Enumeration variables (libcosim, ecos): 0 = follow `gait`; 1 walk, 2 trot, 3 pace, 4 bound, which then overrides `gait`" causality="input" variability="discrete">
       <Integer min="0" max="4" start="0"/>
     </ScalarVariable>
-    <!-- 57 -->
+    <!-- 61 -->
+    <ScalarVariable name="LF.footForce" valueReference="138" description="measured normal ground force on the foot of LF (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+      <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
+    </ScalarVariable>
+    <!-- 62 -->
+    <ScalarVariable name="RF.footForce" valueReference="139" description="measured normal ground force on the foot of RF (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+      <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
+    </ScalarVariable>
+    <!-- 63 -->
+    <ScalarVariable name="LH.footForce" valueReference="140" description="measured normal ground force on the foot of LH (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+      <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
+    </ScalarVariable>
+    <!-- 64 -->
+    <ScalarVariable name="RH.footForce" valueReference="141" description="measured normal ground force on the foot of RH (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+      <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
+    </ScalarVariable>
+    <!-- 65 -->
     <ScalarVariable name="LF.hip.command" valueReference="1000" description="LF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 58 -->
+    <!-- 66 -->
     <ScalarVariable name="LF.knee.command" valueReference="1001" description="LF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 59 -->
+    <!-- 67 -->
     <ScalarVariable name="RF.hip.command" valueReference="1002" description="RF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 60 -->
+    <!-- 68 -->
     <ScalarVariable name="RF.knee.command" valueReference="1003" description="RF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 61 -->
+    <!-- 69 -->
     <ScalarVariable name="LH.hip.command" valueReference="1004" description="LH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 62 -->
+    <!-- 70 -->
     <ScalarVariable name="LH.knee.command" valueReference="1005" description="LH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 63 -->
+    <!-- 71 -->
     <ScalarVariable name="RH.hip.command" valueReference="1006" description="RH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 64 -->
+    <!-- 72 -->
     <ScalarVariable name="RH.knee.command" valueReference="1007" description="RH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 65 -->
+    <!-- 73 -->
     <ScalarVariable name="LF.hip.commandRate" valueReference="1008" description="time derivative of the LF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 66 -->
+    <!-- 74 -->
     <ScalarVariable name="LF.knee.commandRate" valueReference="1009" description="time derivative of the LF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 67 -->
+    <!-- 75 -->
     <ScalarVariable name="RF.hip.commandRate" valueReference="1010" description="time derivative of the RF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 68 -->
+    <!-- 76 -->
     <ScalarVariable name="RF.knee.commandRate" valueReference="1011" description="time derivative of the RF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 69 -->
+    <!-- 77 -->
     <ScalarVariable name="LH.hip.commandRate" valueReference="1012" description="time derivative of the LH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 70 -->
+    <!-- 78 -->
     <ScalarVariable name="LH.knee.commandRate" valueReference="1013" description="time derivative of the LH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 71 -->
+    <!-- 79 -->
     <ScalarVariable name="RH.hip.commandRate" valueReference="1014" description="time derivative of the RH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 72 -->
+    <!-- 80 -->
     <ScalarVariable name="RH.knee.commandRate" valueReference="1015" description="time derivative of the RH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 73 -->
+    <!-- 81 -->
     <ScalarVariable name="LF.hip.torque" valueReference="1016" description="PD torque of LF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 74 -->
+    <!-- 82 -->
     <ScalarVariable name="LF.knee.torque" valueReference="1017" description="PD torque of LF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 75 -->
+    <!-- 83 -->
     <ScalarVariable name="RF.hip.torque" valueReference="1018" description="PD torque of RF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 76 -->
+    <!-- 84 -->
     <ScalarVariable name="RF.knee.torque" valueReference="1019" description="PD torque of RF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 77 -->
+    <!-- 85 -->
     <ScalarVariable name="LH.hip.torque" valueReference="1020" description="PD torque of LH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 78 -->
+    <!-- 86 -->
     <ScalarVariable name="LH.knee.torque" valueReference="1021" description="PD torque of LH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 79 -->
+    <!-- 87 -->
     <ScalarVariable name="RH.hip.torque" valueReference="1022" description="PD torque of RH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 80 -->
+    <!-- 88 -->
     <ScalarVariable name="RH.knee.torque" valueReference="1023" description="PD torque of RH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 81 -->
+    <!-- 89 -->
     <ScalarVariable name="LF.hip.medium" valueReference="1024" description="y of eq. (6): medium value of LF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 82 -->
+    <!-- 90 -->
     <ScalarVariable name="LF.knee.medium" valueReference="1025" description="y of eq. (6): medium value of LF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 83 -->
+    <!-- 91 -->
     <ScalarVariable name="RF.hip.medium" valueReference="1026" description="y of eq. (6): medium value of RF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 84 -->
+    <!-- 92 -->
     <ScalarVariable name="RF.knee.medium" valueReference="1027" description="y of eq. (6): medium value of RF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 85 -->
+    <!-- 93 -->
     <ScalarVariable name="LH.hip.medium" valueReference="1028" description="y of eq. (6): medium value of LH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 86 -->
+    <!-- 94 -->
     <ScalarVariable name="LH.knee.medium" valueReference="1029" description="y of eq. (6): medium value of LH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 87 -->
+    <!-- 95 -->
     <ScalarVariable name="RH.hip.medium" valueReference="1030" description="y of eq. (6): medium value of RH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 88 -->
+    <!-- 96 -->
     <ScalarVariable name="RH.knee.medium" valueReference="1031" description="y of eq. (6): medium value of RH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 89 -->
+    <!-- 97 -->
     <ScalarVariable name="LF.x" valueReference="1032" description="oscillator state x of LF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 90 -->
+    <!-- 98 -->
     <ScalarVariable name="RF.x" valueReference="1033" description="oscillator state x of RF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 91 -->
+    <!-- 99 -->
     <ScalarVariable name="LH.x" valueReference="1034" description="oscillator state x of LH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 92 -->
+    <!-- 100 -->
     <ScalarVariable name="RH.x" valueReference="1035" description="oscillator state x of RH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 93 -->
+    <!-- 101 -->
     <ScalarVariable name="LF.z" valueReference="1036" description="oscillator state z of LF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 94 -->
+    <!-- 102 -->
     <ScalarVariable name="RF.z" valueReference="1037" description="oscillator state z of RF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 95 -->
+    <!-- 103 -->
     <ScalarVariable name="LH.z" valueReference="1038" description="oscillator state z of LH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 96 -->
+    <!-- 104 -->
     <ScalarVariable name="RH.z" valueReference="1039" description="oscillator state z of RH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 97 -->
+    <!-- 105 -->
     <ScalarVariable name="LF.amplitude" valueReference="1040" description="hip oscillation amplitude in effect for LF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 98 -->
+    <!-- 106 -->
     <ScalarVariable name="RF.amplitude" valueReference="1041" description="hip oscillation amplitude in effect for RF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 99 -->
+    <!-- 107 -->
     <ScalarVariable name="LH.amplitude" valueReference="1042" description="hip oscillation amplitude in effect for LH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 100 -->
+    <!-- 108 -->
     <ScalarVariable name="RH.amplitude" valueReference="1043" description="hip oscillation amplitude in effect for RH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 109 -->
     <ScalarVariable name="LF.legLength" valueReference="1044" description="L_cur of LF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 110 -->
     <ScalarVariable name="RF.legLength" valueReference="1045" description="L_cur of RF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 103 -->
+    <!-- 111 -->
     <ScalarVariable name="LH.legLength" valueReference="1046" description="L_cur of LH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 104 -->
+    <!-- 112 -->
     <ScalarVariable name="RH.legLength" valueReference="1047" description="L_cur of RH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 105 -->
+    <!-- 113 -->
     <ScalarVariable name="LF.stance" valueReference="1048" description="LF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 106 -->
+    <!-- 114 -->
     <ScalarVariable name="RF.stance" valueReference="1049" description="RF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 107 -->
+    <!-- 115 -->
     <ScalarVariable name="LH.stance" valueReference="1050" description="LH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 108 -->
+    <!-- 116 -->
     <ScalarVariable name="RH.stance" valueReference="1051" description="RH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 109 -->
+    <!-- 117 -->
     <ScalarVariable name="LF.amplitudeClamped" valueReference="1052" description="the hip amplitude of LF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 118 -->
     <ScalarVariable name="RF.amplitudeClamped" valueReference="1053" description="the hip amplitude of RF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 111 -->
+    <!-- 119 -->
     <ScalarVariable name="LH.amplitudeClamped" valueReference="1054" description="the hip amplitude of LH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 112 -->
+    <!-- 120 -->
     <ScalarVariable name="RH.amplitudeClamped" valueReference="1055" description="the hip amplitude of RH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 113 -->
+    <!-- 121 -->
     <ScalarVariable name="compensationPitch" valueReference="1056" description="the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime; 0 with biasCompensation off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
+    </ScalarVariable>
+    <!-- 122 -->
+    <ScalarVariable name="LF.held" valueReference="1057" description="the oscillator of LF is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- 123 -->
+    <ScalarVariable name="RF.held" valueReference="1058" description="the oscillator of RF is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- 124 -->
+    <ScalarVariable name="LH.held" valueReference="1059" description="the oscillator of LH is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- 125 -->
+    <ScalarVariable name="RH.held" valueReference="1060" description="the oscillator of RH is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="57" dependencies=""/>
-      <Unknown index="58" dependencies=""/>
-      <Unknown index="59" dependencies=""/>
-      <Unknown index="60" dependencies=""/>
-      <Unknown index="61" dependencies=""/>
-      <Unknown index="62" dependencies=""/>
-      <Unknown index="63" dependencies=""/>
-      <Unknown index="64" dependencies=""/>
       <Unknown index="65" dependencies=""/>
       <Unknown index="66" dependencies=""/>
       <Unknown index="67" dependencies=""/>
@@ -613,16 +659,20 @@
       <Unknown index="111" dependencies=""/>
       <Unknown index="112" dependencies=""/>
       <Unknown index="113" dependencies=""/>
+      <Unknown index="114" dependencies=""/>
+      <Unknown index="115" dependencies=""/>
+      <Unknown index="116" dependencies=""/>
+      <Unknown index="117" dependencies=""/>
+      <Unknown index="118" dependencies=""/>
+      <Unknown index="119" dependencies=""/>
+      <Unknown index="120" dependencies=""/>
+      <Unknown index="121" dependencies=""/>
+      <Unknown index="122" dependencies=""/>
+      <Unknown index="123" dependencies=""/>
+      <Unknown index="124" dependencies=""/>
+      <Unknown index="125" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="57"/>
-      <Unknown index="58"/>
-      <Unknown index="59"/>
-      <Unknown index="60"/>
-      <Unknown index="61"/>
-      <Unknown index="62"/>
-      <Unknown index="63"/>
-      <Unknown index="64"/>
       <Unknown index="65"/>
       <Unknown index="66"/>
       <Unknown index="67"/>
@@ -672,6 +722,18 @@
       <Unknown index="111"/>
       <Unknown index="112"/>
       <Unknown index="113"/>
+      <Unknown index="114"/>
+      <Unknown index="115"/>
+      <Unknown index="116"/>
+      <Unknown index="117"/>
+      <Unknown index="118"/>
+      <Unknown index="119"/>
+      <Unknown index="120"/>
+      <Unknown index="121"/>
+      <Unknown index="122"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
+      <Unknown index="125"/>
     </InitialUnknowns>
   </ModelStructure>
 

@@ -179,6 +179,15 @@ ignore Enumeration variables, so <code>gait</code> cannot be set there. Set <cod
 <code>gait</code>; 1 walk, 2 trot, 3 pace, 4 bound take precedence over <code>gait</code> while nonzero (the gait in
 effect is <code>gaitNumber</code> if nonzero, else <code>gait</code>). A change of the gait in effect is a smooth
 transition, as for <code>gait</code>.</li>
+<li>Contact feedback (an addition beyond the paper, after Righetti &amp; Ijspeert, ICRA 2008), off by default
+(<code>contactFeedback</code> = false: the paper's CPG exactly). Feed the measured normal foot forces into
+<code>&lt;leg&gt;.footForce</code> (N, 0&ndash;10000, start 0); a foot is loaded above <code>loadThreshold</code>
+(N). With the feedback on: (1) a leg's oscillator is held at lift-off (stance to swing) while its foot is loaded;
+(2) it is held at touch-down (swing to stance) while its foot is not loaded, once the foot has been loaded at
+least once; (3) a loaded foot in the second half of swing pushes its oscillator toward stance
+(<code>touchdownRate</code>, rad/s). A hold keeps the oscillator's phase and lasts at most
+<code>maxHoldTime</code> (s). With no force connected (all 0) none of the rules acts, and the FMU behaves as
+without feedback. <code>&lt;leg&gt;.held</code> shows a hold.</li>
 <li><code>steer</code>: left hip amplitudes &times;(1 &minus; steer), right &times;(1 + steer); positive turns left.</li>
 </ul>
 
@@ -195,7 +204,7 @@ relative 1e-9; steps must be &gt; 0 and not pass a defined stop time.</li>
 1&ndash;4, a <code>gaitNumber</code> other than 0&ndash;4) is rejected: the call returns <code>fmi2Error</code>, logs the variable's name, the value and the valid
 range, applies none of the values of that call, and the instance stays usable (stricter than the standard).
 Fixed parameters can be set only before <code>fmi2ExitInitializationMode</code>; <code>biasCompensation</code> and
-<code>amplitudeAdjustment</code> also between steps. Invalid combinations of parameters (e.g. sqrt(mu) &gt;
+<code>amplitudeAdjustment</code> and <code>contactFeedback</code> also between steps. Invalid combinations of parameters (e.g. sqrt(mu) &gt;
 amplitudeLimit) are reported by <code>fmi2ExitInitializationMode</code>, which then stays in Initialization Mode.</li>
 <li>A call in the wrong state returns <code>fmi2Error</code> and logs the call and the state; unknown value
 references are errors. A panic inside the FMU is caught and returned as <code>fmi2Fatal</code>.</li>

@@ -232,8 +232,15 @@ fn the_paper_cpg_gives_the_outputs_it_always_gave() {
     });
     let mut expected = [0u8; 8];
     expected.copy_from_slice(&hash);
+    let expected = u64::from_le_bytes(expected);
     assert_eq!(
         paper_run_hash(Params::default(), Inputs::default()),
-        u64::from_le_bytes(expected)
+        expected
     );
+    // Contact feedback on, but no force connected (all 0): the paper's CPG still.
+    let feedback = Params {
+        contact_feedback: true,
+        ..Params::default()
+    };
+    assert_eq!(paper_run_hash(feedback, Inputs::default()), expected);
 }

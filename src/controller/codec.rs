@@ -1,7 +1,7 @@
 //! Portable, versioned byte encoding of a controller (parameters, inputs,
 //! state), in the crate's one frame ([`crate::frame`], magic "QCPGSTAT").
 //!
-//! Payload of version 2 (written), little-endian:
+//! Payload of version 3 (written), little-endian:
 //!
 //! ```text
 //! parameters  u16 row count, then every value of [`PARAMS`] in table order
@@ -9,8 +9,13 @@
 //! inputs      the same for [`INPUTS`]
 //! state       time (f64); oscillators x, z per leg; phase offsets from, to (4 f64
 //!             each); blend; medium value y, v per joint; gait (u8); L_org per leg;
-//!             amplitude clamped per leg (u8); the two pitch filter stages
+//!             amplitude clamped per leg (u8); the two pitch filter stages;
+//!             per leg the contact feedback's held (u8), held time (f64) and
+//!             loaded once (u8)
 //! ```
+//!
+//! Version 2 (read) is the same without the contact feedback's state (read as
+//! not held, never loaded).
 //!
 //! Version 1 (read) is the same without the two row counts: its tables were
 //! the first [`V1_PARAM_ROWS`] and [`V1_INPUT_ROWS`] rows. Rows appended since
@@ -23,6 +28,7 @@ use std::f64::consts::PI;
 use std::fmt;
 
 use super::cpg::Network;
+use super::feedback::Hold;
 use super::params::{ConfigError, INPUTS, Inputs, PARAMS, Params};
 use super::table;
 use super::transition::MediumValue;
@@ -40,6 +46,10 @@ pub const FORMAT: Format = Format {
         },
         Version {
             number: 2,
+            tag_len: 0,
+        },
+        Version {
+            number: 3,
             tag_len: 0,
         },
     ],
@@ -115,6 +125,11 @@ fn encode_state(s: &State, w: &mut Writer) {
     w.f64s(&s.l_org_m);
     s.amplitude_clamped.iter().for_each(|&c| w.bool(c));
     w.f64s(&s.pitch_filter);
+    for c in &s.contact {
+        w.bool(c.held);
+        w.f64(c.held_s);
+        w.bool(c.loaded_once);
+    }
 }
 
 /// Decodes what [`encode`] (or version 1) wrote; ranges are checked by the caller.
@@ -130,12 +145,12 @@ pub fn decode(bytes: &[u8]) -> Result<(Params, Inputs, State), StateDecodeError>
         table::decode(PARAMS, "parameters", &mut r, &mut params)?;
         table::decode(INPUTS, "inputs", &mut r, &mut inputs)?;
     }
-    let state = decode_state(&mut r)?;
+    let state = decode_state(&mut r, opened.version)?;
     r.finish()?;
     Ok((params, inputs, state))
 }
 
-fn decode_state(r: &mut Reader) -> Result<State, PayloadError> {
+fn decode_state(r: &mut Reader, version: u16) -> Result<State, PayloadError> {
     let time_s = r.f64("time")?;
     let mut q = [Vector2::zeros(); LEG_COUNT];
     for v in &mut q {
@@ -172,6 +187,17 @@ fn decode_state(r: &mut Reader) -> Result<State, PayloadError> {
     }
     let amplitude_clamped = r.bools::<LEG_COUNT>("amplitudeClamped")?;
     let pitch_filter = r.f64s::<2>("pitchFilter")?;
+    let mut contact = [Hold::default(); LEG_COUNT];
+    if version >= 3 {
+        for c in &mut contact {
+            c.held = r.bool("held")?;
+            c.held_s = r.f64("heldTime")?;
+            if !(0.0..=BOUND).contains(&c.held_s) {
+                return Err(bad("heldTime", c.held_s));
+            }
+            c.loaded_once = r.bool("loadedOnce")?;
+        }
+    }
     Ok(State {
         time_s,
         network: Network {
@@ -185,5 +211,6 @@ fn decode_state(r: &mut Reader) -> Result<State, PayloadError> {
         l_org_m,
         amplitude_clamped,
         pitch_filter,
+        contact,
     })
 }

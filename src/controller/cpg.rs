@@ -21,6 +21,7 @@
 use nalgebra::{Matrix2, Rotation2, Vector2};
 use std::f64::consts::{PI, TAU};
 
+use super::feedback::Gate;
 use super::{Gait, LEG_COUNT};
 
 /// Logistic function 1/(1 + e^{−s}) in a form that never overflows.
@@ -268,11 +269,18 @@ impl Network {
         q: &[Vector2<f64>; LEG_COUNT],
         coupling: &[[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
         p: &NetworkInputs,
+        gates: Option<&[Gate; LEG_COUNT]>,
     ) -> [Vector2<f64>; LEG_COUNT] {
         std::array::from_fn(|i| {
             let (x, z) = (q[i].x, q[i].y);
             let mu = p.amplitude[i] * p.amplitude[i];
             let radial = p.alpha * (mu - (x * x + z * z));
+            // Contact feedback (super::feedback): a held oscillator keeps its
+            // phase (radial term only); rule 3 pushes ż toward stance.
+            let gate = gates.map_or(Gate::default(), |g| g[i]);
+            if gate.hold {
+                return Vector2::new(radial * x, radial * z);
+            }
             let omega = frequency(z, p.b, p.omega_swing, p.omega_stance);
             let mut d = Vector2::new(radial * x - omega * z, radial * z + omega * x);
             if p.coupling_gain != 0.0 {
@@ -282,6 +290,9 @@ impl Network {
                     c += coupling[i][j] * q[j];
                 }
                 d += c * p.coupling_gain;
+            }
+            if gate.push != 0.0 {
+                d.y += gate.push;
             }
             d
         })
@@ -295,12 +306,24 @@ impl Network {
         p: &NetworkInputs,
         rot: &[[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
         gait_transition_time: f64,
+        gates: Option<&[Gate; LEG_COUNT]>,
     ) {
         let q0 = self.q;
-        let k1 = Self::derivative(&q0, rot, p);
-        let k2 = Self::derivative(&std::array::from_fn(|i| q0[i] + k1[i] * (0.5 * h)), rot, p);
-        let k3 = Self::derivative(&std::array::from_fn(|i| q0[i] + k2[i] * (0.5 * h)), rot, p);
-        let k4 = Self::derivative(&std::array::from_fn(|i| q0[i] + k3[i] * h), rot, p);
+        let g = gates;
+        let k1 = Self::derivative(&q0, rot, p, g);
+        let k2 = Self::derivative(
+            &std::array::from_fn(|i| q0[i] + k1[i] * (0.5 * h)),
+            rot,
+            p,
+            g,
+        );
+        let k3 = Self::derivative(
+            &std::array::from_fn(|i| q0[i] + k2[i] * (0.5 * h)),
+            rot,
+            p,
+            g,
+        );
+        let k4 = Self::derivative(&std::array::from_fn(|i| q0[i] + k3[i] * h), rot, p, g);
         for i in 0..LEG_COUNT {
             self.q[i] = q0[i] + (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
         }

@@ -8,6 +8,7 @@
 
 pub mod codec;
 pub mod cpg;
+pub mod feedback;
 pub mod kinematics;
 pub mod params;
 pub mod table;
@@ -158,6 +159,8 @@ pub struct State {
     pub amplitude_clamped: [bool; LEG_COUNT],
     /// The two stages of the pitch low-pass filter of the bias compensation, rad.
     pub pitch_filter: [f64; 2],
+    /// The contact feedback's state per leg ([`feedback`]).
+    pub contact: [feedback::Hold; LEG_COUNT],
 }
 
 /// What the controller puts out after a step.
@@ -185,6 +188,8 @@ pub struct Outputs {
     /// The pitch the bias compensation subtracts from the hip commands (the
     /// filtered measured pitch; 0 with the compensation off), rad.
     pub compensation_pitch_rad: f64,
+    /// The oscillator is held at a switch by the contact feedback.
+    pub held: [bool; LEG_COUNT],
 }
 
 /// What happened during a step that a caller may want to report.
@@ -299,6 +304,7 @@ impl Controller {
                 l_org_m,
                 amplitude_clamped: [false; LEG_COUNT],
                 pitch_filter: [inputs.pitch_rad; 2],
+                contact: [feedback::Hold::default(); LEG_COUNT],
             },
             params,
             inputs,
@@ -495,9 +501,17 @@ impl Controller {
             amplitude,
         };
         // θ_ij from the state at the start of the substep, held over its RK4 stages.
-        self.state
-            .network
-            .step(h, &p, &coupling, self.params.gait_transition_time_s);
+        if self.params.contact_feedback {
+            self.network_step_with_feedback(h, &p, &coupling);
+        } else {
+            self.state
+                .network
+                .step(h, &p, &coupling, self.params.gait_transition_time_s, None);
+            for c in &mut self.state.contact {
+                c.held = false;
+                c.held_s = 0.0;
+            }
+        }
         for j in 0..JOINT_COUNT {
             let lambda = transition::rate(self.params.tc, self.inputs.transition_time_s[j]);
             let cached = &mut self.cache.decay[j];
@@ -523,6 +537,100 @@ impl Controller {
             self.state.pitch_filter = [self.inputs.pitch_rad; 2];
         }
         self.cache.derived = Some(self.derived());
+    }
+
+    /// Whether each foot is loaded (force above `loadThreshold`).
+    fn loaded(&self) -> [bool; LEG_COUNT] {
+        std::array::from_fn(|i| self.inputs.foot_force_n[i] > self.params.load_threshold_n)
+    }
+
+    /// The gates of the contact feedback for the current state (holds as
+    /// stored, rule 3's push from the current forces).
+    fn gates(&self) -> [feedback::Gate; LEG_COUNT] {
+        let loaded = self.loaded();
+        std::array::from_fn(|i| {
+            let held = self.state.contact[i].held;
+            feedback::Gate {
+                hold: held,
+                push: if held {
+                    0.0
+                } else {
+                    feedback::push(
+                        &self.state.network.q[i],
+                        loaded[i],
+                        self.params.touchdown_rate_rad_s,
+                    )
+                },
+            }
+        })
+    }
+
+    /// One internal step of the oscillators with the contact feedback of
+    /// [`feedback`]: holds that go on are re-checked; then the step is taken,
+    /// and if it carries a leg across a switch at which it must be held, the
+    /// step is taken again with that leg held (repeated, at most once per leg).
+    fn network_step_with_feedback(
+        &mut self,
+        h: f64,
+        p: &cpg::NetworkInputs,
+        coupling: &[[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+    ) {
+        let loaded = self.loaded();
+        let max_hold = self.params.max_hold_time_s;
+        for (c, &l) in self.state.contact.iter_mut().zip(&loaded) {
+            c.loaded_once |= l;
+        }
+        // Holds in progress: go on while their rule holds and time is left.
+        for ((c, q), &l) in self
+            .state
+            .contact
+            .iter_mut()
+            .zip(&self.state.network.q)
+            .zip(&loaded)
+        {
+            if c.held {
+                c.held =
+                    feedback::Switch::ahead(q.y).holds(l, c.loaded_once) && c.held_s < max_hold;
+            }
+        }
+        let mut gates = self.gates();
+        let start = self.state.network.clone();
+        let gtt = self.params.gait_transition_time_s;
+        // Each repetition holds one more leg: at most LEG_COUNT repetitions.
+        loop {
+            self.state.network.step(h, p, coupling, gtt, Some(&gates));
+            let mut again = false;
+            for i in 0..LEG_COUNT {
+                let c = &self.state.contact[i];
+                if gates[i].hold {
+                    continue;
+                }
+                let crossed = feedback::Switch::crossed(start.q[i].y, self.state.network.q[i].y);
+                if let Some(switch) = crossed
+                    && switch.holds(loaded[i], c.loaded_once)
+                    && c.held_s < max_hold
+                {
+                    gates[i] = feedback::Gate {
+                        hold: true,
+                        push: 0.0,
+                    };
+                    again = true;
+                }
+            }
+            if !again {
+                break;
+            }
+            self.state.network = start.clone();
+        }
+        let q = &self.state.network.q;
+        for (i, (c, gate)) in self.state.contact.iter_mut().zip(&gates).enumerate() {
+            c.held = gate.hold;
+            if c.held {
+                c.held_s += h;
+            } else if feedback::Switch::crossed(start.q[i].y, q[i].y).is_some() {
+                c.held_s = 0.0;
+            }
+        }
     }
 
     /// Joint commands, their rates and the PD torques from the current state
@@ -557,7 +665,8 @@ impl Controller {
             omega_stance: self.inputs.omega_stance_rad_s,
             amplitude,
         };
-        let dq = Network::derivative(&self.state.network.q, coupling, &net);
+        let gates = p.contact_feedback.then(|| self.gates());
+        let dq = Network::derivative(&self.state.network.q, coupling, &net, gates.as_ref());
         let mut out = Outputs {
             amplitude_rad: amplitude,
             amplitude_clamped: clamped,
@@ -577,6 +686,7 @@ impl Controller {
             (self.inputs.pitch_rad, 0.0)
         };
         out.compensation_pitch_rad = pitch;
+        out.held = std::array::from_fn(|i| p.contact_feedback && self.state.contact[i].held);
         for leg in Leg::ALL {
             let i = leg as usize;
             let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));

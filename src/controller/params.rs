@@ -9,7 +9,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_3, FRAC_PI_6, PI};
 use std::fmt;
 
 use super::table::{self, Row, Scope, Value};
-use super::{Gait, JOINT_COUNT};
+use super::{Gait, JOINT_COUNT, LEG_COUNT};
 
 /// A closed interval of valid values, with the unit used in messages.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -136,6 +136,9 @@ pub mod ranges {
     pub const AMPLITUDE_LIMIT: Range = Range::new(1e-3, FRAC_PI_2, "rad");
     pub const PITCH_FILTER_TIME: Range = Range::new(0.0, 10.0, "s");
     pub const KNEE_SWING_EXPONENT: Range = Range::new(1.0, 4.0, "");
+    pub const LOAD_THRESHOLD: Range = Range::new(0.0, 1e4, "N");
+    pub const MAX_HOLD_TIME: Range = Range::new(0.0, 10.0, "s");
+    pub const TOUCHDOWN_RATE: Range = Range::new(0.0, 100.0, "rad/s");
 
     pub const PITCH: Range = Range::new(-FRAC_PI_2, FRAC_PI_2, "rad");
     pub const JOINT_ANGLE: Range = Range::new(-2.0 * PI, 2.0 * PI, "rad");
@@ -144,6 +147,7 @@ pub mod ranges {
     pub const TRANSITION_TIME: Range = Range::new(1e-3, 1000.0, "s");
     pub const OMEGA: Range = Range::new(0.01, 100.0, "rad/s");
     pub const STEER: Range = Range::new(-0.9, 0.9, "");
+    pub const FOOT_FORCE: Range = Range::new(0.0, 1e4, "N");
 }
 
 /// Parameters: fixed for a run, except the two switches, which may change at
@@ -191,6 +195,15 @@ pub struct Params {
     /// from 0 at lift-off to 1 at mid-swing: 1 lifts and lands fast (a half
     /// sine), 2 lifts and lands with zero knee rate (sin²). Dimensionless.
     pub knee_swing_exponent: f64,
+    /// Contact feedback into the CPG (Righetti & Ijspeert 2008, see
+    /// [`super::feedback`]); off = the paper's CPG exactly.
+    pub contact_feedback: bool,
+    /// F_th: a foot force above it counts as loaded, N.
+    pub load_threshold_n: f64,
+    /// Longest hold of an oscillator at a switch, s.
+    pub max_hold_time_s: f64,
+    /// Rule 3's push of ż toward stance on early contact, rad/s.
+    pub touchdown_rate_rad_s: f64,
 }
 
 impl Default for Params {
@@ -217,6 +230,11 @@ impl Default for Params {
             amplitude_limit_rad: FRAC_PI_3,
             pitch_filter_time_s: 0.25,
             knee_swing_exponent: 2.0,
+            contact_feedback: false,
+            // Body weight 470 N on three or four feet: 10 N is a light touch.
+            load_threshold_n: 10.0,
+            max_hold_time_s: 0.2,
+            touchdown_rate_rad_s: 2.0,
         }
     }
 }
@@ -289,6 +307,9 @@ pub struct Inputs {
     /// variables (libcosim, ecos): 0 = follow [`Inputs::gait`]; 1..=4 = walk,
     /// trot, pace, bound, which then takes precedence over `gait`.
     pub gait_number: i64,
+    /// Measured normal force on each foot, N, in leg order (0 = unloaded, or
+    /// not connected); used only with [`Params::contact_feedback`].
+    pub foot_force_n: [f64; LEG_COUNT],
 }
 
 /// The paper's initial posture (section IV): trunk–thigh π/3 and thigh–shank
@@ -321,6 +342,7 @@ impl Default for Inputs {
             gait: Gait::Walk,
             steer: 0.0,
             gait_number: 0,
+            foot_force_n: [0.0; LEG_COUNT],
         }
     }
 }
@@ -482,6 +504,28 @@ pub const PARAMS: &[Row<Params>] = &[
         "shape n of the swing flexion kneeSwing*s^n, s = -z/amplitude: 1 lifts and lands fast (half sine), 2 with zero knee rate (sin^2)",
         real!(knee_swing_exponent, ranges::KNEE_SWING_EXPONENT),
     ),
+    Row {
+        name: "contactFeedback",
+        scope: Scope::One,
+        description: "contact feedback into the CPG (Righetti & Ijspeert 2008) on/off: hold a leg's oscillator at lift-off while its foot is loaded and at touch-down until it is, push it to stance on early contact; off = the paper's CPG exactly",
+        live: true,
+        value: switch!(contact_feedback),
+    },
+    fixed(
+        "loadThreshold",
+        "contact feedback: a foot force above it counts as loaded",
+        real!(load_threshold_n, ranges::LOAD_THRESHOLD),
+    ),
+    fixed(
+        "maxHoldTime",
+        "contact feedback: longest hold of an oscillator at a switch, after which it is released (0 = no holds)",
+        real!(max_hold_time_s, ranges::MAX_HOLD_TIME),
+    ),
+    fixed(
+        "touchdownRate",
+        "contact feedback: added to dz/dt of a loaded leg in the second half of swing (x > 0), toward stance",
+        real!(touchdown_rate_rad_s, ranges::TOUCHDOWN_RATE),
+    ),
 ];
 
 /// An input of one value per joint or leg, or one.
@@ -570,5 +614,11 @@ pub const INPUTS: &[Row<Inputs>] = &[
             get: |t, _| t.gait_number,
             set: |t, _, v| t.gait_number = v,
         },
+    ),
+    input(
+        "footForce",
+        Scope::PerLeg,
+        "measured normal ground force on the foot of {} (0 = unloaded or not connected); used only with contactFeedback on",
+        real_each!(foot_force_n, ranges::FOOT_FORCE),
     ),
 ];

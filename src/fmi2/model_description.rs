@@ -34,6 +34,7 @@ const UNITS: &[(&str, [i32; 4])] = &[
     ("1/(rad2.s)", [0, 0, -1, -2]),
     ("s", [0, 0, 1, 0]),
     ("m", [0, 1, 0, 0]),
+    ("N", [1, 1, -2, 0]),
     ("N.m", [1, 2, -2, 0]),
     ("N.m/rad", [1, 2, -2, -1]),
     ("N.m.s/rad", [1, 2, -1, -1]),
@@ -45,6 +46,7 @@ const REAL_TYPES: &[(&str, &str, &str)] = &[
     ("Angle", "Angle", "rad"),
     ("AngularVelocity", "AngularVelocity", "rad/s"),
     ("Torque", "Torque", "N.m"),
+    ("Force", "Force", "N"),
     ("Length", "Length", "m"),
     ("Time", "Time", "s"),
 ];

@@ -101,6 +101,7 @@ impl OutputReal {
 pub enum OutputBool {
     Stance(usize),
     AmplitudeClamped(usize),
+    Held(usize),
 }
 
 impl OutputBool {
@@ -110,6 +111,7 @@ impl OutputBool {
         match self {
             Self::Stance(l) => o.stance[l],
             Self::AmplitudeClamped(l) => o.amplitude_clamped[l],
+            Self::Held(l) => o.held[l],
         }
     }
 }
@@ -449,6 +451,13 @@ fn build() -> Vec<Variable> {
         angle,
         "the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime; 0 with biasCompensation off)",
     );
+    for l in 0..LEG_COUNT {
+        b.output_bool(
+            format!("{}.held", leg_name(l)),
+            OutputBool::Held(l),
+            format!("the oscillator of {} is held at a stance/swing switch by the contact feedback (false with contactFeedback off)", leg_name(l)),
+        );
+    }
     b.vars
 }
 
