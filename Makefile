@@ -7,7 +7,8 @@ VENV        := .venv
 PY          := $(VENV)/bin/python
 # bindgen (through fmi-sys) needs libclang: the PyPI wheel in the venv carries it,
 # but not clang's own headers, which gcc provides.
-export LIBCLANG_PATH := $(CURDIR)/$(VENV)/lib/python3.11/site-packages/clang/native
+# Recursive (=): resolved when a recipe runs, after the venv exists; any Python 3 minor version.
+export LIBCLANG_PATH = $(firstword $(wildcard $(CURDIR)/$(VENV)/lib/python3*/site-packages/clang/native))
 export BINDGEN_EXTRA_CLANG_ARGS := -I$(shell gcc -print-file-name=include)
 
 FMU := target/fmu/QuadrupedCpg.fmu

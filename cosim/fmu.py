@@ -141,13 +141,19 @@ class ControllerFmu:
             instanceName=self.instance_name,
         )
         self.time = 0.0
-        self._vr_measured = self._refs(["pitch"] + joint_vars("angle") + joint_vars("velocity"))
+        self._vr_measured = self._refs(
+            ["pitch"] + joint_vars("angle") + joint_vars("velocity") + leg_vars("footForce")
+        )
+        force = self.variables[leg_vars("footForce")[0]]
+        #: N, the range of the footForce inputs (a measured force is clipped into it)
+        self.foot_force_range = (force.min, force.max)
         self._vr_commands = self._refs(joint_vars("command") + joint_vars("commandRate") + joint_vars("torque"))
         self.diagnostic_names = joint_vars("medium") + [
             name for signal in ("x", "z", "amplitude", "legLength") for name in leg_vars(signal)
         ]
         self._vr_diagnostics = self._refs(self.diagnostic_names)
         self._vr_stance = self._refs(leg_vars("stance"))
+        self._vr_held = self._refs(leg_vars("held"))
         self._instantiated = False
         try:
             self.slave.instantiate(callbacks=LOG_CALLBACKS, loggingOn=logging)
@@ -193,9 +199,12 @@ class ControllerFmu:
         except FMICallException as e:
             raise FmuError(self._explain(e)) from None
 
-    def set_measurements(self, pitch: float, q: np.ndarray, qd: np.ndarray) -> None:
-        """The measured body pitch (rad, nose up positive), joint angles (rad) and velocities (rad/s)."""
-        values = np.concatenate(([pitch], q, qd))
+    def set_measurements(self, pitch: float, q: np.ndarray, qd: np.ndarray, foot_forces: np.ndarray) -> None:
+        """The measured body pitch (rad, nose up positive), joint angles (rad) and velocities
+        (rad/s), and the ground's normal force on each foot (N; a contact model's tensile or
+        overshooting value is clipped into the input's range). The forces only act on the
+        CPG with the FMU's ``contactFeedback`` on."""
+        values = np.concatenate(([pitch], q, qd, np.clip(foot_forces, *self.foot_force_range)))
         try:
             self.slave.setReal(self._vr_measured, values.tolist())
         except FMICallException as e:
@@ -222,6 +231,10 @@ class ControllerFmu:
     def stance(self) -> np.ndarray:
         """z > 0 per leg."""
         return np.asarray(self.slave.getBoolean(self._vr_stance), dtype=bool)
+
+    def held(self) -> np.ndarray:
+        """Per leg, whether the contact feedback holds its oscillator at a switch."""
+        return np.asarray(self.slave.getBoolean(self._vr_held), dtype=bool)
 
     def get(self, names: Iterable[str]) -> list:
         """Values of any variables by name."""

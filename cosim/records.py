@@ -11,7 +11,7 @@ the shank's absolute pitch about world +y, positive with the foot swung back),
 ``<leg>.loaded`` (1 while the normal force exceeds LOAD_THRESHOLD);
 the FMU's diagnostic outputs by their FMI names (``<joint>.medium``, ``<leg>.x``,
 ``<leg>.z``, ``<leg>.amplitude``, ``<leg>.legLength``,
-``<leg>.stance``); with a wall, ``clearance.top/left/right`` (m, trunk to the
+``<leg>.stance``, ``<leg>.held``); with a wall, ``clearance.top/left/right`` (m, trunk to the
 hole's edges, +inf while the trunk is outside the wall).
 """
 
@@ -74,7 +74,7 @@ class Recorder:
 
     def __init__(self, capacity: int, fmu, walls: Sequence = ()):
         self.walls = list(walls)
-        self.fmu_names = list(fmu.diagnostic_names) + leg_vars("stance")
+        self.fmu_names = list(fmu.diagnostic_names) + leg_vars("stance") + leg_vars("held")
         self.columns = (
             ["time", "cog.x", "cog.y", "cog.z", "trunk.x", "trunk.y", "trunk.z", "roll", "pitch", "yaw"]
             + joint_vars("angle")
@@ -102,7 +102,7 @@ class Recorder:
         row += [c for f in m.foot_contact_forces for c in (f[0], f[1])]
         row += list(m.shank_pitch)
         row += list((m.foot_forces > LOAD_THRESHOLD).astype(float))
-        row += list(fmu.diagnostics()) + list(fmu.stance().astype(float))
+        row += list(fmu.diagnostics()) + list(fmu.stance().astype(float)) + list(fmu.held().astype(float))
         if self.walls:
             c = clearance
             row += [c.top, c.left, c.right] if c is not None else [np.inf] * 3
