@@ -711,3 +711,142 @@ fn a_nonzero_gait_number_overrides_the_gait_enumeration() {
     );
     assert!(b == before);
 }
+
+/// Foot position of leg commands (contract angles), forward and down from the hip, m.
+fn commanded_foot(p: &Params, hip: f64, knee: f64) -> (f64, f64) {
+    let (l1, l2) = (p.thigh_length_m, p.shank_length_m);
+    (
+        l1 * hip.sin() + l2 * (hip - knee).sin(),
+        l1 * hip.cos() + l2 * (hip - knee).cos(),
+    )
+}
+
+/// Steady walk (after the start-up), the samples of leg `leg` in stance, away from
+/// its switches (the oscillator's ω blends from ω_swing to ω_stance within |z| of a few % of A).
+fn steady_stance(params: Params, leg: Leg) -> (Params, Vec<Outputs>) {
+    let mut c = controller(params.clone(), Inputs::default());
+    let record = run(&mut c, 6.0);
+    let i = leg as usize;
+    let stance: Vec<Outputs> = record[4000..]
+        .iter()
+        .filter(|o| o.stance[i] && o.z[i] > 0.1 * o.amplitude_rad[i])
+        .cloned()
+        .collect();
+    (params, stance)
+}
+
+#[test]
+fn stance_height_compensation_keeps_the_commanded_stance_foot_at_one_height() {
+    let leg = Leg::LH;
+    let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));
+    let depth_spread = |params: Params| {
+        let (p, stance) = steady_stance(params, leg);
+        let d: Vec<f64> = stance
+            .iter()
+            .map(|o| commanded_foot(&p, o.command_rad[hip], o.command_rad[knee]).1)
+            .collect();
+        let (lo, hi) = d
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        hi - lo
+    };
+    let paper = depth_spread(Params::default());
+    let compensated = depth_spread(Params {
+        stance_height_compensation: true,
+        ..Params::default()
+    });
+    // The paper's held knee: the foot rises by L(cos φ0 − cos(φ0 ± A)), 5–9 mm.
+    assert!(paper > 0.004, "{paper}");
+    assert!(compensated < 1e-9, "{compensated}");
+}
+
+#[test]
+fn constant_speed_sweep_moves_the_stance_foot_back_at_one_speed() {
+    let leg = Leg::RF;
+    let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));
+    // Speed of the commanded foot along x relative to the hip, over the middle and the ends of the stance.
+    let speed_ratio = |params: Params| {
+        let (p, stance) = steady_stance(params, leg);
+        let v: Vec<f64> = stance
+            .windows(2)
+            .map(|w| {
+                let a = commanded_foot(&p, w[0].command_rad[hip], w[0].command_rad[knee]).0;
+                let b = commanded_foot(&p, w[1].command_rad[hip], w[1].command_rad[knee]).0;
+                (b - a) / H
+            })
+            .filter(|v| v.abs() < 10.0) // across a gap between two stances
+            .collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| {
+                (a.min(s.abs()), b.max(s.abs()))
+            });
+        hi / lo
+    };
+    let paper = speed_ratio(Params {
+        stance_height_compensation: true,
+        ..Params::default()
+    });
+    let constant = speed_ratio(Params {
+        stance_height_compensation: true,
+        constant_speed_sweep: true,
+        ..Params::default()
+    });
+    // A cosine sweep is slow at the AEP and PEP and fast at mid-stance.
+    assert!(paper > 3.0, "{paper}");
+    assert!(constant < 1.05, "{constant}");
+}
+
+#[test]
+fn constant_speed_sweep_keeps_the_command_continuous_and_the_paper_extremes() {
+    let run_hip = |params: Params| {
+        let mut c = controller(params, Inputs::default());
+        let hip = joint_index(Leg::LF, Joint::Hip);
+        run(&mut c, 6.0)[3000..]
+            .iter()
+            .map(|o| (o.command_rad[hip], o.command_rate_rad_s[hip]))
+            .collect::<Vec<_>>()
+    };
+    let constant = run_hip(Params {
+        constant_speed_sweep: true,
+        ..Params::default()
+    });
+    let paper = run_hip(Params::default());
+    let steps = |r: &[(f64, f64)]| {
+        r.windows(2)
+            .map(|w| (w[1].0 - w[0].0).abs())
+            .fold(0.0, f64::max)
+    };
+    let extremes = |r: &[(f64, f64)]| {
+        r.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v.0), b.max(v.0))
+            })
+    };
+    // The angle moves by no more per 1 ms than the paper's fastest swing allows
+    // (the cubic swing overshoots a little), and the sweep spans the same AEP and PEP.
+    assert!(
+        steps(&constant) < 1.5 * steps(&paper),
+        "{} vs {}",
+        steps(&constant),
+        steps(&paper)
+    );
+    let (c, p) = (extremes(&constant), extremes(&paper));
+    assert!(
+        (c.1 - p.1).abs() < 0.01 && (c.0 - p.0).abs() < 0.03,
+        "{c:?} vs {p:?}"
+    );
+    // The rate: the stance's constant speed on both sides of a switch; within the
+    // oscillator's few-ms ω blend it changes by at most twice the stance rate.
+    let stance_rate = 2.0 * 0.15f64.sin() * 0.15f64.cos() * (4.0 * PI / 3.0) / PI;
+    let max_rate_step = constant
+        .windows(2)
+        .map(|w| (w[1].1 - w[0].1).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        max_rate_step < 2.0 * stance_rate,
+        "{max_rate_step} vs {stance_rate}"
+    );
+}

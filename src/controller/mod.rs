@@ -698,8 +698,22 @@ impl Controller {
             out.leg_length_m[i] = self.leg_length(i);
             out.medium_rad[hip] = self.state.medium[hip].y;
             out.medium_rad[knee] = self.state.medium[knee].y;
-            out.command_rad[hip] = self.state.medium[hip].y + q.x - pitch;
-            out.command_rate_rad_s[hip] = self.state.medium[hip].v + dq[i].x - pitch_rate;
+            // The hip sweep: the paper's x, or the constant-speed sweep.
+            let (sweep, sweep_rate) = if p.constant_speed_sweep {
+                let s = stance::constant_speed_sweep(
+                    q.x,
+                    q.y,
+                    dq[i].x,
+                    dq[i].y,
+                    self.inputs.omega_stance_rad_s,
+                    self.inputs.omega_swing_rad_s,
+                );
+                (s.angle_rad, s.rate_rad_s)
+            } else {
+                (q.x, dq[i].x)
+            };
+            out.command_rad[hip] = self.state.medium[hip].y + sweep - pitch;
+            out.command_rate_rad_s[hip] = self.state.medium[hip].v + sweep_rate - pitch_rate;
             // s = −z/A rises from 0 at lift-off to 1 at mid-swing and back to 0 at
             // touch-down; the flexion is sⁿ (n = kneeSwingExponent).
             let (flex, flex_rate) = if amplitude[i] > 0.0 && q.y < 0.0 {
@@ -717,6 +731,25 @@ impl Controller {
             };
             out.command_rad[knee] = self.state.medium[knee].y + p.knee_swing_rad * flex;
             out.command_rate_rad_s[knee] = self.state.medium[knee].v + p.knee_swing_rad * flex_rate;
+            if p.stance_height_compensation {
+                // In stance and swing alike, so that the commands stay continuous.
+                let c = stance::height_correction(
+                    p.thigh_length_m,
+                    p.shank_length_m,
+                    &stance::Sweep {
+                        hip_medium_rad: self.state.medium[hip].y,
+                        hip_medium_rate_rad_s: self.state.medium[hip].v,
+                        knee_medium_rad: self.state.medium[knee].y,
+                        knee_medium_rate_rad_s: self.state.medium[knee].v,
+                        oscillation_rad: sweep,
+                        oscillation_rate_rad_s: sweep_rate,
+                    },
+                );
+                out.command_rad[hip] += c.hip_rad;
+                out.command_rate_rad_s[hip] += c.hip_rate_rad_s;
+                out.command_rad[knee] += c.knee_rad;
+                out.command_rate_rad_s[knee] += c.knee_rate_rad_s;
+            }
         }
         for j in 0..JOINT_COUNT {
             let tau = p.kp * (out.command_rad[j] - self.inputs.joint_angle_rad[j])

@@ -204,6 +204,14 @@ pub struct Params {
     pub max_hold_time_s: f64,
     /// Rule 3's push of ż toward stance on early contact, rad/s.
     pub touchdown_rate_rad_s: f64,
+    /// Stance-height compensation ([`super::stance::height_correction`]): the
+    /// knee and hip keep each foot at its mid-stance height over the sweep;
+    /// off = the paper's knee held at its medium value in stance.
+    pub stance_height_compensation: bool,
+    /// Constant-speed sweep ([`super::stance::constant_speed_sweep`]): every
+    /// stance foot moves back at the same constant speed; off = the paper's
+    /// hip sweep x.
+    pub constant_speed_sweep: bool,
 }
 
 impl Default for Params {
@@ -235,6 +243,8 @@ impl Default for Params {
             load_threshold_n: 10.0,
             max_hold_time_s: 0.2,
             touchdown_rate_rad_s: 2.0,
+            stance_height_compensation: false,
+            constant_speed_sweep: false,
         }
     }
 }
@@ -526,6 +536,20 @@ pub const PARAMS: &[Row<Params>] = &[
         "contact feedback: added to dz/dt of a loaded leg in the second half of swing (x > 0), toward stance",
         real!(touchdown_rate_rad_s, ranges::TOUCHDOWN_RATE),
     ),
+    Row {
+        name: "stanceHeightCompensation",
+        scope: Scope::One,
+        description: "stance-height compensation on/off: the knee and hip keep each foot at its mid-stance height over the hip sweep, by the leg's inverse kinematics (section III-B's AEP/PEP height difference); off = the paper's knee held in stance",
+        live: true,
+        value: switch!(stance_height_compensation),
+    },
+    Row {
+        name: "constantSpeedSweep",
+        scope: Scope::One,
+        description: "constant-speed sweep on/off: every stance foot moves back at the same constant speed (tan of the hip sweep linear in the oscillator's phase) and the swing is a cubic landing at that rate; off = the paper's hip sweep x",
+        live: true,
+        value: switch!(constant_speed_sweep),
+    },
 ];
 
 /// An input of one value per joint or leg, or one.

@@ -15,6 +15,15 @@
 //! the hip–foot line keeps the direction φ the CPG asks for (γ: the angle
 //! between the thigh and the hip–foot line).
 //!
+//! [`constant_speed_sweep`] is the second half of the stance geometry: the
+//! paper's hip sweep x is the oscillator's own coordinate, a cosine of its
+//! phase, so a foot moves slowly near the AEP and PEP and π/2 times faster than
+//! the mean at mid-stance; with a duty factor of 0.75 three stance feet at
+//! different phases ask the trunk for different speeds, and some must slide.
+//! The constant-speed sweep moves every stance foot back at the same, constant
+//! speed (tan of the sweep linear in the oscillator's phase), and shapes the
+//! swing as a cubic that leaves and lands at the stance's rate.
+//!
 //! Angles in the contract's convention (hip from the trunk's downward normal,
 //! positive forward; knee flexion positive), lengths in m.
 
@@ -110,10 +119,171 @@ pub fn height_correction(thigh_m: f64, shank_m: f64, sweep: &Sweep) -> LegComman
     }
 }
 
+/// A hip sweep angle and its rate, rad and rad/s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweepAngle {
+    pub angle_rad: f64,
+    pub rate_rad_s: f64,
+}
+
+/// The constant-speed hip sweep for an oscillator at (x, z) moving at
+/// (ẋ, ż) (eqs. 1–5; z > 0 stance), in place of the paper's x.
+///
+/// With θ = atan2(z, x) the oscillator's phase (0 at the AEP, π at the PEP,
+/// advancing at about ω_stance in stance and ω_swing in swing) and r = √(x²+z²)
+/// its amplitude:
+/// - stance (θ ∈ [0, π]): sweep = atan(tan(r)·u), u = 1 − 2θ/π, so that the
+///   foot's position D·tan(sweep) under a hip at height D moves linearly in
+///   time from the AEP to the PEP;
+/// - swing (θ ∈ [π, 2π]): the cubic Hermite from −r to +r in σ = θ/π − 1 whose
+///   end rates equal the stance's (−2·sin r·cos r·ω_stance/ω_swing per unit σ),
+///   so that the steady rates on both sides of a switch are equal. Within the
+///   few milliseconds in which eq. (3) blends ω from ω_swing to ω_stance the
+///   rate changes by at most about the stance rate (tests/controller.rs).
+///
+/// At the AEP and PEP the sweep is ±r, as the paper's; at r = 0 it is 0.
+#[must_use]
+pub fn constant_speed_sweep(
+    x: f64,
+    z: f64,
+    x_rate: f64,
+    z_rate: f64,
+    omega_stance_rad_s: f64,
+    omega_swing_rad_s: f64,
+) -> SweepAngle {
+    use std::f64::consts::{PI, TAU};
+    let r2 = x * x + z * z;
+    if r2 <= 0.0 {
+        return SweepAngle {
+            angle_rad: 0.0,
+            rate_rad_s: 0.0,
+        };
+    }
+    let r = r2.sqrt();
+    let r_rate = (x * x_rate + z * z_rate) / r;
+    let theta = z.atan2(x).rem_euclid(TAU);
+    let theta_rate = (x * z_rate - z * x_rate) / r2;
+    let (sr, cr) = r.sin_cos();
+    if theta <= PI {
+        let tr = sr / cr;
+        let u = 1.0 - 2.0 * theta / PI;
+        let u_rate = -2.0 * theta_rate / PI;
+        let w = tr * u;
+        let sec2 = 1.0 / (cr * cr);
+        SweepAngle {
+            angle_rad: w.atan(),
+            rate_rad_s: (tr * u_rate + u * sec2 * r_rate) / (1.0 + w * w),
+        }
+    } else {
+        let s = theta / PI - 1.0;
+        let s_rate = theta_rate / PI;
+        let ratio = omega_stance_rad_s / omega_swing_rad_s;
+        let m = -2.0 * sr * cr * ratio;
+        let m_r = -2.0 * (cr * cr - sr * sr) * ratio; // dm/dr
+        let (s2, s3) = (s * s, s * s * s);
+        // Hermite basis: p = h00·(−r) + h10·m + h01·r + h11·m.
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h1 = (s3 - 2.0 * s2 + s) + (s3 - s2);
+        let dh00 = 6.0 * s2 - 6.0 * s;
+        let dh01 = -6.0 * s2 + 6.0 * s;
+        let dh1 = (3.0 * s2 - 4.0 * s + 1.0) + (3.0 * s2 - 2.0 * s);
+        let angle = r * (h01 - h00) + m * h1;
+        let d_ds = r * (dh01 - dh00) + m * dh1;
+        let d_dr = (h01 - h00) + m_r * h1;
+        SweepAngle {
+            angle_rad: angle,
+            rate_rad_s: d_ds * s_rate + d_dr * r_rate,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f64::consts::{FRAC_PI_3, FRAC_PI_6};
+    use std::f64::consts::{FRAC_PI_3, FRAC_PI_6, PI};
+
+    /// An oscillator on its limit cycle at phase θ: (x, z, ẋ, ż) with θ̇ = ω.
+    fn on_cycle(a: f64, theta: f64, omega: f64) -> (f64, f64, f64, f64) {
+        let (s, c) = theta.sin_cos();
+        (a * c, a * s, -a * s * omega, a * c * omega)
+    }
+
+    #[test]
+    fn the_stance_foot_moves_at_constant_speed_and_the_swing_lands_at_its_rate() {
+        let (a, w_st, w_sw) = (0.15, 4.0 * PI / 3.0, 4.0 * PI);
+        let depth = 0.632;
+        // Stance: the foot's x = D·tan(sweep) falls linearly with the phase.
+        let mut speeds = vec![];
+        for k in 0..=20 {
+            let theta = PI * f64::from(k) / 20.0;
+            let (x, z, xd, zd) = on_cycle(a, theta, w_st);
+            let sw = constant_speed_sweep(x, z, xd, zd, w_st, w_sw);
+            let foot_x = depth * sw.angle_rad.tan();
+            let expected = depth * a.tan() * (1.0 - 2.0 * theta / PI);
+            assert!(
+                (foot_x - expected).abs() < 1e-12,
+                "θ {theta}: {foot_x} vs {expected}"
+            );
+            speeds.push(depth * sw.rate_rad_s / sw.angle_rad.cos().powi(2));
+        }
+        let v0 = speeds[0];
+        assert!(speeds.iter().all(|v| (v - v0).abs() < 1e-9), "{speeds:?}");
+        assert!(
+            (v0 + depth * a.tan() * 2.0 * w_st / PI).abs() < 1e-9,
+            "{v0}"
+        );
+        // At the switches the swing's value and rate meet the stance's
+        // (the stance side at ω_stance, the swing side at ω_swing).
+        for (theta, w_before, w_after) in [(PI, w_st, w_sw), (2.0 * PI, w_sw, w_st)] {
+            let (x, z, xd, zd) = on_cycle(a, theta - 1e-9, w_before);
+            let before = constant_speed_sweep(x, z, xd, zd, w_st, w_sw);
+            let (x, z, xd, zd) = on_cycle(a, theta + 1e-9, w_after);
+            let after = constant_speed_sweep(x, z, xd, zd, w_st, w_sw);
+            assert!(
+                (before.angle_rad - after.angle_rad).abs() < 1e-7,
+                "θ {theta}: {before:?} {after:?}"
+            );
+            assert!(
+                (before.rate_rad_s - after.rate_rad_s).abs() < 1e-6,
+                "θ {theta}: {before:?} {after:?}"
+            );
+        }
+        // The extremes are the paper's.
+        let (x, z, xd, zd) = on_cycle(a, 0.0, w_st);
+        assert!((constant_speed_sweep(x, z, xd, zd, w_st, w_sw).angle_rad - a).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sweep_rates_are_the_time_derivatives() {
+        // A growing oscillator (start-up) through stance and swing.
+        let (w_st, w_sw) = (4.0 * PI / 3.0, 4.0 * PI);
+        let state = |t: f64| {
+            let a = 0.05 + 0.1 * t;
+            let theta = 1.3 * t * PI;
+            let (s, c) = theta.sin_cos();
+            let theta_rate = 1.3 * PI;
+            (
+                a * c,
+                a * s,
+                0.1 * c - a * s * theta_rate,
+                0.1 * s + a * c * theta_rate,
+            )
+        };
+        let h = 1e-7;
+        for &t in &[0.1, 0.3, 0.55, 0.9, 1.2, 1.45] {
+            let f = |t: f64| {
+                let (x, z, xd, zd) = state(t);
+                constant_speed_sweep(x, z, xd, zd, w_st, w_sw)
+            };
+            let d = (f(t + h).angle_rad - f(t - h).angle_rad) / (2.0 * h);
+            assert!(
+                (d - f(t).rate_rad_s).abs() < 1e-5,
+                "t {t}: {d} vs {}",
+                f(t).rate_rad_s
+            );
+        }
+    }
 
     const L1: f64 = 0.35;
     const L2: f64 = 0.38;
