@@ -129,7 +129,7 @@ def plot_cog_study(records: dict, out_dir: Path | str) -> list[Path]:
     ax[1].set_xlabel("time (s)")
     for a in ax:
         a.legend(loc="best", fontsize=8)
-    paths.append(_save(fig, out / "fig5_cog.png", "Fig. 5: COG trajectories of the three control structures"))
+    paths.append(_save(fig, out / "fig5_cog.png", "Fig. 5: COG trajectories of the control structures"))
     return paths
 
 

@@ -79,7 +79,8 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
         parts += _gait_section(gait)
     if cog is not None:
         parts += ["## Experiment 1: COG adjustment with the three control structures (Figs. 4–5)", "",
-                  "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again. "
+                  "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again; "
+                  "each of the paper's three structures without and with the contact feedback into the CPG. "
                   "Reference height: the COG height of the posture the medium values ask for "
                   "(leg kinematics and masses); "
                   "reference forward position: the constant-speed line of the walk before the modulation. "
@@ -104,6 +105,12 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                       f"RMS {c['forward_rms_m'] * 100:.2f} cm).",
                       f"- Basic / complete error ratio: height RMS {ratio_h:.2f}×, forward RMS {ratio_x:.2f}× "
                       f"(goal ≥ 2×: {'met' if min(ratio_h, ratio_x) >= 2 else 'not met'}).", ""]
+            best = min(cog, key=lambda name: cog[name]["cog_rms_m"])
+            setback = max(cog, key=lambda name: cog[name]["setback_max_m"])
+            parts += [f"- Smallest COG error (RMS of the distance to the preset course): **{best}** "
+                      f"({cog[best]['cog_rms_m'] * 100:.2f} cm). Largest step back below the running maximum "
+                      f"of the COG's x during the posture changes: {setback}, "
+                      f"{cog[setback]['setback_max_m'] * 100:.1f} cm (goal: ≤ 2 cm for every structure).", ""]
             if "basic+RBC" in cog:
                 r = cog["basic+RBC"]
                 worse = r["forward_rms_m"] > b["forward_rms_m"]

@@ -38,10 +38,16 @@ STAND_TOLERANCE = 0.02
 TRAVERSAL_PARAMETERS = {"mu": 0.01}
 
 #: The three control structures of Fig. 5 (FMU switches).
-STRUCTURES = {
+PAPER_STRUCTURES = {
     "basic": {"biasCompensation": False, "amplitudeAdjustment": False},
     "basic+RBC": {"biasCompensation": True, "amplitudeAdjustment": False},
     "complete": {"biasCompensation": True, "amplitudeAdjustment": True},
+}
+#: Experiment 1's structures: the paper's three, and each with the contact
+#: feedback into the CPG (an addition beyond the paper; the master feeds the foot forces).
+STRUCTURES = {
+    **PAPER_STRUCTURES,
+    **{f"{name} + feedback": {**switches, "contactFeedback": True} for name, switches in PAPER_STRUCTURES.items()},
 }
 
 

@@ -1,0 +1,113 @@
+"""The walk's gait quality across settings and robots, and the walking options (issue 9).
+
+Real parts only: the packaged FMU through fmpy and Exudyn's dynamics with contact.
+Walks are shortened for CI (8 s, the gait figures over t >= 3 s); the 12 s
+figures of the README come from `results/` and the study in docs/walking.md.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.contract import LEGS
+from cosim.description import DEFAULT_FMU
+from cosim.master import CosimConfig, HeadingHold, run_cosim
+from cosim.metrics import expected_speed, walk_summary
+from cosim.robot import RobotParams
+
+DURATION = 8.0
+SETTLE = 3.0
+
+
+def walk(parameters=None, robot=None, mode="position"):
+    """An 8 s walk with the heading hold; its summary (gait figures over t >= 3 s) and result."""
+    assert DEFAULT_FMU.is_file(), f"{DEFAULT_FMU} is missing: run `make fmu` (make test does)"
+    params = dict(parameters or {})
+    r = run_cosim(CosimConfig(duration=DURATION, fmu_path=DEFAULT_FMU, parameters=params, mode=mode,
+                              robot=robot or RobotParams(), heading=HeadingHold(), progress=False))
+    v = expected_speed(params.get("mu", 0.0225), params.get("omegaStance", 4 * math.pi / 3))
+    s = walk_summary(r.record, settle=SETTLE, expected=v)
+    print({k: round(x, 4) if isinstance(x, float) else x for k, x in s.items()})
+    return s, r
+
+
+@pytest.fixture(scope="module")
+def paper_walk():
+    return walk()
+
+
+# Walks across the envelope in which the paper's CPG walks forward on this model
+# (README: A 0.20 rad and T 0.8 s are outside it, a measured gap).
+ENVELOPE = {
+    "trot, T 0.8 s, duty 0.5": (
+        {"gait": 2, "omegaStance": 2.5 * math.pi, "omegaSwing": 2.5 * math.pi}, None, "position"
+    ),
+    "torque mode": ({}, None, "torque"),
+    "trunk mass +20 %": ({}, RobotParams(trunk_mass=1.2 * RobotParams().trunk_mass), "position"),
+    "friction 0.5": ({}, RobotParams(friction=0.5), "position"),
+    "A 0.10 rad": ({"mu": 0.01}, None, "position"),
+}
+
+
+@pytest.mark.parametrize("name", list(ENVELOPE))
+def test_the_walk_goes_forward_at_its_expected_speed(name):
+    params, robot, mode = ENVELOPE[name]
+    s, r = walk(params, robot, mode)
+    assert r.completed, f"{name}: fell at {r.fell_at} s"
+    assert 0.75 <= s["speed_ratio"] <= 1.25, f"{name}: {s['speed_ratio']:.2f} of the kinematic speed"
+    assert s["cog_setback_m"] < 0.02, f"{name}: stepped back {s['cog_setback_m']:.3f} m"
+    assert s["max_abs_pitch_rad"] < 0.15 and s["max_abs_roll_rad"] < 0.15
+
+
+def test_the_default_walks_gait_figures(paper_walk):
+    # The paper's CPG on the default robot: forward at its speed, but its feet carry
+    # load in only about 70 % of the commanded stance and slide about 2 cm per stance
+    # (README, "Walking"): these bounds hold today's measured state, not the goals.
+    s, r = paper_walk
+    assert r.completed
+    assert 0.9 <= s["speed_ratio"] <= 1.2
+    assert 0.55 <= s["stance_loaded_share"] <= 0.85
+    assert 0.005 < s["slip_per_stance_mean_m"] < 0.04
+    assert s["swing_clearance_min_m"] > -0.01
+    assert abs(s["duty_commanded"] - 0.75) < 0.02
+    assert s["duty_measured"] < s["duty_commanded"]
+
+
+def test_contact_feedback_loads_more_of_the_commanded_stance(paper_walk):
+    off, _ = paper_walk
+    on, r = walk({"contactFeedback": True})
+    assert r.completed
+    # Righetti & Ijspeert's holds keep a leg in stance while loaded and wait for the
+    # touch-down: measured 68 % -> 88 % over 12 s.
+    assert on["stance_loaded_share"] > off["stance_loaded_share"] + 0.08, (on, off)
+    assert np.mean(r.record["LF.held"]) > 0.0  # the holds do happen
+    assert on["speed_ratio"] > 0.4 and on["cog_setback_m"] < 0.02
+
+
+def test_constant_speed_sweep_halves_the_slip(paper_walk):
+    off, _ = paper_walk
+    on, r = walk({"constantSpeedSweep": True})
+    assert r.completed
+    # Every stance foot asked for the same speed: 21 mm -> 11 mm per stance over 12 s.
+    assert on["slip_per_stance_mean_m"] < 0.75 * off["slip_per_stance_mean_m"], (on, off)
+    assert 0.75 <= on["speed_ratio"] <= 1.25
+
+
+def test_the_linear_damper_contact_pulls_the_foot_and_hunt_crossley_hardly_does():
+    # A foot cannot pull on the floor. The default linear spring-damper (d 2e3 N s/m)
+    # does at every lift-off; Exudyn's Hunt-Crossley model (damping proportional to the
+    # penetration, no linear damper) only in rare fast separations, which is why it is
+    # offered as the physical contact (README, "Walking").
+    def tensile(robot):
+        r = run_cosim(CosimConfig(duration=3.0, fmu_path=DEFAULT_FMU, robot=robot, progress=False))
+        forces = r.record.stack([f"{leg}.footForce" for leg in LEGS])
+        return float(np.min(forces)), int(np.sum(forces < -1.0))
+
+    linear_min, linear_count = tensile(RobotParams())
+    hc_min, hc_count = tensile(RobotParams(contact_impact_model=1, contact_restitution=0.5, contact_damping=0.0,
+                                           contact_min_impact_velocity=0.05))
+    print(f"tensile samples in 3 s: linear {linear_count} (min {linear_min:.0f} N), "
+          f"Hunt-Crossley {hc_count} (min {hc_min:.0f} N)")
+    assert linear_min < -50.0
+    assert 4 * hc_count < linear_count
