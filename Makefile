@@ -7,8 +7,9 @@ VENV        := .venv
 PY          := $(VENV)/bin/python
 # bindgen (through fmi-sys) needs libclang: the PyPI wheel in the venv carries it,
 # but not clang's own headers, which gcc provides.
-# Recursive (=): resolved when a recipe runs, after the venv exists; any Python 3 minor version.
-export LIBCLANG_PATH = $(firstword $(wildcard $(CURDIR)/$(VENV)/lib/python3*/site-packages/clang/native))
+# Recursive (=): resolved when a recipe runs, after the venv exists (by the shell: make's
+# wildcard caches directories and would miss a venv made by this run); any Python 3 version.
+export LIBCLANG_PATH = $(shell ls -d $(CURDIR)/$(VENV)/lib/python3*/site-packages/clang/native 2>/dev/null | head -n 1)
 export BINDGEN_EXTRA_CLANG_ARGS := -I$(shell gcc -print-file-name=include)
 
 FMU := target/fmu/QuadrupedCpg.fmu
