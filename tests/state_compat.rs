@@ -86,6 +86,11 @@ fn controller_state_of_format_2_decodes_to_the_same_state() {
     controller_state_decodes_to_the_same_state("controller_state_v2.hex", 2);
 }
 
+#[test]
+fn controller_state_of_format_3_decodes_to_the_same_state() {
+    controller_state_decodes_to_the_same_state("controller_state_v3.hex", 3);
+}
+
 fn measured(k: usize) -> Vec<f64> {
     let t = k as f64 * H;
     let mut v = vec![0.05 * (3.0 * t).sin()];
