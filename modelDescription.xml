@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="QuadrupedCpg"
-  guid="{dbe90faf-2443-b957-bec0-8db3d565c84c}"
+  guid="{d636264c-cd11-1b13-0e7f-d9d5f831d04d}"
   description="Hopf-oscillator central pattern generator for a quadruped with medium-value transition, rhythmic bias compensation and hip amplitude adjustment (Wu, Shao, Wang: Stable Quadruped Walking with the Adjustment of the Center of Gravity): joint angle commands and PD torques for 4 legs x (hip, knee)"
   author="The quadruped-cpg authors"
   version="0.1.0"
@@ -63,6 +63,9 @@
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
     </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
   </UnitDefinitions>
 
   <TypeDefinitions>
@@ -80,6 +83,9 @@
     </SimpleType>
     <SimpleType name="Length">
       <Real quantity="Length" unit="m"/>
+    </SimpleType>
+    <SimpleType name="Velocity">
+      <Real quantity="Velocity" unit="m/s"/>
     </SimpleType>
     <SimpleType name="Time">
       <Real quantity="Time" unit="s"/>
@@ -203,434 +209,505 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- 25 -->
+    <ScalarVariable name="levelling" valueReference="25" description="roll-levelling reflex on/off (a vestibular leg-length reflex, not in the paper): each stance foot is lowered by w*clip(-levellingGain*roll*y, +-levellingLimit) (y = +-hipHalfWidth, left +), so the low side's legs lengthen; w follows the commanded stance over levellingBlendTime; off = no roll feedback" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="levellingGain" valueReference="26" description="levelling reflex: gain k on roll*y (1 = the hips level fully)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0" max="10" start="1"/>
+    </ScalarVariable>
+    <!-- 27 -->
+    <ScalarVariable name="levellingLimit" valueReference="27" description="levelling reflex: largest change of a foot's height, either way" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" unit="m" min="0" max="0.2" start="0.03"/>
+    </ScalarVariable>
+    <!-- 28 -->
+    <ScalarVariable name="levellingBlendTime" valueReference="28" description="levelling reflex: time constant of the weight w that follows the commanded stance (1) and swing (0), so that a swing foot is never pushed down" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Time" unit="s" min="0.001" max="1" start="0.03"/>
+    </ScalarVariable>
+    <!-- 29 -->
+    <ScalarVariable name="hipHalfWidth" valueReference="29" description="lateral distance of each hip from the trunk's mid-plane (y = + for the left legs, - for the right), for the levelling reflex" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" unit="m" min="0.01" max="2" start="0.3"/>
+    </ScalarVariable>
+    <!-- 30 -->
+    <ScalarVariable name="touchdownSearch" valueReference="30" description="touch-down searching reflex on/off: while a leg is in commanded stance, in its first half (x &gt; 0) and its footForce &lt; searchForce, its foot reaches down at searchSpeed up to searchDepth; held while loaded or in the second half; released in swing over searchReleaseTime. With no force connected (0) every stance searches to searchDepth. Off = none" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 31 -->
+    <ScalarVariable name="searchSpeed" valueReference="31" description="touch-down search: speed at which an unloaded early-stance foot reaches down" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Velocity" unit="m/s" min="0" max="2" start="0.15"/>
+    </ScalarVariable>
+    <!-- 32 -->
+    <ScalarVariable name="searchDepth" valueReference="32" description="touch-down search: largest reach below the commanded foot height" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" unit="m" min="0" max="0.2" start="0.025"/>
+    </ScalarVariable>
+    <!-- 33 -->
+    <ScalarVariable name="searchForce" valueReference="33" description="touch-down search: a footForce at or above it counts as ground found (the reach is held)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Force" unit="N" min="0" max="10000" start="20"/>
+    </ScalarVariable>
+    <!-- 34 -->
+    <ScalarVariable name="searchReleaseTime" valueReference="34" description="touch-down search: time constant of the release of the reach in swing" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Time" unit="s" min="0.001" max="1" start="0.06"/>
+    </ScalarVariable>
+    <!-- 35 -->
+    <ScalarVariable name="posturePitchCompensation" valueReference="35" description="posture-pitch compensation on/off (with biasCompensation on): the bias compensation subtracts the pitch the medium values imply on level ground, atan2(zH - zF, 2*hipHalfLength) with zF, zH the mean foot heights below the front and hind hips, instead of the measured pitch; off = the measured (filtered) pitch" causality="parameter" variability="tunable" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 36 -->
+    <ScalarVariable name="hipHalfLength" valueReference="36" description="longitudinal distance of each hip from the trunk's middle (front and hind hips 2*hipHalfLength apart), for the posture-pitch compensation" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Length" unit="m" min="0.01" max="5" start="0.45"/>
+    </ScalarVariable>
+    <!-- 37 -->
     <ScalarVariable name="pitch" valueReference="100" description="measured body pitch, nose up positive" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0"/>
     </ScalarVariable>
-    <!-- 26 -->
+    <!-- 38 -->
     <ScalarVariable name="LF.hip.angle" valueReference="101" description="measured LF.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 27 -->
+    <!-- 39 -->
     <ScalarVariable name="LF.knee.angle" valueReference="102" description="measured LF.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 28 -->
+    <!-- 40 -->
     <ScalarVariable name="RF.hip.angle" valueReference="103" description="measured RF.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 29 -->
+    <!-- 41 -->
     <ScalarVariable name="RF.knee.angle" valueReference="104" description="measured RF.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 30 -->
+    <!-- 42 -->
     <ScalarVariable name="LH.hip.angle" valueReference="105" description="measured LH.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 31 -->
+    <!-- 43 -->
     <ScalarVariable name="LH.knee.angle" valueReference="106" description="measured LH.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 32 -->
+    <!-- 44 -->
     <ScalarVariable name="RH.hip.angle" valueReference="107" description="measured RH.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 33 -->
+    <!-- 45 -->
     <ScalarVariable name="RH.knee.angle" valueReference="108" description="measured RH.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 34 -->
+    <!-- 46 -->
     <ScalarVariable name="LF.hip.velocity" valueReference="109" description="measured LF.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 35 -->
+    <!-- 47 -->
     <ScalarVariable name="LF.knee.velocity" valueReference="110" description="measured LF.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 36 -->
+    <!-- 48 -->
     <ScalarVariable name="RF.hip.velocity" valueReference="111" description="measured RF.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 37 -->
+    <!-- 49 -->
     <ScalarVariable name="RF.knee.velocity" valueReference="112" description="measured RF.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 38 -->
+    <!-- 50 -->
     <ScalarVariable name="LH.hip.velocity" valueReference="113" description="measured LH.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 39 -->
+    <!-- 51 -->
     <ScalarVariable name="LH.knee.velocity" valueReference="114" description="measured LH.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 40 -->
+    <!-- 52 -->
     <ScalarVariable name="RH.hip.velocity" valueReference="115" description="measured RH.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 41 -->
+    <!-- 53 -->
     <ScalarVariable name="RH.knee.velocity" valueReference="116" description="measured RH.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 42 -->
+    <!-- 54 -->
     <ScalarVariable name="LF.hip.target" valueReference="117" description="O of eq. (6): target medium value of LF.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 43 -->
+    <!-- 55 -->
     <ScalarVariable name="LF.knee.target" valueReference="118" description="O of eq. (6): target medium value of LF.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 44 -->
+    <!-- 56 -->
     <ScalarVariable name="RF.hip.target" valueReference="119" description="O of eq. (6): target medium value of RF.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 45 -->
+    <!-- 57 -->
     <ScalarVariable name="RF.knee.target" valueReference="120" description="O of eq. (6): target medium value of RF.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 46 -->
+    <!-- 58 -->
     <ScalarVariable name="LH.hip.target" valueReference="121" description="O of eq. (6): target medium value of LH.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 47 -->
+    <!-- 59 -->
     <ScalarVariable name="LH.knee.target" valueReference="122" description="O of eq. (6): target medium value of LH.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 48 -->
+    <!-- 60 -->
     <ScalarVariable name="RH.hip.target" valueReference="123" description="O of eq. (6): target medium value of RH.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 49 -->
+    <!-- 61 -->
     <ScalarVariable name="RH.knee.target" valueReference="124" description="O of eq. (6): target medium value of RH.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 50 -->
+    <!-- 62 -->
     <ScalarVariable name="LF.hip.transitionTime" valueReference="125" description="T of eq. (6): transition time of the medium value of LF.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 51 -->
+    <!-- 63 -->
     <ScalarVariable name="LF.knee.transitionTime" valueReference="126" description="T of eq. (6): transition time of the medium value of LF.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 52 -->
+    <!-- 64 -->
     <ScalarVariable name="RF.hip.transitionTime" valueReference="127" description="T of eq. (6): transition time of the medium value of RF.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 53 -->
+    <!-- 65 -->
     <ScalarVariable name="RF.knee.transitionTime" valueReference="128" description="T of eq. (6): transition time of the medium value of RF.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 54 -->
+    <!-- 66 -->
     <ScalarVariable name="LH.hip.transitionTime" valueReference="129" description="T of eq. (6): transition time of the medium value of LH.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 55 -->
+    <!-- 67 -->
     <ScalarVariable name="LH.knee.transitionTime" valueReference="130" description="T of eq. (6): transition time of the medium value of LH.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 56 -->
+    <!-- 68 -->
     <ScalarVariable name="RH.hip.transitionTime" valueReference="131" description="T of eq. (6): transition time of the medium value of RH.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 57 -->
+    <!-- 69 -->
     <ScalarVariable name="RH.knee.transitionTime" valueReference="132" description="T of eq. (6): transition time of the medium value of RH.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 58 -->
+    <!-- 70 -->
     <ScalarVariable name="omegaSwing" valueReference="133" description="omega_swing of eq. (3): oscillator frequency in swing (z &lt; 0)" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="0.01" max="100" start="12.566370614359172"/>
     </ScalarVariable>
-    <!-- 59 -->
+    <!-- 71 -->
     <ScalarVariable name="omegaStance" valueReference="134" description="omega_stance of eq. (3): oscillator frequency in stance (z &gt; 0)" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="0.01" max="100" start="4.1887902047863905"/>
     </ScalarVariable>
-    <!-- 60 -->
+    <!-- 72 -->
     <ScalarVariable name="gait" valueReference="135" description="the gait; a change starts a smooth transition of the phase lags" causality="input" variability="discrete">
       <Enumeration declaredType="Gait" min="1" max="4" start="1"/>
     </ScalarVariable>
-    <!-- 61 -->
+    <!-- 73 -->
     <ScalarVariable name="steer" valueReference="136" description="steering: left hip amplitudes x (1 - steer), right x (1 + steer); positive turns left" causality="input" variability="continuous">
       <Real min="-0.9" max="0.9" start="0"/>
     </ScalarVariable>
-    <!-- 62 -->
+    <!-- 74 -->
     <ScalarVariable name="gaitNumber" valueReference="137" description="the gait as an Integer, for importers that ignore Enumeration variables (libcosim, ecos): 0 = follow `gait`; 1 walk, 2 trot, 3 pace, 4 bound, which then overrides `gait`" causality="input" variability="discrete">
       <Integer min="0" max="4" start="0"/>
     </ScalarVariable>
-    <!-- 63 -->
-    <ScalarVariable name="LF.footForce" valueReference="138" description="measured normal ground force on the foot of LF (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+    <!-- 75 -->
+    <ScalarVariable name="LF.footForce" valueReference="138" description="measured normal ground force on the foot of LF (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 64 -->
-    <ScalarVariable name="RF.footForce" valueReference="139" description="measured normal ground force on the foot of RF (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+    <!-- 76 -->
+    <ScalarVariable name="RF.footForce" valueReference="139" description="measured normal ground force on the foot of RF (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 65 -->
-    <ScalarVariable name="LH.footForce" valueReference="140" description="measured normal ground force on the foot of LH (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+    <!-- 77 -->
+    <ScalarVariable name="LH.footForce" valueReference="140" description="measured normal ground force on the foot of LH (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 66 -->
-    <ScalarVariable name="RH.footForce" valueReference="141" description="measured normal ground force on the foot of RH (0 = unloaded or not connected); used only with contactFeedback on" causality="input" variability="continuous">
+    <!-- 78 -->
+    <ScalarVariable name="RH.footForce" valueReference="141" description="measured normal ground force on the foot of RH (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 67 -->
+    <!-- 79 -->
+    <ScalarVariable name="roll" valueReference="142" description="measured trunk roll about +x (x forward), left side up positive; used only with levelling on" causality="input" variability="continuous">
+      <Real declaredType="Angle" unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0"/>
+    </ScalarVariable>
+    <!-- 80 -->
     <ScalarVariable name="LF.hip.command" valueReference="1000" description="LF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 68 -->
+    <!-- 81 -->
     <ScalarVariable name="LF.knee.command" valueReference="1001" description="LF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 69 -->
+    <!-- 82 -->
     <ScalarVariable name="RF.hip.command" valueReference="1002" description="RF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 70 -->
+    <!-- 83 -->
     <ScalarVariable name="RF.knee.command" valueReference="1003" description="RF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 71 -->
+    <!-- 84 -->
     <ScalarVariable name="LH.hip.command" valueReference="1004" description="LH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 72 -->
+    <!-- 85 -->
     <ScalarVariable name="LH.knee.command" valueReference="1005" description="LH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 73 -->
+    <!-- 86 -->
     <ScalarVariable name="RH.hip.command" valueReference="1006" description="RH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 74 -->
+    <!-- 87 -->
     <ScalarVariable name="RH.knee.command" valueReference="1007" description="RH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 75 -->
+    <!-- 88 -->
     <ScalarVariable name="LF.hip.commandRate" valueReference="1008" description="time derivative of the LF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 76 -->
+    <!-- 89 -->
     <ScalarVariable name="LF.knee.commandRate" valueReference="1009" description="time derivative of the LF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 77 -->
+    <!-- 90 -->
     <ScalarVariable name="RF.hip.commandRate" valueReference="1010" description="time derivative of the RF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 78 -->
+    <!-- 91 -->
     <ScalarVariable name="RF.knee.commandRate" valueReference="1011" description="time derivative of the RF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 79 -->
+    <!-- 92 -->
     <ScalarVariable name="LH.hip.commandRate" valueReference="1012" description="time derivative of the LH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 80 -->
+    <!-- 93 -->
     <ScalarVariable name="LH.knee.commandRate" valueReference="1013" description="time derivative of the LH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 81 -->
+    <!-- 94 -->
     <ScalarVariable name="RH.hip.commandRate" valueReference="1014" description="time derivative of the RH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 82 -->
+    <!-- 95 -->
     <ScalarVariable name="RH.knee.commandRate" valueReference="1015" description="time derivative of the RH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 83 -->
+    <!-- 96 -->
     <ScalarVariable name="LF.hip.torque" valueReference="1016" description="PD torque of LF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 84 -->
+    <!-- 97 -->
     <ScalarVariable name="LF.knee.torque" valueReference="1017" description="PD torque of LF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 85 -->
+    <!-- 98 -->
     <ScalarVariable name="RF.hip.torque" valueReference="1018" description="PD torque of RF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 86 -->
+    <!-- 99 -->
     <ScalarVariable name="RF.knee.torque" valueReference="1019" description="PD torque of RF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 87 -->
+    <!-- 100 -->
     <ScalarVariable name="LH.hip.torque" valueReference="1020" description="PD torque of LH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 88 -->
+    <!-- 101 -->
     <ScalarVariable name="LH.knee.torque" valueReference="1021" description="PD torque of LH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 89 -->
+    <!-- 102 -->
     <ScalarVariable name="RH.hip.torque" valueReference="1022" description="PD torque of RH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 90 -->
+    <!-- 103 -->
     <ScalarVariable name="RH.knee.torque" valueReference="1023" description="PD torque of RH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 91 -->
+    <!-- 104 -->
     <ScalarVariable name="LF.hip.medium" valueReference="1024" description="y of eq. (6): medium value of LF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 92 -->
+    <!-- 105 -->
     <ScalarVariable name="LF.knee.medium" valueReference="1025" description="y of eq. (6): medium value of LF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 93 -->
+    <!-- 106 -->
     <ScalarVariable name="RF.hip.medium" valueReference="1026" description="y of eq. (6): medium value of RF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 94 -->
+    <!-- 107 -->
     <ScalarVariable name="RF.knee.medium" valueReference="1027" description="y of eq. (6): medium value of RF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 95 -->
+    <!-- 108 -->
     <ScalarVariable name="LH.hip.medium" valueReference="1028" description="y of eq. (6): medium value of LH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 96 -->
+    <!-- 109 -->
     <ScalarVariable name="LH.knee.medium" valueReference="1029" description="y of eq. (6): medium value of LH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 97 -->
+    <!-- 110 -->
     <ScalarVariable name="RH.hip.medium" valueReference="1030" description="y of eq. (6): medium value of RH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 98 -->
+    <!-- 111 -->
     <ScalarVariable name="RH.knee.medium" valueReference="1031" description="y of eq. (6): medium value of RH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 99 -->
+    <!-- 112 -->
     <ScalarVariable name="LF.x" valueReference="1032" description="oscillator state x of LF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 100 -->
+    <!-- 113 -->
     <ScalarVariable name="RF.x" valueReference="1033" description="oscillator state x of RF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 114 -->
     <ScalarVariable name="LH.x" valueReference="1034" description="oscillator state x of LH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 115 -->
     <ScalarVariable name="RH.x" valueReference="1035" description="oscillator state x of RH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 103 -->
+    <!-- 116 -->
     <ScalarVariable name="LF.z" valueReference="1036" description="oscillator state z of LF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 104 -->
+    <!-- 117 -->
     <ScalarVariable name="RF.z" valueReference="1037" description="oscillator state z of RF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 105 -->
+    <!-- 118 -->
     <ScalarVariable name="LH.z" valueReference="1038" description="oscillator state z of LH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 106 -->
+    <!-- 119 -->
     <ScalarVariable name="RH.z" valueReference="1039" description="oscillator state z of RH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 107 -->
+    <!-- 120 -->
     <ScalarVariable name="LF.amplitude" valueReference="1040" description="hip oscillation amplitude in effect for LF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 108 -->
+    <!-- 121 -->
     <ScalarVariable name="RF.amplitude" valueReference="1041" description="hip oscillation amplitude in effect for RF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 109 -->
+    <!-- 122 -->
     <ScalarVariable name="LH.amplitude" valueReference="1042" description="hip oscillation amplitude in effect for LH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 123 -->
     <ScalarVariable name="RH.amplitude" valueReference="1043" description="hip oscillation amplitude in effect for RH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 111 -->
+    <!-- 124 -->
     <ScalarVariable name="LF.legLength" valueReference="1044" description="L_cur of LF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 112 -->
+    <!-- 125 -->
     <ScalarVariable name="RF.legLength" valueReference="1045" description="L_cur of RF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 113 -->
+    <!-- 126 -->
     <ScalarVariable name="LH.legLength" valueReference="1046" description="L_cur of LH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 114 -->
+    <!-- 127 -->
     <ScalarVariable name="RH.legLength" valueReference="1047" description="L_cur of RH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 115 -->
+    <!-- 128 -->
     <ScalarVariable name="LF.stance" valueReference="1048" description="LF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 116 -->
+    <!-- 129 -->
     <ScalarVariable name="RF.stance" valueReference="1049" description="RF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 117 -->
+    <!-- 130 -->
     <ScalarVariable name="LH.stance" valueReference="1050" description="LH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 118 -->
+    <!-- 131 -->
     <ScalarVariable name="RH.stance" valueReference="1051" description="RH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 119 -->
+    <!-- 132 -->
     <ScalarVariable name="LF.amplitudeClamped" valueReference="1052" description="the hip amplitude of LF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 120 -->
+    <!-- 133 -->
     <ScalarVariable name="RF.amplitudeClamped" valueReference="1053" description="the hip amplitude of RF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 121 -->
+    <!-- 134 -->
     <ScalarVariable name="LH.amplitudeClamped" valueReference="1054" description="the hip amplitude of LH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 122 -->
+    <!-- 135 -->
     <ScalarVariable name="RH.amplitudeClamped" valueReference="1055" description="the hip amplitude of RH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 123 -->
-    <ScalarVariable name="compensationPitch" valueReference="1056" description="the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime; 0 with biasCompensation off)" causality="output" variability="continuous" initial="calculated">
+    <!-- 136 -->
+    <ScalarVariable name="compensationPitch" valueReference="1056" description="the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime, or the posture pitch with posturePitchCompensation on; 0 with biasCompensation off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 124 -->
+    <!-- 137 -->
     <ScalarVariable name="LF.held" valueReference="1057" description="the oscillator of LF is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 125 -->
+    <!-- 138 -->
     <ScalarVariable name="RF.held" valueReference="1058" description="the oscillator of RF is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 126 -->
+    <!-- 139 -->
     <ScalarVariable name="LH.held" valueReference="1059" description="the oscillator of LH is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 127 -->
+    <!-- 140 -->
     <ScalarVariable name="RH.held" valueReference="1060" description="the oscillator of RH is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
+    </ScalarVariable>
+    <!-- 141 -->
+    <ScalarVariable name="LF.levellingOffset" valueReference="1061" description="e of the levelling reflex for LF: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
+    </ScalarVariable>
+    <!-- 142 -->
+    <ScalarVariable name="RF.levellingOffset" valueReference="1062" description="e of the levelling reflex for RF: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
+    </ScalarVariable>
+    <!-- 143 -->
+    <ScalarVariable name="LH.levellingOffset" valueReference="1063" description="e of the levelling reflex for LH: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
+    </ScalarVariable>
+    <!-- 144 -->
+    <ScalarVariable name="RH.levellingOffset" valueReference="1064" description="e of the levelling reflex for RH: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
+    </ScalarVariable>
+    <!-- 145 -->
+    <ScalarVariable name="LF.searchDepth" valueReference="1065" description="s of the touch-down search for LF: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
+    </ScalarVariable>
+    <!-- 146 -->
+    <ScalarVariable name="RF.searchDepth" valueReference="1066" description="s of the touch-down search for RF: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
+    </ScalarVariable>
+    <!-- 147 -->
+    <ScalarVariable name="LH.searchDepth" valueReference="1067" description="s of the touch-down search for LH: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
+    </ScalarVariable>
+    <!-- 148 -->
+    <ScalarVariable name="RH.searchDepth" valueReference="1068" description="s of the touch-down search for RH: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="67" dependencies=""/>
-      <Unknown index="68" dependencies=""/>
-      <Unknown index="69" dependencies=""/>
-      <Unknown index="70" dependencies=""/>
-      <Unknown index="71" dependencies=""/>
-      <Unknown index="72" dependencies=""/>
-      <Unknown index="73" dependencies=""/>
-      <Unknown index="74" dependencies=""/>
-      <Unknown index="75" dependencies=""/>
-      <Unknown index="76" dependencies=""/>
-      <Unknown index="77" dependencies=""/>
-      <Unknown index="78" dependencies=""/>
-      <Unknown index="79" dependencies=""/>
       <Unknown index="80" dependencies=""/>
       <Unknown index="81" dependencies=""/>
       <Unknown index="82" dependencies=""/>
@@ -679,21 +756,29 @@
       <Unknown index="125" dependencies=""/>
       <Unknown index="126" dependencies=""/>
       <Unknown index="127" dependencies=""/>
+      <Unknown index="128" dependencies=""/>
+      <Unknown index="129" dependencies=""/>
+      <Unknown index="130" dependencies=""/>
+      <Unknown index="131" dependencies=""/>
+      <Unknown index="132" dependencies=""/>
+      <Unknown index="133" dependencies=""/>
+      <Unknown index="134" dependencies=""/>
+      <Unknown index="135" dependencies=""/>
+      <Unknown index="136" dependencies=""/>
+      <Unknown index="137" dependencies=""/>
+      <Unknown index="138" dependencies=""/>
+      <Unknown index="139" dependencies=""/>
+      <Unknown index="140" dependencies=""/>
+      <Unknown index="141" dependencies=""/>
+      <Unknown index="142" dependencies=""/>
+      <Unknown index="143" dependencies=""/>
+      <Unknown index="144" dependencies=""/>
+      <Unknown index="145" dependencies=""/>
+      <Unknown index="146" dependencies=""/>
+      <Unknown index="147" dependencies=""/>
+      <Unknown index="148" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="67"/>
-      <Unknown index="68"/>
-      <Unknown index="69"/>
-      <Unknown index="70"/>
-      <Unknown index="71"/>
-      <Unknown index="72"/>
-      <Unknown index="73"/>
-      <Unknown index="74"/>
-      <Unknown index="75"/>
-      <Unknown index="76"/>
-      <Unknown index="77"/>
-      <Unknown index="78"/>
-      <Unknown index="79"/>
       <Unknown index="80"/>
       <Unknown index="81"/>
       <Unknown index="82"/>
@@ -742,6 +827,27 @@
       <Unknown index="125"/>
       <Unknown index="126"/>
       <Unknown index="127"/>
+      <Unknown index="128"/>
+      <Unknown index="129"/>
+      <Unknown index="130"/>
+      <Unknown index="131"/>
+      <Unknown index="132"/>
+      <Unknown index="133"/>
+      <Unknown index="134"/>
+      <Unknown index="135"/>
+      <Unknown index="136"/>
+      <Unknown index="137"/>
+      <Unknown index="138"/>
+      <Unknown index="139"/>
+      <Unknown index="140"/>
+      <Unknown index="141"/>
+      <Unknown index="142"/>
+      <Unknown index="143"/>
+      <Unknown index="144"/>
+      <Unknown index="145"/>
+      <Unknown index="146"/>
+      <Unknown index="147"/>
+      <Unknown index="148"/>
     </InitialUnknowns>
   </ModelStructure>
 

@@ -608,7 +608,7 @@ fn state_encoding_round_trips_bit_for_bit() {
     );
     assert_eq!(
         e.to_string(),
-        "QuadrupedCpg controller state format version 9 is not supported (this build reads 1, 2, 3)"
+        "QuadrupedCpg controller state format version 9 is not supported (this build reads 1, 2, 3, 4)"
     );
     assert!(matches!(
         Controller::decode(&[]),

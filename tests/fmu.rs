@@ -95,6 +95,8 @@ fn library_outputs(o: &Outputs, names: &[String]) -> Vec<f64> {
         by_name.insert(format!("{l}.z"), o.z[i]);
         by_name.insert(format!("{l}.amplitude"), o.amplitude_rad[i]);
         by_name.insert(format!("{l}.legLength"), o.leg_length_m[i]);
+        by_name.insert(format!("{l}.levellingOffset"), o.levelling_offset_m[i]);
+        by_name.insert(format!("{l}.searchDepth"), o.search_depth_m[i]);
     }
     by_name.insert("compensationPitch".to_owned(), o.compensation_pitch_rad);
     names
@@ -130,8 +132,8 @@ fn outputs_equal_the_controller_library_bit_for_bit() {
     let names = real_output_names(&import);
     assert_eq!(
         names.len(),
-        8 * 4 + 4 * 4 + 1,
-        "Real outputs: 4 per joint, 4 per leg, compensationPitch"
+        8 * 4 + 4 * 6 + 1,
+        "Real outputs: 4 per joint, 6 per leg, compensationPitch"
     );
     let mut inst = initialized(&import, "inst1", &vr, 0.0225, Gait::Trot);
 

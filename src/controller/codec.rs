@@ -1,7 +1,7 @@
 //! Portable, versioned byte encoding of a controller (parameters, inputs,
 //! state), in the crate's one frame ([`crate::frame`], magic "QCPGSTAT").
 //!
-//! Payload of version 3 (written), little-endian:
+//! Payload of version 4 (written), little-endian:
 //!
 //! ```text
 //! parameters  u16 row count, then every value of [`PARAMS`] in table order
@@ -11,8 +11,11 @@
 //!             each); blend; medium value y, v per joint; gait (u8); L_org per leg;
 //!             amplitude clamped per leg (u8); the two pitch filter stages;
 //!             per leg the contact feedback's held (u8), held time (f64) and
-//!             loaded once (u8)
+//!             loaded once (u8); the levelling weight w per leg (f64); the touch-down
+//!             search's reach s per leg (f64, m)
 //! ```
+//!
+//! Version 3 (read) is the same without the reflexes' state (read as 0: off).
 //!
 //! Version 2 (read) is the same without the contact feedback's state (read as
 //! not held, never loaded).
@@ -50,6 +53,10 @@ pub const FORMAT: Format = Format {
         },
         Version {
             number: 3,
+            tag_len: 0,
+        },
+        Version {
+            number: 4,
             tag_len: 0,
         },
     ],
@@ -130,6 +137,8 @@ fn encode_state(s: &State, w: &mut Writer) {
         w.f64(c.held_s);
         w.bool(c.loaded_once);
     }
+    w.f64s(&s.levelling_weight);
+    w.f64s(&s.search_m);
 }
 
 /// Decodes what [`encode`] (or version 1) wrote; ranges are checked by the caller.
@@ -198,6 +207,18 @@ fn decode_state(r: &mut Reader, version: u16) -> Result<State, PayloadError> {
             c.loaded_once = r.bool("loadedOnce")?;
         }
     }
+    let mut levelling_weight = [0.0; LEG_COUNT];
+    let mut search_m = [0.0; LEG_COUNT];
+    if version >= 4 {
+        levelling_weight = r.f64s("levellingWeight")?;
+        if let Some(v) = levelling_weight.iter().find(|w| !(0.0..=1.0).contains(*w)) {
+            return Err(bad("levellingWeight", v));
+        }
+        search_m = r.f64s("searchDepth")?;
+        if let Some(v) = search_m.iter().find(|s| !(0.0..=BOUND).contains(*s)) {
+            return Err(bad("searchDepth", v));
+        }
+    }
     Ok(State {
         time_s,
         network: Network {
@@ -212,5 +233,7 @@ fn decode_state(r: &mut Reader, version: u16) -> Result<State, PayloadError> {
         amplitude_clamped,
         pitch_filter,
         contact,
+        levelling_weight,
+        search_m,
     })
 }

@@ -11,6 +11,7 @@ pub mod cpg;
 pub mod feedback;
 pub mod kinematics;
 pub mod params;
+pub mod reflex;
 pub mod stance;
 pub mod table;
 pub mod transition;
@@ -162,6 +163,12 @@ pub struct State {
     pub pitch_filter: [f64; 2],
     /// The contact feedback's state per leg ([`feedback`]).
     pub contact: [feedback::Hold; LEG_COUNT],
+    /// w_i of the levelling reflex per leg ([`reflex`]): follows the commanded
+    /// stance (1) and swing (0); held at 0 while `levelling` is off.
+    pub levelling_weight: [f64; LEG_COUNT],
+    /// s_i of the touch-down search per leg ([`reflex`]), m: how far the foot
+    /// reaches below its commanded height; held at 0 while `touchdownSearch` is off.
+    pub search_m: [f64; LEG_COUNT],
 }
 
 /// What the controller puts out after a step.
@@ -187,10 +194,17 @@ pub struct Outputs {
     /// Eq. (8) was clamped (see [`kinematics::AdjustedAmplitude::clamped`]).
     pub amplitude_clamped: [bool; LEG_COUNT],
     /// The pitch the bias compensation subtracts from the hip commands (the
-    /// filtered measured pitch; 0 with the compensation off), rad.
+    /// filtered measured pitch, or the posture pitch with
+    /// `posturePitchCompensation`; 0 with the compensation off), rad.
     pub compensation_pitch_rad: f64,
     /// The oscillator is held at a switch by the contact feedback.
     pub held: [bool; LEG_COUNT],
+    /// e_i of the levelling reflex: how far the foot is lowered (negative:
+    /// raised) for the roll, m; 0 with `levelling` off.
+    pub levelling_offset_m: [f64; LEG_COUNT],
+    /// s_i of the touch-down search: how far the foot reaches below its
+    /// commanded height, m; 0 with `touchdownSearch` off.
+    pub search_depth_m: [f64; LEG_COUNT],
 }
 
 /// What happened during a step that a caller may want to report.
@@ -306,6 +320,8 @@ impl Controller {
                 amplitude_clamped: [false; LEG_COUNT],
                 pitch_filter: [inputs.pitch_rad; 2],
                 contact: [feedback::Hold::default(); LEG_COUNT],
+                levelling_weight: [0.0; LEG_COUNT],
+                search_m: [0.0; LEG_COUNT],
             },
             params,
             inputs,
@@ -493,6 +509,8 @@ impl Controller {
             None => self.derived(),
         };
         self.state.amplitude_clamped = clamped;
+        // The reflexes' states from the oscillators at the start of the substep.
+        self.reflex_step(h);
         let p = cpg::NetworkInputs {
             alpha: self.params.alpha,
             b: self.params.b,
@@ -538,6 +556,39 @@ impl Controller {
             self.state.pitch_filter = [self.inputs.pitch_rad; 2];
         }
         self.cache.derived = Some(self.derived());
+    }
+
+    /// Advances the levelling weights and the search reaches by `h`, with the
+    /// commanded stance, sweep and foot forces held over it (both exact then:
+    /// the weight's exponential, the reach's capped linear growth or
+    /// exponential release). A reflex switched off is held at 0.
+    fn reflex_step(&mut self, h: f64) {
+        let p = &self.params;
+        let q = &self.state.network.q;
+        if p.levelling {
+            let k = -(-h / p.levelling_blend_time_s).exp_m1();
+            for (w, q) in self.state.levelling_weight.iter_mut().zip(q) {
+                let stance = if q.y > 0.0 { 1.0 } else { 0.0 };
+                *w += k * (stance - *w);
+            }
+        } else {
+            self.state.levelling_weight = [0.0; LEG_COUNT];
+        }
+        if p.touchdown_search {
+            let release = (-h / p.search_release_time_s).exp();
+            for ((s, q), &f) in self
+                .state
+                .search_m
+                .iter_mut()
+                .zip(q)
+                .zip(&self.inputs.foot_force_n)
+            {
+                let search = reflex::Search::of(q.y > 0.0, q.x > 0.0, f, p.search_force_n);
+                *s = search.advanced(*s, p.search_speed_m_s, p.search_depth_m, h, release);
+            }
+        } else {
+            self.state.search_m = [0.0; LEG_COUNT];
+        }
     }
 
     /// Whether each foot is loaded (force above `loadThreshold`).
@@ -642,6 +693,15 @@ impl Controller {
     /// knee = y_knee + kneeSwing·min(1, max(0, −z_i/A_i))ⁿ: flexed in swing
     /// (z < 0), at its medium value in stance. Torque = clamp(kp·(q_cmd − q) +
     /// kd·(q̇_cmd − q̇), ±torqueLimit).
+    ///
+    /// Switchable additions, each off by default: the constant-speed sweep in
+    /// place of x; the posture pitch in place of the measured one
+    /// ([`reflex::posture_pitch`]); and the knee and hip corrections of the
+    /// leg's inverse kinematics for the stance-height compensation
+    /// ([`stance::height_correction`]) and the leg-length reflexes, which
+    /// lower the foot by e_i + s_i ([`reflex`], [`stance::offset_correction`]),
+    /// in stance and swing alike (the swing flexion rides on top). The rates
+    /// hold the measured pitch and roll constant.
     #[must_use]
     pub fn outputs(&self) -> Outputs {
         let p = &self.params;
@@ -678,8 +738,18 @@ impl Controller {
         // by default it is low-passed first, so that the compensation follows the
         // posture's pitch but not the gait's own rocking at the stride frequency,
         // which it would otherwise feed back into every hip (see the README).
+        // With posturePitchCompensation, the pitch the medium values imply on
+        // level ground instead ([`reflex::posture_pitch`]).
         let (pitch, pitch_rate) = if !p.bias_compensation {
             (0.0, 0.0)
+        } else if p.posture_pitch_compensation {
+            let pp = reflex::posture_pitch(
+                p.thigh_length_m,
+                p.shank_length_m,
+                &self.state.medium,
+                p.hip_half_length_m,
+            );
+            (pp.pitch_rad, pp.rate_rad_s)
         } else if p.pitch_filter_time_s > 0.0 {
             let f = self.state.pitch_filter;
             (f[1], (f[0] - f[1]) / p.pitch_filter_time_s)
@@ -731,20 +801,66 @@ impl Controller {
             };
             out.command_rad[knee] = self.state.medium[knee].y + p.knee_swing_rad * flex;
             out.command_rate_rad_s[knee] = self.state.medium[knee].v + p.knee_swing_rad * flex_rate;
-            if p.stance_height_compensation {
-                // In stance and swing alike, so that the commands stay continuous.
-                let c = stance::height_correction(
-                    p.thigh_length_m,
-                    p.shank_length_m,
-                    &stance::Sweep {
-                        hip_medium_rad: self.state.medium[hip].y,
-                        hip_medium_rate_rad_s: self.state.medium[hip].v,
-                        knee_medium_rad: self.state.medium[knee].y,
-                        knee_medium_rate_rad_s: self.state.medium[knee].v,
-                        oscillation_rad: sweep,
-                        oscillation_rate_rad_s: sweep_rate,
-                    },
+            // The leg-length reflexes ([`reflex`]): the foot lowered by e_i + s_i.
+            let stance_now = q.y > 0.0;
+            let (e, e_rate) = if p.levelling {
+                let target = reflex::levelling_offset(
+                    self.inputs.roll_rad,
+                    reflex::hip_y(leg, p.hip_half_width_m),
+                    p.levelling_gain,
+                    p.levelling_limit_m,
                 );
+                let w = self.state.levelling_weight[i];
+                let w_rate = (f64::from(u8::from(stance_now)) - w) / p.levelling_blend_time_s;
+                (w * target, w_rate * target)
+            } else {
+                (0.0, 0.0)
+            };
+            let (s, s_rate) = if p.touchdown_search {
+                let s = self.state.search_m[i];
+                let search = reflex::Search::of(
+                    stance_now,
+                    q.x > 0.0,
+                    self.inputs.foot_force_n[i],
+                    p.search_force_n,
+                );
+                (
+                    s,
+                    search.rate(
+                        s,
+                        p.search_speed_m_s,
+                        p.search_depth_m,
+                        p.search_release_time_s,
+                    ),
+                )
+            } else {
+                (0.0, 0.0)
+            };
+            out.levelling_offset_m[i] = e;
+            out.search_depth_m[i] = s;
+            let reflexes = p.levelling || p.touchdown_search;
+            if p.stance_height_compensation || reflexes {
+                // In stance and swing alike, so that the commands stay continuous.
+                let sweep = stance::Sweep {
+                    hip_medium_rad: self.state.medium[hip].y,
+                    hip_medium_rate_rad_s: self.state.medium[hip].v,
+                    knee_medium_rad: self.state.medium[knee].y,
+                    knee_medium_rate_rad_s: self.state.medium[knee].v,
+                    oscillation_rad: sweep,
+                    oscillation_rate_rad_s: sweep_rate,
+                };
+                let c = if reflexes {
+                    stance::offset_correction(
+                        p.thigh_length_m,
+                        p.shank_length_m,
+                        &sweep,
+                        p.stance_height_compensation,
+                        e + s,
+                        e_rate + s_rate,
+                    )
+                } else {
+                    stance::height_correction(p.thigh_length_m, p.shank_length_m, &sweep)
+                };
                 out.command_rad[hip] += c.hip_rad;
                 out.command_rate_rad_s[hip] += c.hip_rate_rad_s;
                 out.command_rad[knee] += c.knee_rad;

@@ -139,8 +139,17 @@ pub mod ranges {
     pub const LOAD_THRESHOLD: Range = Range::new(0.0, 1e4, "N");
     pub const MAX_HOLD_TIME: Range = Range::new(0.0, 10.0, "s");
     pub const TOUCHDOWN_RATE: Range = Range::new(0.0, 100.0, "rad/s");
+    pub const LEVELLING_GAIN: Range = Range::new(0.0, 10.0, "");
+    pub const LEVELLING_LIMIT: Range = Range::new(0.0, 0.2, "m");
+    pub const BLEND_TIME: Range = Range::new(1e-3, 1.0, "s");
+    pub const HIP_HALF_WIDTH: Range = Range::new(0.01, 2.0, "m");
+    pub const SEARCH_SPEED: Range = Range::new(0.0, 2.0, "m/s");
+    pub const SEARCH_DEPTH: Range = Range::new(0.0, 0.2, "m");
+    pub const SEARCH_FORCE: Range = Range::new(0.0, 1e4, "N");
+    pub const HIP_HALF_LENGTH: Range = Range::new(0.01, 5.0, "m");
 
     pub const PITCH: Range = Range::new(-FRAC_PI_2, FRAC_PI_2, "rad");
+    pub const ROLL: Range = Range::new(-FRAC_PI_2, FRAC_PI_2, "rad");
     pub const JOINT_ANGLE: Range = Range::new(-2.0 * PI, 2.0 * PI, "rad");
     pub const JOINT_VELOCITY: Range = Range::new(-1000.0, 1000.0, "rad/s");
     pub const TARGET: Range = Range::new(-PI, PI, "rad");
@@ -212,6 +221,42 @@ pub struct Params {
     /// stance foot moves back at the same constant speed; off = the paper's
     /// hip sweep x.
     pub constant_speed_sweep: bool,
+    /// Roll-levelling reflex ([`super::reflex`]): a
+    /// vestibular leg-length reflex (not in the paper, which has no roll
+    /// feedback; the walking study's first recommendation for a non-sticky
+    /// contact): the stance legs on the low side lengthen, those on the high
+    /// side shorten, by the measured [`Inputs::roll_rad`]; off = no roll feedback.
+    pub levelling: bool,
+    /// k of the levelling reflex: 1 levels the hips fully, dimensionless.
+    pub levelling_gain: f64,
+    /// Largest leg-length change of the levelling reflex, either way, m.
+    pub levelling_limit_m: f64,
+    /// Time constant of the levelling weight w_i, which follows the commanded
+    /// stance (1) and swing (0), s.
+    pub levelling_blend_time_s: f64,
+    /// Lateral distance of each hip from the trunk's mid-plane, m (y_i = +this
+    /// for the left legs, −this for the right ones).
+    pub hip_half_width_m: f64,
+    /// Touch-down searching reflex ([`super::reflex`]): a stance
+    /// foot that finds no ground in the first half of its stance reaches down
+    /// (the study's touch-down search); off = none.
+    pub touchdown_search: bool,
+    /// Speed at which an unloaded early-stance foot reaches down, m/s.
+    pub search_speed_m_s: f64,
+    /// Largest reach of the search, m.
+    pub search_depth_m: f64,
+    /// A foot force at or above it ends the search (holds the reach), N.
+    pub search_force_n: f64,
+    /// Time constant of the release of the reach in swing, s.
+    pub search_release_time_s: f64,
+    /// Posture-pitch compensation ([`super::reflex::posture_pitch`]): the bias
+    /// compensation subtracts the pitch that the medium values imply on level
+    /// ground instead of the measured pitch (the study's second
+    /// recommendation); needs `bias_compensation`; off = the measured pitch.
+    pub posture_pitch_compensation: bool,
+    /// Longitudinal distance of each hip from the trunk's middle, m (the
+    /// front and hind hips are 2·this apart).
+    pub hip_half_length_m: f64,
 }
 
 impl Default for Params {
@@ -245,6 +290,18 @@ impl Default for Params {
             touchdown_rate_rad_s: 2.0,
             stance_height_compensation: false,
             constant_speed_sweep: false,
+            levelling: false,
+            levelling_gain: 1.0,
+            levelling_limit_m: 0.03,
+            levelling_blend_time_s: 0.03,
+            hip_half_width_m: 0.30,
+            touchdown_search: false,
+            search_speed_m_s: 0.15,
+            search_depth_m: 0.025,
+            search_force_n: 20.0,
+            search_release_time_s: 0.06,
+            posture_pitch_compensation: false,
+            hip_half_length_m: 0.45,
         }
     }
 }
@@ -318,8 +375,11 @@ pub struct Inputs {
     /// trot, pace, bound, which then takes precedence over `gait`.
     pub gait_number: i64,
     /// Measured normal force on each foot, N, in leg order (0 = unloaded, or
-    /// not connected); used only with [`Params::contact_feedback`].
+    /// not connected); used by [`Params::contact_feedback`] and [`Params::touchdown_search`].
     pub foot_force_n: [f64; LEG_COUNT],
+    /// Measured trunk roll about +x (x forward), left side up positive, rad;
+    /// used only with [`Params::levelling`].
+    pub roll_rad: f64,
 }
 
 /// The paper's initial posture (section IV): trunk–thigh π/3 and thigh–shank
@@ -353,6 +413,7 @@ impl Default for Inputs {
             steer: 0.0,
             gait_number: 0,
             foot_force_n: [0.0; LEG_COUNT],
+            roll_rad: 0.0,
         }
     }
 }
@@ -550,6 +611,72 @@ pub const PARAMS: &[Row<Params>] = &[
         live: true,
         value: switch!(constant_speed_sweep),
     },
+    Row {
+        name: "levelling",
+        scope: Scope::One,
+        description: "roll-levelling reflex on/off (a vestibular leg-length reflex, not in the paper): each stance foot is lowered by w*clip(-levellingGain*roll*y, +-levellingLimit) (y = +-hipHalfWidth, left +), so the low side's legs lengthen; w follows the commanded stance over levellingBlendTime; off = no roll feedback",
+        live: true,
+        value: switch!(levelling),
+    },
+    fixed(
+        "levellingGain",
+        "levelling reflex: gain k on roll*y (1 = the hips level fully)",
+        real!(levelling_gain, ranges::LEVELLING_GAIN),
+    ),
+    fixed(
+        "levellingLimit",
+        "levelling reflex: largest change of a foot's height, either way",
+        real!(levelling_limit_m, ranges::LEVELLING_LIMIT),
+    ),
+    fixed(
+        "levellingBlendTime",
+        "levelling reflex: time constant of the weight w that follows the commanded stance (1) and swing (0), so that a swing foot is never pushed down",
+        real!(levelling_blend_time_s, ranges::BLEND_TIME),
+    ),
+    fixed(
+        "hipHalfWidth",
+        "lateral distance of each hip from the trunk's mid-plane (y = + for the left legs, - for the right), for the levelling reflex",
+        real!(hip_half_width_m, ranges::HIP_HALF_WIDTH),
+    ),
+    Row {
+        name: "touchdownSearch",
+        scope: Scope::One,
+        description: "touch-down searching reflex on/off: while a leg is in commanded stance, in its first half (x > 0) and its footForce < searchForce, its foot reaches down at searchSpeed up to searchDepth; held while loaded or in the second half; released in swing over searchReleaseTime. With no force connected (0) every stance searches to searchDepth. Off = none",
+        live: true,
+        value: switch!(touchdown_search),
+    },
+    fixed(
+        "searchSpeed",
+        "touch-down search: speed at which an unloaded early-stance foot reaches down",
+        real!(search_speed_m_s, ranges::SEARCH_SPEED),
+    ),
+    fixed(
+        "searchDepth",
+        "touch-down search: largest reach below the commanded foot height",
+        real!(search_depth_m, ranges::SEARCH_DEPTH),
+    ),
+    fixed(
+        "searchForce",
+        "touch-down search: a footForce at or above it counts as ground found (the reach is held)",
+        real!(search_force_n, ranges::SEARCH_FORCE),
+    ),
+    fixed(
+        "searchReleaseTime",
+        "touch-down search: time constant of the release of the reach in swing",
+        real!(search_release_time_s, ranges::BLEND_TIME),
+    ),
+    Row {
+        name: "posturePitchCompensation",
+        scope: Scope::One,
+        description: "posture-pitch compensation on/off (with biasCompensation on): the bias compensation subtracts the pitch the medium values imply on level ground, atan2(zH - zF, 2*hipHalfLength) with zF, zH the mean foot heights below the front and hind hips, instead of the measured pitch; off = the measured (filtered) pitch",
+        live: true,
+        value: switch!(posture_pitch_compensation),
+    },
+    fixed(
+        "hipHalfLength",
+        "longitudinal distance of each hip from the trunk's middle (front and hind hips 2*hipHalfLength apart), for the posture-pitch compensation",
+        real!(hip_half_length_m, ranges::HIP_HALF_LENGTH),
+    ),
 ];
 
 /// An input of one value per joint or leg, or one.
@@ -642,7 +769,13 @@ pub const INPUTS: &[Row<Inputs>] = &[
     input(
         "footForce",
         Scope::PerLeg,
-        "measured normal ground force on the foot of {} (0 = unloaded or not connected); used only with contactFeedback on",
+        "measured normal ground force on the foot of {} (0 = unloaded or not connected); used by contactFeedback and touchdownSearch",
         real_each!(foot_force_n, ranges::FOOT_FORCE),
+    ),
+    input(
+        "roll",
+        Scope::One,
+        "measured trunk roll about +x (x forward), left side up positive; used only with levelling on",
+        real!(roll_rad, ranges::ROLL),
     ),
 ];

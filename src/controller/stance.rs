@@ -119,6 +119,102 @@ pub fn height_correction(thigh_m: f64, shank_m: f64, sweep: &Sweep) -> LegComman
     }
 }
 
+/// The hip and knee corrections (added to the uncompensated commands, as
+/// those of [`height_correction`]) that put the foot `depth_offset_m` deeper
+/// below the hip than it would be without them, at the same horizontal
+/// position: the leg-length reflexes of [`super::reflex`] (levelling and
+/// touch-down search) realised by the leg's inverse kinematics, as the walking
+/// study's prototype did (foot target x_i, z_i − e_i, then IK).
+///
+/// The foot the offset starts from is the uncompensated one (hip–foot line at
+/// the direction φ the CPG asks for, leg length from the knee medium value:
+/// depth L_med·cos φ, ahead L_med·sin φ) or, with `keep_mid_stance_depth`
+/// (`stanceHeightCompensation` on), the foot of [`height_correction`] (depth
+/// L_med·cos φ₀ at mid-stance, at the direction φ). With a zero offset the
+/// latter is [`height_correction`]'s command up to rounding. Rates are
+/// analytic: `depth_offset_rate_m_s` is the offset's time derivative. A foot
+/// beyond reach is clamped to the straight (or fully folded) leg, never NaN.
+#[must_use]
+pub fn offset_correction(
+    thigh_m: f64,
+    shank_m: f64,
+    sweep: &Sweep,
+    keep_mid_stance_depth: bool,
+    depth_offset_m: f64,
+    depth_offset_rate_m_s: f64,
+) -> LegCommand {
+    let (l1, l2) = (thigh_m, shank_m);
+    let km = sweep.knee_medium_rad;
+    let km_rate = sweep.knee_medium_rate_rad_s;
+    let (gamma_m, dgamma_m) = thigh_to_leg_angle(l1, l2, km);
+    let len_m = leg_length(l1, l2, km);
+    let len_m_rate = if len_m > 0.0 {
+        -l1 * l2 * km.sin() * km_rate / len_m
+    } else {
+        0.0
+    };
+    let phi0 = sweep.hip_medium_rad - gamma_m;
+    let phi0_rate = sweep.hip_medium_rate_rad_s - dgamma_m * km_rate;
+    let phi = phi0 + sweep.oscillation_rad;
+    let phi_rate = phi0_rate + sweep.oscillation_rate_rad_s;
+    let (s, c) = phi.sin_cos();
+    // The foot before the offset: ahead `fx`, below `fd`, and their rates.
+    let (fx, fx_rate, fd, fd_rate) = if keep_mid_stance_depth {
+        let (s0, c0) = phi0.sin_cos();
+        let d = len_m * c0;
+        let d_rate = len_m_rate * c0 - len_m * s0 * phi0_rate;
+        let t = s / c;
+        let t_rate = phi_rate / (c * c);
+        (d * t, d_rate * t + d * t_rate, d, d_rate)
+    } else {
+        (
+            len_m * s,
+            len_m_rate * s + len_m * c * phi_rate,
+            len_m * c,
+            len_m_rate * c - len_m * s * phi_rate,
+        )
+    };
+    let fd = fd + depth_offset_m;
+    let fd_rate = fd_rate + depth_offset_rate_m_s;
+    let r2 = fx * fx + fd * fd;
+    let mut len = r2.sqrt();
+    let (psi, psi_rate, mut len_rate) = if r2 > 0.0 {
+        (
+            fx.atan2(fd),
+            (fd * fx_rate - fx * fd_rate) / r2,
+            (fx * fx_rate + fd * fd_rate) / len,
+        )
+    } else {
+        (phi, phi_rate, 0.0)
+    };
+    let (longest, shortest) = (l1 + l2, (l1 - l2).abs());
+    if len >= longest {
+        len = longest;
+        len_rate = 0.0;
+    } else if len <= shortest {
+        len = shortest;
+        len_rate = 0.0;
+    }
+    let knee = knee_for_length(l1, l2, len).unwrap_or(if len >= longest {
+        0.0
+    } else {
+        std::f64::consts::PI
+    });
+    let sk = knee.sin();
+    let knee_rate = if sk > 1e-9 {
+        -len * len_rate / (l1 * l2 * sk)
+    } else {
+        0.0
+    };
+    let (gamma, dgamma) = thigh_to_leg_angle(l1, l2, knee);
+    LegCommand {
+        hip_rad: (psi - phi) + (gamma - gamma_m),
+        hip_rate_rad_s: (psi_rate - phi_rate) + dgamma * knee_rate - dgamma_m * km_rate,
+        knee_rad: knee - km,
+        knee_rate_rad_s: knee_rate - km_rate,
+    }
+}
+
 /// A hip sweep angle and its rate, rad and rad/s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SweepAngle {
@@ -373,6 +469,69 @@ mod tests {
                 "t {t}: {dk} vs {}",
                 c.knee_rate_rad_s
             );
+        }
+    }
+
+    #[test]
+    fn the_offset_lowers_the_foot_at_the_same_x() {
+        for &keep in &[false, true] {
+            for &x in &[-0.15, 0.0, 0.1] {
+                let base = if keep {
+                    let c = height_correction(L1, L2, &sweep(x, 0.0));
+                    foot(FRAC_PI_6 + x + c.hip_rad, FRAC_PI_3 + c.knee_rad)
+                } else {
+                    foot(FRAC_PI_6 + x, FRAC_PI_3)
+                };
+                for &e in &[-0.03, 0.0, 0.025, 0.055] {
+                    let c = offset_correction(L1, L2, &sweep(x, 0.0), keep, e, 0.0);
+                    let (fx, fd) = foot(FRAC_PI_6 + x + c.hip_rad, FRAC_PI_3 + c.knee_rad);
+                    assert!((fx - base.0).abs() < 1e-12, "x {x} e {e}: {fx} vs {}", base.0);
+                    assert!((fd - base.1 - e).abs() < 1e-12, "x {x} e {e}: {fd}");
+                }
+            }
+        }
+        // No offset, no compensation: no correction.
+        let c = offset_correction(L1, L2, &sweep(0.12, 0.3), false, 0.0, 0.0);
+        assert!(c.hip_rad.abs() < 1e-14 && c.knee_rad.abs() < 1e-14, "{c:?}");
+        assert!(c.hip_rate_rad_s.abs() < 1e-12 && c.knee_rate_rad_s.abs() < 1e-12);
+    }
+
+    #[test]
+    fn offset_correction_rates_are_the_time_derivatives() {
+        let at = |t: f64| Sweep {
+            hip_medium_rad: FRAC_PI_6 + 0.3 * t,
+            hip_medium_rate_rad_s: 0.3,
+            knee_medium_rad: FRAC_PI_3 + 0.5 * t,
+            knee_medium_rate_rad_s: 0.5,
+            oscillation_rad: 0.15 * (3.0 * t).sin(),
+            oscillation_rate_rad_s: 0.45 * (3.0 * t).cos(),
+        };
+        let offset = |t: f64| (0.02 * (5.0 * t).sin(), 0.1 * (5.0 * t).cos());
+        let h = 1e-6;
+        for &keep in &[false, true] {
+            for &t in &[0.0, 0.2, 0.5, 0.9] {
+                let f = |t: f64| {
+                    let (e, de) = offset(t);
+                    offset_correction(L1, L2, &at(t), keep, e, de)
+                };
+                let (a, b, c) = (f(t - h), f(t + h), f(t));
+                let dh = (b.hip_rad - a.hip_rad) / (2.0 * h);
+                let dk = (b.knee_rad - a.knee_rad) / (2.0 * h);
+                assert!((dh - c.hip_rate_rad_s).abs() < 1e-6, "t {t}: {dh} vs {c:?}");
+                assert!((dk - c.knee_rate_rad_s).abs() < 1e-6, "t {t}: {dk} vs {c:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn with_no_offset_the_mid_stance_depth_is_height_corrections() {
+        for &x in &[-0.2, -0.05, 0.0, 0.15] {
+            let a = height_correction(L1, L2, &sweep(x, 0.4));
+            let b = offset_correction(L1, L2, &sweep(x, 0.4), true, 0.0, 0.0);
+            assert!((a.hip_rad - b.hip_rad).abs() < 1e-12, "{a:?} {b:?}");
+            assert!((a.knee_rad - b.knee_rad).abs() < 1e-12, "{a:?} {b:?}");
+            assert!((a.hip_rate_rad_s - b.hip_rate_rad_s).abs() < 1e-9);
+            assert!((a.knee_rate_rad_s - b.knee_rate_rad_s).abs() < 1e-9);
         }
     }
 

@@ -38,6 +38,7 @@ const UNITS: &[(&str, [i32; 4])] = &[
     ("N.m", [1, 2, -2, 0]),
     ("N.m/rad", [1, 2, -2, -1]),
     ("N.m.s/rad", [1, 2, -1, -1]),
+    ("m/s", [0, 1, -1, 0]),
 ];
 
 /// `<TypeDefinitions>` for Reals: (name, quantity, unit). A Real variable
@@ -48,6 +49,7 @@ const REAL_TYPES: &[(&str, &str, &str)] = &[
     ("Torque", "Torque", "N.m"),
     ("Force", "Force", "N"),
     ("Length", "Length", "m"),
+    ("Velocity", "Velocity", "m/s"),
     ("Time", "Time", "s"),
 ];
 

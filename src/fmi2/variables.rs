@@ -76,6 +76,8 @@ pub enum OutputReal {
     Amplitude(usize),
     LegLength(usize),
     CompensationPitch,
+    LevellingOffset(usize),
+    SearchDepth(usize),
 }
 
 impl OutputReal {
@@ -92,6 +94,8 @@ impl OutputReal {
             Self::Amplitude(l) => o.amplitude_rad[l],
             Self::LegLength(l) => o.leg_length_m[l],
             Self::CompensationPitch => o.compensation_pitch_rad,
+            Self::LevellingOffset(l) => o.levelling_offset_m[l],
+            Self::SearchDepth(l) => o.search_depth_m[l],
         }
     }
 }
@@ -449,13 +453,29 @@ fn build() -> Vec<Variable> {
         "compensationPitch",
         O::CompensationPitch,
         angle,
-        "the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime; 0 with biasCompensation off)",
+        "the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime, or the posture pitch with posturePitchCompensation on; 0 with biasCompensation off)",
     );
     for l in 0..LEG_COUNT {
         b.output_bool(
             format!("{}.held", leg_name(l)),
             OutputBool::Held(l),
             format!("the oscillator of {} is held at a stance/swing switch by the contact feedback (false with contactFeedback off)", leg_name(l)),
+        );
+    }
+    for l in 0..LEG_COUNT {
+        b.output(
+            format!("{}.levellingOffset", leg_name(l)),
+            O::LevellingOffset(l),
+            length,
+            format!("e of the levelling reflex for {}: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)", leg_name(l)),
+        );
+    }
+    for l in 0..LEG_COUNT {
+        b.output(
+            format!("{}.searchDepth", leg_name(l)),
+            O::SearchDepth(l),
+            length,
+            format!("s of the touch-down search for {}: how far its foot reaches below its commanded height (0 with touchdownSearch off)", leg_name(l)),
         );
     }
     b.vars

@@ -1,0 +1,204 @@
+//! Reflexes beyond the paper, each switchable and off by default: the
+//! roll-levelling leg-length reflex, the touch-down searching reflex and the
+//! posture-pitch compensation (pure functions; wired into
+//! [`super::Controller::outputs`] and the substep).
+//!
+//! All three come from the walking study on a non-sticky (tensile-free) foot
+//! contact (`docs/walking-study.md`, "Non-sticky contact", its
+//! "Recommendation: what the controller needs on the physical contact",
+//! items 1–3), which prototyped them in the Python master:
+//!
+//! - **Levelling** (a vestibular leg-length reflex; the paper has no roll
+//!   feedback). Per leg i with hip at y_i (+hipHalfWidth left, − right), the
+//!   foot target is lowered by e_i = w_i·clip(−k·roll·y_i, ±limit), m: with the
+//!   left side up (roll > 0) the left legs (y > 0) get e < 0 (foot raised, leg
+//!   shorter) and the right legs e > 0 (foot lowered, leg longer), which rolls
+//!   the trunk back to level. w_i follows the commanded stance,
+//!   dw_i/dt = (stance_i − w_i)/blendTime (stance_i = 1 when z_i > 0), so that a
+//!   swing foot is never pushed down and the commands stay continuous.
+//! - **Touch-down search**: while a leg is in commanded stance, in the first
+//!   half of it (the hip sweep ahead of its medium value, x_i > 0) and its
+//!   foot force is below searchForce, its foot reaches down at searchSpeed, up
+//!   to searchDepth; the reach is held while loaded and in the second half of
+//!   the stance, and released in swing, ds_i/dt = −s_i/releaseTime. The study's
+//!   recommended form ("touch-down search only": 76–87 % of the stance loaded,
+//!   7–16 mm slip). With no force connected (all 0) every stance searches to
+//!   the cap: intended.
+//! - **Posture pitch**: the raw pitch in the bias compensation is a positive
+//!   pitch-surge loop on a non-sticky contact, and its low-pass causes posture
+//!   setbacks; the pitch that the medium values of eq. (6) imply on level
+//!   ground is what the compensation is for. pitch_ff = atan2(z_H − z_F,
+//!   2·hipHalfLength), z_F and z_H the mean foot heights (up positive, < 0)
+//!   below the front and hind hips, −(l1 cos m_hip + l2 cos(m_hip − m_knee)).
+//!   Front legs shorter (crouched) ⇒ z_F > z_H ⇒ pitch_ff < 0: nose down, as the
+//!   contract's measured pitch (nose up positive) of such a robot on level
+//!   ground, tan θ = (D_F − D_H)/(2·hipHalfLength) with D = −z the depths.
+//!
+//! Both leg-length offsets are realised by the leg's inverse kinematics
+//! ([`super::stance::offset_correction`]). Angles in the contract's
+//! convention (see [`super::stance`]), lengths in m.
+
+use super::transition::MediumValue;
+use super::{Joint, LEG_COUNT, Leg, joint_index};
+
+/// y_i: the lateral position of the hip of `leg`, m (+ left, − right).
+#[must_use]
+pub fn hip_y(leg: Leg, hip_half_width_m: f64) -> f64 {
+    if leg.is_left() {
+        hip_half_width_m
+    } else {
+        -hip_half_width_m
+    }
+}
+
+/// The levelling reflex's offset before its weight: clip(−k·roll·y, ±limit),
+/// m, positive = foot lowered (leg lengthened).
+#[must_use]
+pub fn levelling_offset(roll_rad: f64, hip_y_m: f64, gain: f64, limit_m: f64) -> f64 {
+    (-gain * roll_rad * hip_y_m).clamp(-limit_m, limit_m)
+}
+
+/// What the touch-down search does now.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Search {
+    /// First half of the stance, unloaded: reach down.
+    Reach,
+    /// Loaded, or in the second half of the stance: hold the reach.
+    Hold,
+    /// Swing: release the reach.
+    Release,
+}
+
+impl Search {
+    /// The search of a leg in commanded stance or not, with its hip sweep
+    /// ahead of its medium value or not, and its foot force vs the threshold.
+    #[must_use]
+    pub fn of(stance: bool, ahead: bool, force_n: f64, threshold_n: f64) -> Self {
+        if !stance {
+            Self::Release
+        } else if ahead && force_n < threshold_n {
+            Self::Reach
+        } else {
+            Self::Hold
+        }
+    }
+
+    /// ds/dt for the reach `s_m`, m/s.
+    #[must_use]
+    pub fn rate(self, s_m: f64, speed_m_s: f64, depth_m: f64, release_time_s: f64) -> f64 {
+        match self {
+            Self::Reach if s_m < depth_m => speed_m_s,
+            Self::Reach | Self::Hold => 0.0,
+            Self::Release => -s_m / release_time_s,
+        }
+    }
+
+    /// The reach after `h` seconds in this state (exact: linear growth capped
+    /// at `depth_m`, or the exponential release; `release` = e^{−h/releaseTime}).
+    #[must_use]
+    pub fn advanced(self, s_m: f64, speed_m_s: f64, depth_m: f64, h: f64, release: f64) -> f64 {
+        match self {
+            Self::Reach if s_m < depth_m => (s_m + speed_m_s * h).min(depth_m),
+            Self::Reach | Self::Hold => s_m,
+            Self::Release => s_m * release,
+        }
+    }
+}
+
+/// A pitch and its rate, rad and rad/s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pitch {
+    pub pitch_rad: f64,
+    pub rate_rad_s: f64,
+}
+
+/// The posture pitch that the medium values imply on level ground (see the
+/// module documentation), and its rate from the medium values' rates.
+#[must_use]
+pub fn posture_pitch(
+    thigh_m: f64,
+    shank_m: f64,
+    medium: &[MediumValue; 2 * LEG_COUNT],
+    hip_half_length_m: f64,
+) -> Pitch {
+    // Foot height below the hip (up positive) and its rate, per leg.
+    let height = |leg: Leg| {
+        let a = medium[joint_index(leg, Joint::Hip)];
+        let k = medium[joint_index(leg, Joint::Knee)];
+        let b = a.y - k.y;
+        (
+            -(thigh_m * a.y.cos() + shank_m * b.cos()),
+            thigh_m * a.y.sin() * a.v + shank_m * b.sin() * (a.v - k.v),
+        )
+    };
+    let mean = |p: Leg, q: Leg| {
+        let (a, b) = (height(p), height(q));
+        (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1))
+    };
+    let (zf, zf_rate) = mean(Leg::LF, Leg::RF);
+    let (zh, zh_rate) = mean(Leg::LH, Leg::RH);
+    let (n, n_rate) = (zh - zf, zh_rate - zf_rate);
+    let m = 2.0 * hip_half_length_m;
+    Pitch {
+        pitch_rad: n.atan2(m),
+        rate_rad_s: m * n_rate / (m * m + n * n),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_3, FRAC_PI_6};
+
+    #[test]
+    fn levelling_lengthens_the_low_side_and_is_limited() {
+        // Left side up: the left legs shorten (foot raised), the right ones lengthen.
+        let y = hip_y(Leg::LF, 0.3);
+        assert!(levelling_offset(0.05, y, 1.0, 0.03) < 0.0);
+        assert!(levelling_offset(0.05, hip_y(Leg::RH, 0.3), 1.0, 0.03) > 0.0);
+        assert!((levelling_offset(0.05, y, 1.0, 0.03) + 0.015).abs() < 1e-15);
+        assert_eq!(levelling_offset(0.5, y, 1.0, 0.03), -0.03);
+        assert_eq!(levelling_offset(-0.5, y, 1.0, 0.03), 0.03);
+    }
+
+    #[test]
+    fn the_search_reaches_holds_and_releases() {
+        assert_eq!(Search::of(true, true, 0.0, 20.0), Search::Reach);
+        assert_eq!(Search::of(true, true, 20.0, 20.0), Search::Hold);
+        assert_eq!(Search::of(true, false, 0.0, 20.0), Search::Hold);
+        assert_eq!(Search::of(false, true, 0.0, 20.0), Search::Release);
+        let r = Search::Reach;
+        assert_eq!(r.advanced(0.024, 0.15, 0.025, 0.01, 1.0), 0.025);
+        assert_eq!(r.rate(0.025, 0.15, 0.025, 0.06), 0.0);
+        assert_eq!(r.rate(0.01, 0.15, 0.025, 0.06), 0.15);
+    }
+
+    #[test]
+    fn the_posture_pitch_is_nose_down_for_bent_front_legs_and_its_rate_is_the_derivative() {
+        let (l1, l2) = (0.35, 0.38);
+        let at = |t: f64| {
+            let mut m = [MediumValue::at_rest(0.0); 8];
+            for leg in Leg::ALL {
+                let front = matches!(leg, Leg::LF | Leg::RF);
+                let bend = if front { 0.4 * t } else { 0.0 };
+                m[joint_index(leg, Joint::Hip)] = MediumValue {
+                    y: FRAC_PI_6 + 0.5 * bend,
+                    v: if front { 0.2 } else { 0.0 },
+                };
+                m[joint_index(leg, Joint::Knee)] = MediumValue {
+                    y: FRAC_PI_3 + bend,
+                    v: if front { 0.4 } else { 0.0 },
+                };
+            }
+            m
+        };
+        assert_eq!(posture_pitch(l1, l2, &at(0.0), 0.45).pitch_rad, 0.0);
+        let p = posture_pitch(l1, l2, &at(1.0), 0.45);
+        assert!(p.pitch_rad < -0.05, "{p:?}");
+        let h = 1e-6;
+        let d = (posture_pitch(l1, l2, &at(1.0 + h), 0.45).pitch_rad
+            - posture_pitch(l1, l2, &at(1.0 - h), 0.45).pitch_rad)
+            / (2.0 * h);
+        assert!((d - p.rate_rad_s).abs() < 1e-8, "{d} vs {p:?}");
+    }
+}
