@@ -142,7 +142,7 @@ class ControllerFmu:
         )
         self.time = 0.0
         self._vr_measured = self._refs(
-            ["pitch"] + joint_vars("angle") + joint_vars("velocity") + leg_vars("footForce")
+            ["pitch", "roll"] + joint_vars("angle") + joint_vars("velocity") + leg_vars("footForce")
         )
         force = self.variables[leg_vars("footForce")[0]]
         #: N, the range of the footForce inputs (a measured force is clipped into it)
@@ -199,12 +199,15 @@ class ControllerFmu:
         except FMICallException as e:
             raise FmuError(self._explain(e)) from None
 
-    def set_measurements(self, pitch: float, q: np.ndarray, qd: np.ndarray, foot_forces: np.ndarray) -> None:
-        """The measured body pitch (rad, nose up positive), joint angles (rad) and velocities
-        (rad/s), and the ground's normal force on each foot (N; a contact model's tensile or
-        overshooting value is clipped into the input's range). The forces only act on the
-        CPG with the FMU's ``contactFeedback`` on."""
-        values = np.concatenate(([pitch], q, qd, np.clip(foot_forces, *self.foot_force_range)))
+    def set_measurements(
+        self, pitch: float, roll: float, q: np.ndarray, qd: np.ndarray, foot_forces: np.ndarray
+    ) -> None:
+        """The measured body pitch (rad, nose up positive) and roll (rad, left side up
+        positive), joint angles (rad) and velocities (rad/s), and the ground's normal force
+        on each foot (N; a contact model's tensile or overshooting value is clipped into the
+        input's range). The roll only acts with the FMU's ``levelling`` on, the forces with
+        ``contactFeedback`` or ``touchdownSearch``."""
+        values = np.concatenate(([pitch, roll], q, qd, np.clip(foot_forces, *self.foot_force_range)))
         try:
             self.slave.setReal(self._vr_measured, values.tolist())
         except FMICallException as e:

@@ -347,7 +347,7 @@ class ClosedLoop:
             self.next_event += 1
         if config.heading is not None:
             fmu.set({"steer": config.heading.steer(m.yaw, float(m.cog[1]), h)})
-        fmu.set_measurements(m.pitch, m.q, m.qd, m.foot_forces)
+        fmu.set_measurements(m.pitch, m.roll, m.q, m.qd, m.foot_forces)
         fmu.do_step(h)
         cmd, rate, tau = fmu.commands()
         self.fmu_time += _time.perf_counter() - t0
