@@ -84,6 +84,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="do not hold the heading and the lateral line through the FMU's steer input "
         "(held by default: open loop, the walk drifts and may turn into walking backwards)",
     )
+    walk.add_argument(
+        "--contact",
+        choices=("linear", "hunt-crossley"),
+        default="linear",
+        help="foot contact model (default linear: a spring-damper that also pulls a lifting foot; "
+        "hunt-crossley hardly pulls, as a real foot)",
+    )
+    walk.add_argument(
+        "--reflexes",
+        action="store_true",
+        help="switch on the FMU's levelling and touch-down search reflexes, the constant-speed sweep and the "
+        "posture-pitch compensation (what the walk needs on the hunt-crossley contact; README, Walking)",
+    )
     _add_common(walk, "results/walk")
 
     fig2 = sub.add_parser(
@@ -160,8 +173,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
     from .description import read_variables, start_value
     from .master import CosimConfig, HeadingHold, run_cosim, save_result
     from .metrics import expected_speed, format_summary, walk_summary
+    from .presets import REFLEXES, robot_with_contact
 
-    params = dict(args.param)
+    params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
     params["gait"] = GAITS[args.gait]
     config = CosimConfig(
         duration=args.duration,
@@ -169,6 +183,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         mode=args.mode,
         fmu_path=args.fmu,
         parameters=params,
+        robot=robot_with_contact(args.contact),
         heading=None if args.no_heading_hold else HeadingHold(),
         progress=not args.no_progress,
     )

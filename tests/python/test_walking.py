@@ -14,6 +14,7 @@ from cosim.contract import LEGS
 from cosim.description import DEFAULT_FMU
 from cosim.master import CosimConfig, HeadingHold, run_cosim
 from cosim.metrics import expected_speed, walk_summary
+from cosim.presets import REFLEXES, robot_with_contact
 from cosim.robot import RobotParams
 
 DURATION = 8.0
@@ -111,3 +112,22 @@ def test_the_linear_damper_contact_pulls_the_foot_and_hunt_crossley_hardly_does(
           f"Hunt-Crossley {hc_count} (min {hc_min:.0f} N)")
     assert linear_min < -50.0
     assert 4 * hc_count < linear_count
+
+
+def test_on_the_hunt_crossley_contact_the_paper_cpg_fails_and_the_reflexes_walk():
+    # Without the linear damper's pull, the paper's CPG tips toward each swinging
+    # front leg (the COG is outside the support triangle then) and falls or walks
+    # back; the reflexes (levelling, touch-down search, constant-speed sweep,
+    # posture-pitch compensation) walk it forward at its speed (README, "Walking").
+    robot = robot_with_contact("hunt-crossley")
+    paper, paper_run = walk(robot=robot)
+    # fell, or well below its speed, or stepping back (measured over 8 s: 0.59 of its
+    # speed and a 15 cm step back; over 12 s it walks backwards, README)
+    assert not paper_run.completed or paper["speed_ratio"] < 0.75 or paper["cog_setback_m"] > 0.05, paper
+    s, r = walk(REFLEXES, robot)
+    assert r.completed
+    assert 0.85 <= s["speed_ratio"] <= 1.15
+    assert s["stance_loaded_share"] > 0.7
+    assert s["slip_per_stance_mean_m"] < 0.015
+    assert s["max_abs_roll_rad"] < 0.1 and s["max_abs_pitch_rad"] < 0.1
+    assert s["cog_setback_m"] < 0.02
