@@ -55,7 +55,40 @@ fn controller_procedure() -> Controller {
     c
 }
 
+/// A controller with the reflexes on and under way (format 4 has their state).
+fn reflex_procedure() -> Controller {
+    let params = Params {
+        levelling: true,
+        touchdown_search: true,
+        posture_pitch_compensation: true,
+        hip_half_width_m: 0.25,
+        search_depth_m: 0.02,
+        ..Params::default()
+    };
+    let mut inputs = Inputs {
+        roll_rad: 0.03,
+        foot_force_n: [0.0, 25.0, 0.0, 5.0],
+        ..Inputs::default()
+    };
+    inputs.target_rad[1] = 1.2;
+    let mut c = Controller::new(params, inputs).expect("valid");
+    for k in 0..1300 {
+        if k == 1000 {
+            let mut i = c.inputs().clone();
+            i.foot_force_n = [30.0, 0.0, 0.0, 0.0];
+            c.set_inputs(i).expect("valid");
+        }
+        c.step(H).expect("step");
+    }
+    c
+}
+
 fn controller_state_decodes_to_the_same_state(file: &str, version: u16) {
+    controller_state_of(file, version, controller_procedure);
+}
+
+fn controller_state_of(file: &str, version: u16, procedure: fn() -> Controller) {
+    let controller_procedure = procedure;
     let bytes = fixture(file, || controller_procedure().encode());
     assert_eq!(&bytes[0..8], b"QCPGSTAT");
     assert_eq!(
@@ -89,6 +122,14 @@ fn controller_state_of_format_2_decodes_to_the_same_state() {
 #[test]
 fn controller_state_of_format_3_decodes_to_the_same_state() {
     controller_state_decodes_to_the_same_state("controller_state_v3.hex", 3);
+}
+
+#[test]
+fn controller_state_of_format_4_decodes_to_the_same_state() {
+    let c = reflex_procedure();
+    assert!(c.state().search_m.iter().any(|&s| s > 0.0));
+    assert!(c.state().levelling_weight.iter().any(|&w| w > 0.0));
+    controller_state_of("controller_state_v4.hex", 4, reflex_procedure);
 }
 
 fn measured(k: usize) -> Vec<f64> {
