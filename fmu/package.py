@@ -188,6 +188,23 @@ least once; (3) a loaded foot in the second half of swing pushes its oscillator 
 (<code>touchdownRate</code>, rad/s). A hold keeps the oscillator's phase and lasts at most
 <code>maxHoldTime</code> (s). With no force connected (all 0) none of the rules acts, and the FMU behaves as
 without feedback. <code>&lt;leg&gt;.held</code> shows a hold.</li>
+<li>Reflexes beyond the paper (from the walking study on a non-sticky contact), each a Boolean switch, off by
+default (the paper's outputs exactly). <code>levelling</code>: a roll-levelling leg-length reflex; feed the measured
+trunk roll into <code>roll</code> (rad, about +x, left side up positive, &minus;&pi;/2&ndash;&pi;/2, start 0). Each foot is
+lowered by e = w&middot;clip(&minus;<code>levellingGain</code>&middot;roll&middot;y, &plusmn;<code>levellingLimit</code>) (m; y =
++<code>hipHalfWidth</code> for the left legs, &minus; for the right), so the low side's legs lengthen and the high
+side's shorten; w follows the commanded stance (1) and swing (0) over <code>levellingBlendTime</code>, so a swing
+foot is never pushed down. <code>touchdownSearch</code>: a foot in the first half of its commanded stance (x &gt; 0)
+whose <code>&lt;leg&gt;.footForce</code> is below <code>searchForce</code> reaches down at <code>searchSpeed</code> (m/s)
+up to <code>searchDepth</code> (m); the reach is held while loaded and in the second half, and released in swing over
+<code>searchReleaseTime</code>; with no force connected (all 0) every stance searches to <code>searchDepth</code>.
+Both lower the foot by the leg's inverse kinematics at the same horizontal position (with
+<code>stanceHeightCompensation</code> from its mid-stance height), in stance and swing alike;
+<code>&lt;leg&gt;.levellingOffset</code> and <code>&lt;leg&gt;.searchDepth</code> show them. Switching one off removes its
+offset at once. <code>posturePitchCompensation</code> (with <code>biasCompensation</code>): the hips subtract the pitch
+the medium values imply on level ground, atan2(z<sub>H</sub> &minus; z<sub>F</sub>, 2&middot;<code>hipHalfLength</code>)
+(z<sub>F</sub>, z<sub>H</sub> the mean foot heights below the front and hind hips, up positive; crouched front legs give
+a negative, nose-down pitch), instead of the measured pitch; <code>compensationPitch</code> shows it.</li>
 <li><code>steer</code>: left hip amplitudes &times;(1 &minus; steer), right &times;(1 + steer); positive turns left.</li>
 </ul>
 
@@ -204,7 +221,9 @@ relative 1e-9; steps must be &gt; 0 and not pass a defined stop time.</li>
 1&ndash;4, a <code>gaitNumber</code> other than 0&ndash;4) is rejected: the call returns <code>fmi2Error</code>, logs the variable's name, the value and the valid
 range, applies none of the values of that call, and the instance stays usable (stricter than the standard).
 Fixed parameters can be set only before <code>fmi2ExitInitializationMode</code>; <code>biasCompensation</code> and
-<code>amplitudeAdjustment</code> and <code>contactFeedback</code> also between steps. Invalid combinations of parameters (e.g. sqrt(mu) &gt;
+<code>amplitudeAdjustment</code>, <code>contactFeedback</code>, <code>stanceHeightCompensation</code>,
+<code>constantSpeedSweep</code>, <code>levelling</code>, <code>touchdownSearch</code> and
+<code>posturePitchCompensation</code> (every Boolean switch) also between steps. Invalid combinations of parameters (e.g. sqrt(mu) &gt;
 amplitudeLimit) are reported by <code>fmi2ExitInitializationMode</code>, which then stays in Initialization Mode.</li>
 <li>A call in the wrong state returns <code>fmi2Error</code> and logs the call and the state; unknown value
 references are errors. A panic inside the FMU is caught and returned as <code>fmi2Fatal</code>.</li>

@@ -126,7 +126,10 @@ fn levelling_lowers_the_low_side_and_raises_the_high_side_in_stance_only() {
                 }
             },
         );
-        assert!(late_stance > 1000 && mid_swing > 50, "{late_stance} {mid_swing}");
+        assert!(
+            late_stance > 1000 && mid_swing > 50,
+            "{late_stance} {mid_swing}"
+        );
     }
 }
 
@@ -175,8 +178,7 @@ fn an_unloaded_early_stance_foot_reaches_down_at_search_speed_and_holds_when_loa
         }
         let ds = on.search_depth_m[i] - s0;
         assert!(
-            (ds - p.search_speed_m_s * H).abs() < 1e-12
-                || on.search_depth_m[i] == p.search_depth_m,
+            (ds - p.search_speed_m_s * H).abs() < 1e-12 || on.search_depth_m[i] == p.search_depth_m,
             "{ds}"
         );
         let (fo, fd) = (foot(&p, &off, leg), foot(&p, &on, leg));
@@ -274,7 +276,10 @@ fn the_posture_pitch_of_crouched_front_legs_is_the_formula_and_nose_down() {
         if let Some(before) = last {
             // (on.compensation_pitch − before)/H is a one-sided difference: O(H) off.
             let fd = (on.compensation_pitch_rad - before) / H;
-            assert!((fd - rate).abs() < 2e-3 * rate.abs().max(1e-3) + 1e-4, "{fd} vs {rate}");
+            assert!(
+                (fd - rate).abs() < 2e-3 * rate.abs().max(1e-3) + 1e-4,
+                "{fd} vs {rate}"
+            );
             checked += 1;
         }
         last = Some(on.compensation_pitch_rad);
@@ -284,7 +289,11 @@ fn the_posture_pitch_of_crouched_front_legs_is_the_formula_and_nose_down() {
     let mut c = controller(p.clone(), inputs.clone());
     c.step(3.0).unwrap();
     let o = c.outputs();
-    assert!(o.compensation_pitch_rad < -0.05, "{}", o.compensation_pitch_rad);
+    assert!(
+        o.compensation_pitch_rad < -0.05,
+        "{}",
+        o.compensation_pitch_rad
+    );
     // The paper's posture: level, 0; and no compensation at all without biasCompensation.
     let c = controller(p.clone(), Inputs::default());
     assert_eq!(c.outputs().compensation_pitch_rad, 0.0);
@@ -345,7 +354,10 @@ fn results_do_not_depend_on_the_callers_step_with_every_reflex_on() {
     for c in &finals[1..] {
         let o = c.outputs();
         for j in 0..JOINT_COUNT {
-            assert!((o.command_rad[j] - o0.command_rad[j]).abs() < 1e-9, "joint {j}");
+            assert!(
+                (o.command_rad[j] - o0.command_rad[j]).abs() < 1e-9,
+                "joint {j}"
+            );
         }
         for l in 0..LEG_COUNT {
             assert!((o.search_depth_m[l] - o0.search_depth_m[l]).abs() < 1e-9);
@@ -515,7 +527,10 @@ fn the_fmu_refuses_bad_reflex_values_and_shows_the_reflexes() {
     let f = Fmu::instantiate("reflexes");
     assert_eq!(f.setup(), fmi2Status_fmi2OK);
     assert_eq!(f.enter(), fmi2Status_fmi2OK);
-    assert_eq!(f.set_real(&[vr("searchDepth")], &[0.5]), fmi2Status_fmi2Error);
+    assert_eq!(
+        f.set_real(&[vr("searchDepth")], &[0.5]),
+        fmi2Status_fmi2Error
+    );
     assert_eq!(f.set_real(&[vr("searchDepth")], &[0.02]), fmi2Status_fmi2OK);
     assert_eq!(f.exit(), fmi2Status_fmi2OK);
     let before = f.serialize();
@@ -524,7 +539,11 @@ fn the_fmu_refuses_bad_reflex_values_and_shows_the_reflexes() {
     assert_eq!(f.serialize(), before, "nothing applied");
     assert_eq!(f.set_real(&[vr("roll")], &[0.05]), fmi2Status_fmi2OK);
     for name in ["levelling", "touchdownSearch", "posturePitchCompensation"] {
-        assert_eq!(f.set_boolean(&[vr(name)], &[1]), fmi2Status_fmi2OK, "{name}");
+        assert_eq!(
+            f.set_boolean(&[vr(name)], &[1]),
+            fmi2Status_fmi2OK,
+            "{name}"
+        );
     }
     for k in 0..2000 {
         assert_eq!(f.step(k as f64 * H, H), fmi2Status_fmi2OK);
@@ -542,5 +561,3 @@ fn the_fmu_refuses_bad_reflex_values_and_shows_the_reflexes() {
     assert!(v[0] < 0.0 || v[1] > 0.0, "{v:?}");
     assert!(v[2] <= 0.02 && v[3] <= 0.02, "{v:?}");
 }
-
-

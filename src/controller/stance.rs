@@ -485,7 +485,11 @@ mod tests {
                 for &e in &[-0.03, 0.0, 0.025, 0.055] {
                     let c = offset_correction(L1, L2, &sweep(x, 0.0), keep, e, 0.0);
                     let (fx, fd) = foot(FRAC_PI_6 + x + c.hip_rad, FRAC_PI_3 + c.knee_rad);
-                    assert!((fx - base.0).abs() < 1e-12, "x {x} e {e}: {fx} vs {}", base.0);
+                    assert!(
+                        (fx - base.0).abs() < 1e-12,
+                        "x {x} e {e}: {fx} vs {}",
+                        base.0
+                    );
                     assert!((fd - base.1 - e).abs() < 1e-12, "x {x} e {e}: {fd}");
                 }
             }
@@ -518,7 +522,10 @@ mod tests {
                 let dh = (b.hip_rad - a.hip_rad) / (2.0 * h);
                 let dk = (b.knee_rad - a.knee_rad) / (2.0 * h);
                 assert!((dh - c.hip_rate_rad_s).abs() < 1e-6, "t {t}: {dh} vs {c:?}");
-                assert!((dk - c.knee_rate_rad_s).abs() < 1e-6, "t {t}: {dk} vs {c:?}");
+                assert!(
+                    (dk - c.knee_rate_rad_s).abs() < 1e-6,
+                    "t {t}: {dk} vs {c:?}"
+                );
             }
         }
     }
