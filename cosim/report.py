@@ -78,7 +78,7 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
     if gait is not None:
         parts += _gait_section(gait)
     if cog is not None:
-        parts += ["## Experiment 1: COG adjustment with the three control structures (Figs. 4–5)", "",
+        parts += ["## Experiment 1: COG adjustment with the control structures (Figs. 4–5)", "",
                   "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again; "
                   "each of the paper's three structures without and with the contact feedback into the CPG. "
                   "Reference height: the COG height of the posture the medium values ask for "
