@@ -799,8 +799,30 @@ impl Controller {
             } else {
                 (0.0, 0.0)
             };
-            out.command_rad[knee] = self.state.medium[knee].y + p.knee_swing_rad * flex;
-            out.command_rate_rad_s[knee] = self.state.medium[knee].v + p.knee_swing_rad * flex_rate;
+            // The swing's flexion: the paper's fixed kneeSwing, or scaled to the
+            // initial posture's foot lift for the current knee medium value.
+            let (swing, swing_rate) = if p.swing_lift_scaling {
+                let knee0 = kinematics::knee_for_length(
+                    p.thigh_length_m,
+                    p.shank_length_m,
+                    self.state.l_org_m[i],
+                )
+                .unwrap_or(0.0);
+                let (g, dg) = stance::swing_lift_gain(
+                    p.thigh_length_m,
+                    p.shank_length_m,
+                    knee0,
+                    self.state.medium[knee].y,
+                );
+                (
+                    p.knee_swing_rad * g * flex,
+                    p.knee_swing_rad * (g * flex_rate + dg * self.state.medium[knee].v * flex),
+                )
+            } else {
+                (p.knee_swing_rad * flex, p.knee_swing_rad * flex_rate)
+            };
+            out.command_rad[knee] = self.state.medium[knee].y + swing;
+            out.command_rate_rad_s[knee] = self.state.medium[knee].v + swing_rate;
             // The leg-length reflexes ([`reflex`]): the foot lowered by e_i + s_i.
             let stance_now = q.y > 0.0;
             let (e, e_rate) = if p.levelling {

@@ -217,6 +217,10 @@ pub struct Params {
     /// knee and hip keep each foot at its mid-stance height over the sweep;
     /// off = the paper's knee held at its medium value in stance.
     pub stance_height_compensation: bool,
+    /// Swing-lift scaling ([`super::stance::swing_lift_gain`]): the swing's knee
+    /// flexion scaled so that a bent leg lifts its foot as the initial posture
+    /// does; off = the paper's fixed kneeSwing angle.
+    pub swing_lift_scaling: bool,
     /// Constant-speed sweep ([`super::stance::constant_speed_sweep`]): every
     /// stance foot moves back at the same constant speed; off = the paper's
     /// hip sweep x.
@@ -289,6 +293,7 @@ impl Default for Params {
             max_hold_time_s: 0.2,
             touchdown_rate_rad_s: 2.0,
             stance_height_compensation: false,
+            swing_lift_scaling: false,
             constant_speed_sweep: false,
             levelling: false,
             levelling_gain: 1.0,
@@ -677,6 +682,13 @@ pub const PARAMS: &[Row<Params>] = &[
         "longitudinal distance of each hip from the trunk's middle (front and hind hips 2*hipHalfLength apart), for the posture-pitch compensation",
         real!(hip_half_length_m, ranges::HIP_HALF_LENGTH),
     ),
+    Row {
+        name: "swingLiftScaling",
+        scope: Scope::One,
+        description: "swing-lift scaling on/off: the knee's swing flexion is scaled by (sin k0/L0)/(sin k/L) of the initial and the current knee medium value, so that a crouched leg lifts its foot as high as the initial posture does (the swing's counterpart of eq. (8)); off = the paper's fixed kneeSwing angle",
+        live: true,
+        value: switch!(swing_lift_scaling),
+    },
 ];
 
 /// An input of one value per joint or leg, or one.

@@ -215,6 +215,32 @@ pub fn offset_correction(
     }
 }
 
+/// The swing-lift gain and its derivative with respect to the knee's medium
+/// value: g(k) = (sin k0 / L0) / (sin k / L(k)), limited to [0, 2].
+///
+/// A knee flexion δ lifts the foot by about |dL/dk|·δ = l1·l2·sin k / L · δ,
+/// which grows as the leg bends: at the traversal's crouch (k = 2.373 rad) a
+/// fixed kneeSwing of 0.35 rad lifts a foot 12 cm against 7 cm in the paper's
+/// posture (k0 = π/3). Scaling the flexion by g keeps the lift of the initial
+/// posture `knee0_rad`, in the spirit of eq. (8), which keeps the step length.
+#[must_use]
+pub fn swing_lift_gain(thigh_m: f64, shank_m: f64, knee0_rad: f64, knee_rad: f64) -> (f64, f64) {
+    let lift = |k: f64| {
+        let l = leg_length(thigh_m, shank_m, k);
+        (k.sin() / l, l)
+    };
+    let (lift0, _) = lift(knee0_rad);
+    let (lift_k, l) = lift(knee_rad);
+    const MAX_GAIN: f64 = 2.0;
+    if lift_k <= lift0 / MAX_GAIN {
+        return (MAX_GAIN, 0.0);
+    }
+    // d(sin k / L)/dk = (cos k·L − sin k·dL/dk)/L², dL/dk = −l1·l2·sin k / L.
+    let dl = -thigh_m * shank_m * knee_rad.sin() / l;
+    let dlift = (knee_rad.cos() * l - knee_rad.sin() * dl) / (l * l);
+    (lift0 / lift_k, -lift0 * dlift / (lift_k * lift_k))
+}
+
 /// A hip sweep angle and its rate, rad and rad/s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SweepAngle {
@@ -540,6 +566,37 @@ mod tests {
             assert!((a.hip_rate_rad_s - b.hip_rate_rad_s).abs() < 1e-9);
             assert!((a.knee_rate_rad_s - b.knee_rate_rad_s).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn the_scaled_swing_flexion_lifts_a_crouched_foot_as_high_as_a_standing_one() {
+        let depth = |hip: f64, knee: f64| foot(hip, knee).1;
+        let lift = |knee: f64, flex: f64| {
+            // hip at the medium that keeps the foot under the hip, as the planner's crouch
+            let hip = super::thigh_to_leg_angle(L1, L2, knee).0;
+            depth(hip, knee) - depth(hip, knee + flex)
+        };
+        let standing = lift(FRAC_PI_3, 0.35);
+        let (g, _) = swing_lift_gain(L1, L2, FRAC_PI_3, 2.373);
+        let crouched_fixed = lift(2.373, 0.35);
+        let crouched_scaled = lift(2.373, 0.35 * g);
+        assert!(
+            crouched_fixed > 1.5 * standing,
+            "{crouched_fixed} vs {standing}"
+        );
+        assert!(
+            (crouched_scaled - standing).abs() < 0.2 * standing,
+            "{crouched_scaled} vs {standing}"
+        );
+        assert!((swing_lift_gain(L1, L2, FRAC_PI_3, FRAC_PI_3).0 - 1.0).abs() < 1e-15);
+        // the derivative
+        let h = 1e-6;
+        let d = (swing_lift_gain(L1, L2, FRAC_PI_3, 2.0 + h).0
+            - swing_lift_gain(L1, L2, FRAC_PI_3, 2.0 - h).0)
+            / (2.0 * h);
+        assert!((d - swing_lift_gain(L1, L2, FRAC_PI_3, 2.0).1).abs() < 1e-6);
+        // a nearly straight leg is limited
+        assert_eq!(swing_lift_gain(L1, L2, FRAC_PI_3, 0.01).0, 2.0);
     }
 
     #[test]
