@@ -40,6 +40,24 @@ def _positive(text: str) -> float:
     return v
 
 
+def _add_walking_options(p: argparse.ArgumentParser) -> None:
+    """The foot contact model and the reflex switches (README, "Walking")."""
+    p.add_argument(
+        "--contact",
+        choices=("linear", "hunt-crossley"),
+        default="linear",
+        help="foot contact model (default linear: a spring-damper that also pulls a lifting foot; "
+        "hunt-crossley hardly pulls, as a real foot)",
+    )
+    p.add_argument(
+        "--reflexes",
+        action="store_true",
+        help="switch on the FMU's levelling and touch-down search reflexes, the constant-speed sweep, the "
+        "posture-pitch compensation and the swing-lift scaling (what the walk needs on the hunt-crossley "
+        "contact; for the traversal add --param mu=0.0225: README, Walking)",
+    )
+
+
 def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--out", type=Path, default=Path(out_default), help=f"output folder (default {out_default})")
     p.add_argument(
@@ -84,19 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="do not hold the heading and the lateral line through the FMU's steer input "
         "(held by default: open loop, the walk drifts and may turn into walking backwards)",
     )
-    walk.add_argument(
-        "--contact",
-        choices=("linear", "hunt-crossley"),
-        default="linear",
-        help="foot contact model (default linear: a spring-damper that also pulls a lifting foot; "
-        "hunt-crossley hardly pulls, as a real foot)",
-    )
-    walk.add_argument(
-        "--reflexes",
-        action="store_true",
-        help="switch on the FMU's levelling and touch-down search reflexes, the constant-speed sweep and the "
-        "posture-pitch compensation (what the walk needs on the hunt-crossley contact; README, Walking)",
-    )
+    _add_walking_options(walk)
     _add_common(walk, "results/walk")
 
     fig2 = sub.add_parser(
@@ -127,6 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_obstacle_args(tr)
     tr.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
+    _add_walking_options(tr)
     _add_common(tr, "results/traversal")
 
     bench = sub.add_parser(
@@ -286,9 +293,10 @@ def cmd_cog_study(args) -> int:
 def cmd_traverse(args) -> int:
     from .description import check_values, read_variables
     from .planner import PlanError
+    from .presets import REFLEXES, robot_with_contact
     from .scenarios import run_traversal
 
-    params = dict(args.param)
+    params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
     try:
         check_values(read_variables(args.fmu), params)
         _plan_or_fail(args, params)
@@ -302,6 +310,7 @@ def cmd_traverse(args) -> int:
         progress=not args.no_progress,
         animate=not args.no_gif,
         parameters=params,
+        robot=robot_with_contact(args.contact),
     )
     m = r["metrics"]
     from .metrics import format_summary

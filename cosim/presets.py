@@ -6,7 +6,8 @@
   restitution and no linear damper, which hardly pulls (a foot cannot).
 - :data:`REFLEXES`: the FMU switches that make the walk hold on the
   Hunt–Crossley contact: the roll-levelling and touch-down searching reflexes,
-  the constant-speed sweep and the bias compensation on the posture's pitch.
+  the constant-speed sweep, the bias compensation on the posture's pitch and
+  the swing-lift scaling (which the crouched walk of the traversal needs).
   All are off in the FMU's defaults (the paper's CPG).
 """
 
@@ -34,6 +35,7 @@ REFLEXES: dict[str, bool] = {
     "touchdownSearch": True,
     "constantSpeedSweep": True,
     "posturePitchCompensation": True,
+    "swingLiftScaling": True,
 }
 
 

@@ -291,6 +291,7 @@ def run_traversal(
     settle_time: float = 3.0,
     animate: bool = True,
     parameters: Optional[dict] = None,
+    robot: Optional[RobotParams] = None,
 ) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 
@@ -299,7 +300,7 @@ def run_traversal(
     from .drawing import animation_gif, snapshot_strip
     from .plots import plot_traversal
 
-    robot = RobotParams()
+    robot = robot or RobotParams()
     params = {**TRAVERSAL_PARAMETERS, **(parameters or {})}
     variables = read_variables(fmu_path)
     plan = plan_traversal(
