@@ -67,6 +67,40 @@ fn thigh_to_leg_angle(thigh_m: f64, shank_m: f64, knee_rad: f64) -> (f64, f64) {
     (gamma, dgamma)
 }
 
+/// The leg at its medium values, which both corrections start from: γ of the
+/// knee medium value and dγ/dk, the leg length and its rate, and the
+/// mid-stance direction φ₀ of the hip–foot line and its rate.
+struct MediumLeg {
+    gamma_m: f64,
+    dgamma_m: f64,
+    len_m: f64,
+    len_m_rate: f64,
+    phi0: f64,
+    phi0_rate: f64,
+}
+
+impl MediumLeg {
+    fn of(l1: f64, l2: f64, sweep: &Sweep) -> Self {
+        let km = sweep.knee_medium_rad;
+        let km_rate = sweep.knee_medium_rate_rad_s;
+        let (gamma_m, dgamma_m) = thigh_to_leg_angle(l1, l2, km);
+        let len_m = leg_length(l1, l2, km);
+        let len_m_rate = if len_m > 0.0 {
+            -l1 * l2 * km.sin() * km_rate / len_m
+        } else {
+            0.0
+        };
+        Self {
+            gamma_m,
+            dgamma_m,
+            len_m,
+            len_m_rate,
+            phi0: sweep.hip_medium_rad - gamma_m,
+            phi0_rate: sweep.hip_medium_rate_rad_s - dgamma_m * km_rate,
+        }
+    }
+}
+
 /// The hip and knee corrections (added to the uncompensated commands hip =
 /// y_hip + x − pitch and knee = y_knee + swing flexion) that keep the foot at
 /// its mid-stance height: returns (Δhip, Δhip rate, Δknee, Δknee rate). The
@@ -77,18 +111,17 @@ fn thigh_to_leg_angle(thigh_m: f64, shank_m: f64, knee_rad: f64) -> (f64, f64) {
 #[must_use]
 pub fn height_correction(thigh_m: f64, shank_m: f64, sweep: &Sweep) -> LegCommand {
     let (l1, l2) = (thigh_m, shank_m);
+    let MediumLeg {
+        gamma_m,
+        dgamma_m,
+        len_m,
+        len_m_rate,
+        phi0,
+        phi0_rate,
+    } = MediumLeg::of(l1, l2, sweep);
     let km = sweep.knee_medium_rad;
     let km_rate = sweep.knee_medium_rate_rad_s;
-    let (gamma_m, dgamma_m) = thigh_to_leg_angle(l1, l2, km);
-    let len_m = leg_length(l1, l2, km);
-    let len_m_rate = if len_m > 0.0 {
-        -l1 * l2 * km.sin() * km_rate / len_m
-    } else {
-        0.0
-    };
-    // Mid-stance direction of the hip–foot line, and the foot's height below the hip there.
-    let phi0 = sweep.hip_medium_rad - gamma_m;
-    let phi0_rate = sweep.hip_medium_rate_rad_s - dgamma_m * km_rate;
+    // The foot's height below the hip at mid-stance.
     let (s0, c0) = phi0.sin_cos();
     let depth = len_m * c0;
     let depth_rate = len_m_rate * c0 - len_m * s0 * phi0_rate;
@@ -144,17 +177,16 @@ pub fn offset_correction(
     depth_offset_rate_m_s: f64,
 ) -> LegCommand {
     let (l1, l2) = (thigh_m, shank_m);
+    let MediumLeg {
+        gamma_m,
+        dgamma_m,
+        len_m,
+        len_m_rate,
+        phi0,
+        phi0_rate,
+    } = MediumLeg::of(l1, l2, sweep);
     let km = sweep.knee_medium_rad;
     let km_rate = sweep.knee_medium_rate_rad_s;
-    let (gamma_m, dgamma_m) = thigh_to_leg_angle(l1, l2, km);
-    let len_m = leg_length(l1, l2, km);
-    let len_m_rate = if len_m > 0.0 {
-        -l1 * l2 * km.sin() * km_rate / len_m
-    } else {
-        0.0
-    };
-    let phi0 = sweep.hip_medium_rad - gamma_m;
-    let phi0_rate = sweep.hip_medium_rate_rad_s - dgamma_m * km_rate;
     let phi = phi0 + sweep.oscillation_rad;
     let phi_rate = phi0_rate + sweep.oscillation_rate_rad_s;
     let (s, c) = phi.sin_cos();
