@@ -17,7 +17,7 @@ use fmi_sys::fmi2::{
     fmi2Status_fmi2Warning,
 };
 
-use crate::controller::Leg;
+use crate::controller::{Leg, Outputs};
 
 use super::logging::{Category, Logger};
 use super::model::Model;
@@ -400,21 +400,35 @@ impl Instance {
                 return self.error(CALL, "internal: not a Real");
             };
             if let RealSlot::Output(_) = slot
-                && outputs.is_none()
+                && let Err(status) = self.compute_outputs_once(CALL, var, &mut outputs)
             {
-                match self.model.outputs() {
-                    Ok(o) => outputs = Some(o),
-                    Err(e) => {
-                        return self.error(
-                            CALL,
-                            format_args!("`{}` cannot be computed yet: {e}", var.name),
-                        );
-                    }
-                }
+                return status;
             }
             *value = self.model.real(slot, outputs.as_deref());
         }
         fmi2Status_fmi2OK
+    }
+
+    /// The model's outputs, computed at the first output variable a get call
+    /// reads (`var`) and kept in `outputs` for the rest of the call.
+    fn compute_outputs_once<'m>(
+        &'m self,
+        call: &str,
+        var: &Variable,
+        outputs: &mut Option<std::borrow::Cow<'m, Outputs>>,
+    ) -> Result<(), Status> {
+        if outputs.is_none() {
+            match self.model.outputs() {
+                Ok(o) => *outputs = Some(o),
+                Err(e) => {
+                    return Err(self.error(
+                        call,
+                        format_args!("`{}` cannot be computed yet: {e}", var.name),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     pub fn get_integer(&self, vrs: &[u32], values: &mut [i32]) -> Status {
@@ -444,17 +458,9 @@ impl Instance {
                 return self.error(CALL, "internal: not a Boolean");
             };
             if let BoolSlot::Output(_) = slot
-                && outputs.is_none()
+                && let Err(status) = self.compute_outputs_once(CALL, var, &mut outputs)
             {
-                match self.model.outputs() {
-                    Ok(o) => outputs = Some(o),
-                    Err(e) => {
-                        return self.error(
-                            CALL,
-                            format_args!("`{}` cannot be computed yet: {e}", var.name),
-                        );
-                    }
-                }
+                return status;
             }
             *value = i32::from(self.model.boolean(slot, outputs.as_deref()));
         }
