@@ -208,7 +208,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     from .plots import plot_footfall, plot_walk
 
     paths = save_result(result, args.out)
-    summary = walk_summary(result.record, expected=v_expected)
+    gait = gait_metrics(result.record)
+    summary = walk_summary(result.record, expected=v_expected, gait=gait)
     extra = {
         "completed": result.completed,
         "fell_at_s": result.fell_at if result.fell_at is not None else "-",
@@ -218,7 +219,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     with open(args.out / "summary.json", "w") as f:
         json.dump({**summary, **extra}, f, indent=2)
     with open(args.out / "gait.json", "w") as f:
-        json.dump(gait_metrics(result.record)["legs"], f, indent=2)
+        json.dump(gait["legs"], f, indent=2)
     title = f"{args.gait}, {args.mode} mode"
     plot_walk(result.record, args.out / "walk.png", expected_speed=v_expected, title=title)
     plot_footfall(result.record, args.out / "footfall.png", title=title)

@@ -29,7 +29,8 @@ def fit_speed(t: np.ndarray, x: np.ndarray) -> float:
     return float(np.polyfit(t, x, 1)[0])
 
 
-def walk_summary(record: Record, settle: float = 2.0, expected: Optional[float] = None) -> dict:
+def walk_summary(record: Record, settle: float = 2.0, expected: Optional[float] = None,
+                 gait: Optional[dict] = None) -> dict:
     """Distance, speeds, drift, attitude extremes and the gait's quality of a walk.
 
     ``settle`` (s) is left out of the speed fit and the gait figures (the
@@ -37,13 +38,15 @@ def walk_summary(record: Record, settle: float = 2.0, expected: Optional[float] 
     :func:`expected_speed`) the steady speed is also given as its ratio. The gait
     figures (:func:`cosim.gait.gait_metrics`) are the means over the legs;
     ``cog_setback_m`` is the largest drop of the COG's x below its running maximum
-    after ``settle`` (0 for a walk that never moves back).
+    after ``settle`` (0 for a walk that never moves back). ``gait``: the
+    record's :func:`cosim.gait.gait_metrics` over the same ``settle``, when the
+    caller has it already.
     """
     t = record.time
     x, y, z = record["cog.x"], record["cog.y"], record["cog.z"]
     steady = t >= min(settle, t[-1] * 0.5)
     speed = fit_speed(t[steady], x[steady])
-    g = gait_metrics(record, settle=settle)
+    g = gait if gait is not None else gait_metrics(record, settle=settle)
     summary = {
         "duration_s": float(t[-1] - t[0]),
         "distance_m": float(x[-1] - x[0]),

@@ -150,10 +150,11 @@ def run_gait_walk(
     result = run_cosim(config)
     out = Path(out_dir)
     save_result(result, out)
-    summary = walk_summary(result.record, expected=v_expected)
+    gait = gait_metrics(result.record)
+    summary = walk_summary(result.record, expected=v_expected, gait=gait)
     summary.update(completed=result.completed, fell_at_s=result.fell_at,
                    computing_s_per_simulated_s=result.seconds_per_simulated_second)
-    legs = gait_metrics(result.record)["legs"]
+    legs = gait["legs"]
     for g in legs.values():
         g.pop("slips", None)
     with open(out / "gait.json", "w") as f:
