@@ -169,6 +169,13 @@ def _add_obstacle_args(p: argparse.ArgumentParser) -> None:
         "--wall-distance", type=_positive, default=1.3, help="m from the trunk's front to the wall (default 1.3)"
     )
     p.add_argument("--wall-thickness", type=_positive, default=0.2, help="m (default 0.2)")
+    p.add_argument(
+        "--outside-envelope",
+        action="store_true",
+        help="plan a passable hole even outside the envelope the traversal is made for and measured on "
+        "(height from the lowest passable + 0.02 m to 0.6 m, width 0.76-1.2 m, wall 0.6-3 m ahead, "
+        "0.1-0.6 m thick), which is refused otherwise",
+    )
 
 
 def _fail(message: str) -> int:
@@ -254,7 +261,14 @@ def _plan_or_fail(args, params: dict):
         _obstacle(args),
         mu=start_value(variables, "mu", params),
         omega_stance=start_value(variables, "omegaStance", params),
+        envelope=_envelope(args),
     )
+
+
+def _envelope(args):
+    from .planner import ENVELOPE
+
+    return None if args.outside_envelope else ENVELOPE
 
 
 def cmd_fig2(args) -> int:
@@ -312,6 +326,7 @@ def cmd_traverse(args) -> int:
         animate=not args.no_gif,
         parameters=params,
         robot=robot_with_contact(args.contact),
+        envelope=_envelope(args),
     )
     m = r["metrics"]
     from .metrics import format_summary
@@ -340,7 +355,9 @@ def cmd_report(args) -> int:
     print("experiment 1: COG study, three control structures")
     cog = run_cog_study(out / "cog_study", args.fmu, duration=args.cog_duration, progress=not args.no_progress)
     print("experiment 2: traversal of the hole")
-    tr = run_traversal(out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress)
+    tr = run_traversal(
+        out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress, envelope=_envelope(args)
+    )
     path = write_report(out, fig2, cog, tr, gait)
     m = tr["metrics"]
     print(

@@ -135,6 +135,8 @@ class CosimResult:
     config: CosimConfig
     messages: list  #: the FMU's log messages (status, category, text)
     min_clearance: Optional[dict] = None  #: m, minimum top/left/right trunk clearance (with a wall)
+    #: the robot's wall contacts (QuadrupedModel.wall_contact_summary; with a wall)
+    wall_contact: Optional[dict] = None
     fired: list = field(default_factory=list)  #: (time, label) of each event when it fired
 
     @property
@@ -166,6 +168,7 @@ class CosimResult:
             "wall_time_s": self.wall_time,
             "fmu_time_s": self.fmu_time,
             "min_clearance_m": self.min_clearance,
+            "wall_contact": self.wall_contact,
         }
 
 
@@ -422,6 +425,7 @@ def run_cosim(
         config=config,
         messages=messages,
         min_clearance=asdict(loop.min_clearance) if model.walls else None,
+        wall_contact=model.wall_contact_summary() if model.walls else None,
         fired=loop.fired,
     )
 

@@ -27,9 +27,13 @@ Contact
   d = 2e3 N s/m, dynamic friction 0.8, friction proportional (regularisation)
   zone 0.01 m/s. The contact data coordinates start with the true initial gap
   (a zero gap made the first step fail four times).
-* Trunk/wall (``wall_contact=True``): :class:`cosim.obstacle.WallContact`,
-  evaluated at every solver step start and applied through loads on a
-  trunk-centre marker, held over the step.
+* Robot/wall (``wall_contact=True``): :class:`cosim.wall_contact.WallContact`,
+  the trunk box and the legs (capsules of spheres) against the wall's boxes,
+  evaluated at every solver step start and applied through a force and a torque
+  load per body (markers at the trunk centre, the hips and the knees), held
+  over the step; while a body touches, solver steps are at most
+  ``wall_contact_step`` (0.25 ms) long, which lets the contact be stiff
+  (1e5 N/m per point) and stable.
 
 Servo and actuation
 -------------------
@@ -91,7 +95,7 @@ import numpy as np  # noqa: E402
 from exudyn import itemInterface as eii  # noqa: E402
 
 from .contract import JOINT_NAMES, LEGS, contract_foot_offset  # noqa: E402
-from .obstacle import Clearance, Wall, WallContact, default_wall, trunk_clearance  # noqa: E402
+from .obstacle import Clearance, Wall, default_wall, trunk_clearance  # noqa: E402
 from .robot import (  # noqa: E402
     HIP,
     JOINT_SIGN,
@@ -109,10 +113,10 @@ from .robot import (  # noqa: E402
     foot_centre_local,
     initial_joint_angles,
     leg_points,
-    omega_world,
     rot_zyx,
     trunk_rotation,
 )
+from .wall_contact import BODIES, N_BODIES, WallContact  # noqa: E402
 
 __all__ = [
     "TRUNK_LINK",
@@ -164,8 +168,8 @@ class Measurement:
         feet: m, shank-tip positions in the world (4 x 3, LEGS order)
         foot_forces: N, ground normal force (world z) per foot (4)
         foot_contact_forces: N, full ground force per foot incl. friction (4 x 3)
-        wall_force: N, trunk/wall contact force on the trunk (3; zeros without a wall)
-        wall_penetration: m, largest trunk/wall penetration (0 = no contact)
+        wall_force: N, total wall contact force on the robot, trunk and legs (3; zeros without a wall)
+        wall_penetration: m, largest robot/wall penetration (0 = no contact)
         foot_centres: m, foot-sphere centres in the world (4 x 3, LEGS order); the flat-ground
             contact point is the centre minus foot_radius along world z
         shank_pitch: rad, each shank's absolute pitch in the world (4): its rotation about
@@ -250,11 +254,15 @@ class QuadrupedModel:
         self._qd_cmd = np.zeros(N_JOINTS)
         self._tau_hold = np.zeros(N_JOINTS)  # tree signs (torque mode)
         self._f = np.zeros(N_COORD)
-        self._wall_applied = False
-        self.wall_force = np.zeros(3)  # N, trunk/wall contact force applied in the current step
-        self.wall_penetration = 0.0  # m, largest trunk/wall penetration in the current step
-        self.wall_contact_steps = 0  # solver steps with trunk/wall contact
-        self.max_wall_penetration = 0.0  # m, over all steps
+        self._wall_applied = np.zeros(N_BODIES, dtype=bool)
+        self.wall_force = np.zeros(3)  # N, total robot/wall contact force applied in the current step
+        self.wall_penetration = 0.0  # m, largest robot/wall penetration in the current step
+        self.wall_contact_steps = 0  # solver steps with any robot/wall contact
+        self.max_wall_penetration = 0.0  # m, over all steps and bodies
+        #: solver steps with wall contact per body (cosim.wall_contact.BODIES)
+        self.wall_contact_body_steps = dict.fromkeys(BODIES, 0)
+        #: m, largest penetration per body over all steps
+        self.max_wall_body_penetration = dict.fromkeys(BODIES, 0.0)
         self._build()
 
     def initial_joint_angles(self) -> np.ndarray:
@@ -335,16 +343,20 @@ class QuadrupedModel:
         self._wall_contacts: list[WallContact] = []
         for w in self.walls:
             self._add_wall(w)
+        self._wall_loads: list[tuple[int, int]] = []  # (force, torque) load per body, BODIES order
         if self._wall_contacts:
-            # trunk/wall contact force and torque: loads on a marker at the trunk centre (global
-            # frame); ObjectKinematicTree.linkForces did not act as documented in 1.13.6.
-            mt = self._link_marker(TRUNK_LINK, [0.0, 0.0, 0.0])
-            self._wall_load_f = mbs.AddLoad(
-                eii.LoadForceVector(markerNumber=mt, loadVector=[0.0, 0.0, 0.0], bodyFixed=False)
-            )
-            self._wall_load_t = mbs.AddLoad(
-                eii.LoadTorqueVector(markerNumber=mt, loadVector=[0.0, 0.0, 0.0], bodyFixed=False)
-            )
+            # robot/wall contact: a force and a torque load per body on a marker at its joint (trunk
+            # centre, hip, knee; global frame); ObjectKinematicTree.linkForces did not act as
+            # documented in 1.13.6.
+            links = [TRUNK_LINK] + [f(i) for i in range(N_LEGS) for f in (thigh_link, shank_link)]
+            for link in links:
+                mk = self._link_marker(link, [0.0, 0.0, 0.0])
+                self._wall_loads.append(
+                    (
+                        mbs.AddLoad(eii.LoadForceVector(markerNumber=mk, loadVector=[0.0] * 3, bodyFixed=False)),
+                        mbs.AddLoad(eii.LoadTorqueVector(markerNumber=mk, loadVector=[0.0] * 3, bodyFixed=False)),
+                    )
+                )
         mbs.Assemble()
 
     def _link_marker(self, link: int, local_position) -> int:
@@ -424,7 +436,7 @@ class QuadrupedModel:
         return gl
 
     def _add_wall(self, w: Wall) -> None:
-        """Wall graphics (bricks on the ground) and, if enabled, trunk/wall contact."""
+        """Wall graphics (bricks on the ground) and, if enabled, the robot's collision with it."""
         import exudyn.graphics as graphics
 
         g = [
@@ -561,33 +573,49 @@ class QuadrupedModel:
         q = self.coordinates()[0]
         return trunk_clearance(w, q[:3], self.trunk_rotation(q), self.params)
 
-    def _update_wall_contact(self) -> None:
-        """Evaluate the trunk/wall penalty contact at the current state and apply it to the
-        trunk (force and torque loads on a trunk-centre marker) for the coming solver step."""
+    def _update_wall_contact(self) -> bool:
+        """Evaluate the robot/wall contact at the current state and apply it (a force and a
+        torque load per body) for the coming solver step; True if a body touches."""
         q, qd = self.coordinates()
-        pos = q[:3]
-        active = [wc for wc in self._wall_contacts if wc.near(pos)]
-        F = np.zeros(3)
-        T = np.zeros(3)
-        pen = 0.0
-        if active:
-            R = trunk_rotation(q)
-            w = omega_world(q, qd)
-            for wc in active:
-                f, t, pn = wc.forces(pos, R, qd[:3], w)
-                F += f
-                T += t
-                pen = max(pen, pn)
-        touching = bool(np.any(F) or np.any(T))
-        if touching or self._wall_applied:
-            self.mbs.SetLoadParameter(self._wall_load_f, "loadVector", list(F))
-            self.mbs.SetLoadParameter(self._wall_load_t, "loadVector", list(T))
-            self._wall_applied = touching
-        if touching:
+        loads = [wc.loads(q, qd) for wc in self._wall_contacts if wc.near(q[:3])]
+        loads = [x for x in loads if x is not None]
+        if loads:
+            force = sum(x.force for x in loads)
+            torque = sum(x.torque for x in loads)
+            pen = np.max([x.penetration for x in loads], axis=0)
+        else:
+            force = torque = np.zeros((N_BODIES, 3))
+            pen = np.zeros(N_BODIES)
+        touching = pen > 0.0
+        mbs = self.mbs
+        for b in np.flatnonzero(touching | self._wall_applied):
+            lf, lt = self._wall_loads[b]
+            mbs.SetLoadParameter(lf, "loadVector", list(force[b]))
+            mbs.SetLoadParameter(lt, "loadVector", list(torque[b]))
+        self._wall_applied = touching
+        if touching.any():
             self.wall_contact_steps += 1
-            self.max_wall_penetration = max(self.max_wall_penetration, pen)
-        self.wall_force = F
-        self.wall_penetration = pen
+            self.max_wall_penetration = max(self.max_wall_penetration, float(pen.max()))
+            for b in np.flatnonzero(touching):
+                name = BODIES[b]
+                self.wall_contact_body_steps[name] += 1
+                self.max_wall_body_penetration[name] = max(self.max_wall_body_penetration[name], float(pen[b]))
+        self.wall_force = force.sum(0)
+        self.wall_penetration = float(pen.max())
+        return bool(touching.any())
+
+    def wall_contact_summary(self) -> dict:
+        """The robot's wall contacts so far: steps with contact and largest penetration (m),
+        in total and per body that touched."""
+        return {
+            "steps": self.wall_contact_steps,
+            "max_penetration_m": self.max_wall_penetration,
+            "bodies": {
+                b: {"steps": n, "max_penetration_m": self.max_wall_body_penetration[b]}
+                for b, n in self.wall_contact_body_steps.items()
+                if n
+            },
+        }
 
     def reset_state(
         self,
@@ -684,11 +712,13 @@ class QuadrupedModel:
             nonlocal stopped
             t0 = mbs_.systemData.GetTime(start_of_step)
             self.time = t0
-            if self._wall_contacts:
-                self._update_wall_contact()
+            step.start, step.end = t0, t_step_end
+            if self._wall_contacts and self._update_wall_contact():
+                h_contact = self.params.wall_contact_step
+                if t_step_end - t0 > h_contact:
+                    step.resize(h_contact)  # a stiff contact held over the step needs a short one
             if before_step is None:
                 return True
-            step.start, step.end = t0, t_step_end
             if before_step(step) is False:
                 stopped = True
                 return False

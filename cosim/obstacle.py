@@ -1,6 +1,5 @@
-"""The obstacle of the second experiment: a wall with a hole, the trunk's
-clearance to it and the trunk/wall penalty contact (geometry and forces only;
-:mod:`cosim.model` applies the forces in Exudyn).
+"""The obstacle of the second experiment: a wall with a hole and the trunk's
+clearance to it (the collision with it is :mod:`cosim.wall_contact`).
 
 * :class:`Wall`: by default (:func:`default_wall`) a 0.2 m thick wall whose face
   is 1.3 m ahead of the initial front of the trunk (x = 0.525 + 1.3 = 1.825 m),
@@ -8,13 +7,6 @@ clearance to it and the trunk/wall penalty contact (geometry and forces only;
   y = 0: three boxes (:meth:`Wall.blocks`).
 * :func:`trunk_clearance`: the exact geometric clearance of the trunk box to the
   hole (top, left, right).
-* :class:`WallContact`: an explicit penalty model. Sample points every 5 cm on
-  the 12 trunk-box edges are tested against the wall's boxes, and points on the
-  6 hole edges against the trunk box; each point inside gives k = 2e4 N/m,
-  d = 200 N s/m along the nearest face normal plus friction 0.3. The model
-  evaluates it at every solver step start and holds it over the step (stable:
-  k h^2 / m << 1). Cost: nothing while the trunk is more than 0.65 m from the
-  wall, about 0.1 s per simulated s near it. Legs do not collide with the wall.
 """
 
 from __future__ import annotations
@@ -158,106 +150,3 @@ def trunk_clearance(
         right=float(pts[:, 1].min() - yr),
         in_wall=True,
     )
-
-
-def _sample_segment(a: np.ndarray, b: np.ndarray, spacing: float) -> np.ndarray:
-    n = max(1, int(math.ceil(np.linalg.norm(b - a) / spacing)))
-    s = np.linspace(0.0, 1.0, n + 1)[:, None]
-    return a + s * (b - a)
-
-
-def _unique_rows(p: np.ndarray) -> np.ndarray:
-    return np.unique(np.round(p, 9), axis=0)
-
-
-class WallContact:
-    """Explicit penalty contact between the trunk box and one wall (see module docstring).
-
-    Two sets of sample points (spacing ``wall_sample_spacing``): points on the 12 trunk-box
-    edges tested against the wall's three blocks (axis-aligned boxes), and points on the
-    hole's 6 edges tested against the trunk box. A point inside gives a spring-damper
-    force along the normal of the nearest face (k, d per point) plus regularised Coulomb
-    friction.
-    """
-
-    def __init__(self, wall: Wall, p: RobotParams):
-        self.wall = wall
-        self.p = p
-        yr, yl = wall.hole_y
-        x0, x1 = wall.x_face, wall.x_back
-        self.blocks = wall.blocks()
-        sp = p.wall_sample_spacing
-        c = box_corners(p.trunk_length, p.trunk_width, p.trunk_height)
-        self.trunk_pts = _unique_rows(np.concatenate([_sample_segment(c[a], c[b], sp) for a, b in BOX_EDGES]))
-        hh = wall.hole_height
-        edges = [
-            ([x0, yr, hh], [x0, yl, hh]),
-            ([x1, yr, hh], [x1, yl, hh]),
-            ([x0, yr, 0.0], [x0, yr, hh]),
-            ([x0, yl, 0.0], [x0, yl, hh]),
-            ([x1, yr, 0.0], [x1, yr, hh]),
-            ([x1, yl, 0.0], [x1, yl, hh]),
-        ]
-        self.wall_pts = _unique_rows(
-            np.concatenate([_sample_segment(np.array(a), np.array(b), sp) for a, b in edges])
-        )
-        self.half = np.array([p.trunk_length, p.trunk_width, p.trunk_height]) / 2
-        self.reach = float(np.linalg.norm(self.half))
-
-    def near(self, pos: np.ndarray) -> bool:
-        """The trunk centre at ``pos`` is close enough to the wall for contact."""
-        return self.wall.x_face - self.reach <= pos[0] <= self.wall.x_back + self.reach
-
-    def _penalty(self, depth, normal, vel):
-        """Forces (n, 3) on the trunk for penetrations depth (n), normals (n, 3) pointing
-        from the obstacle into free space (direction of the force on the trunk) and trunk
-        point velocities vel (n, 3)."""
-        p = self.p
-        vn = np.einsum("ij,ij->i", vel, normal)
-        fn = np.maximum(p.wall_contact_stiffness * depth - p.wall_contact_damping * vn, 0.0)
-        vt = vel - vn[:, None] * normal
-        sp = np.linalg.norm(vt, axis=1)
-        ft = -(p.wall_friction * fn / np.maximum(sp, p.friction_zone))[:, None] * vt
-        return fn[:, None] * normal + ft
-
-    def forces(self, pos: np.ndarray, R: np.ndarray, v: np.ndarray, w: np.ndarray):
-        """Total force and torque (about the trunk centre) on the trunk, world frame, N and N m;
-        and the largest penetration (m), for the trunk at ``pos`` with rotation ``R``,
-        velocity ``v`` and angular velocity ``w``."""
-        F = np.zeros(3)
-        T = np.zeros(3)
-        pen = 0.0
-        # (a) trunk edge points inside wall blocks
-        r = self.trunk_pts @ R.T
-        P = pos + r
-        for lo, hi in self.blocks:
-            inside = np.all((P > lo) & (P < hi), axis=1)
-            if not inside.any():
-                continue
-            Pi, ri = P[inside], r[inside]
-            d = np.concatenate([Pi - lo, hi - Pi], axis=1)  # distances to the 6 faces
-            k = np.argmin(d, axis=1)
-            depth = d[np.arange(len(k)), k]
-            normal = np.zeros((len(k), 3))
-            normal[np.arange(len(k)), k % 3] = np.where(k < 3, -1.0, 1.0)
-            f = self._penalty(depth, normal, v + np.cross(w, ri))
-            F += f.sum(0)
-            T += np.cross(ri, f).sum(0)
-            pen = max(pen, float(depth.max()))
-        # (b) hole edge points inside the trunk box
-        rw = self.wall_pts - pos
-        L = rw @ R  # trunk coordinates
-        d = self.half - np.abs(L)
-        inside = np.all(d > 0.0, axis=1)
-        if inside.any():
-            Li, di, ri = L[inside], d[inside], rw[inside]
-            k = np.argmin(di, axis=1)
-            depth = di[np.arange(len(k)), k]
-            nl = np.zeros((len(k), 3))
-            nl[np.arange(len(k)), k] = -np.sign(Li[np.arange(len(k)), k])  # push the trunk away
-            normal = nl @ R.T
-            f = self._penalty(depth, normal, v + np.cross(w, ri))
-            F += f.sum(0)
-            T += np.cross(ri, f).sum(0)
-            pen = max(pen, float(depth.max()))
-        return F, T, pen

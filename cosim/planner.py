@@ -39,8 +39,22 @@ from .metrics import expected_speed
 from .obstacle import Wall, trunk_clearance
 from .robot import RobotParams
 
-__all__ = ["PlanError", "Obstacle", "PlannerSettings", "Phase", "TraversalPlan", "plan_traversal", "leg_length",
-           "knee_for_length", "thigh_to_leg_angle", "hip_for_knee", "eq7_share", "trunk_pose"]
+__all__ = [
+    "PlanError",
+    "Obstacle",
+    "PlannerSettings",
+    "TraversalEnvelope",
+    "ENVELOPE",
+    "Phase",
+    "TraversalPlan",
+    "plan_traversal",
+    "leg_length",
+    "knee_for_length",
+    "thigh_to_leg_angle",
+    "hip_for_knee",
+    "eq7_share",
+    "trunk_pose",
+]
 
 
 class PlanError(ValueError):
@@ -76,6 +90,40 @@ class PlannerSettings:
     resolution: float = 0.01  #: m, step of the search over trigger positions
     entry_margin: float = 0.05  #: m, phase 2 ends this far before the trunk's front meets the wall
     stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and 4–5) overlap; 0 = strictly staged
+
+
+@dataclass(frozen=True)
+class TraversalEnvelope:
+    """The obstacles the traversal is made for and measured on (README, "Studies"): a plan
+    for a geometry outside it is refused with the reason, before any simulation. Ranges
+    are closed intervals in m; the lowest hole is the planner's lowest passable height
+    (the deepest crouch with the trunk and the top margin) plus ``min_height_margin``."""
+
+    min_height_margin: float = 0.02  #: m above the lowest passable hole
+    max_hole_height: float = 0.6  #: m
+    hole_width: tuple[float, float] = (0.76, 1.2)  #: m
+    wall_distance: tuple[float, float] = (0.6, 3.0)  #: m, from the trunk's front to the wall's face
+    wall_thickness: tuple[float, float] = (0.1, 0.6)  #: m
+
+    def check(self, obstacle: "Obstacle", lowest_hole: float) -> None:
+        """PlanError naming the first quantity of ``obstacle`` outside the envelope and its range."""
+        ranges = (
+            ("hole height", obstacle.hole_height, (lowest_hole + self.min_height_margin, self.max_hole_height)),
+            ("hole width", obstacle.hole_width, self.hole_width),
+            ("wall distance", obstacle.wall_distance, self.wall_distance),
+            ("wall thickness", obstacle.wall_thickness, self.wall_thickness),
+        )
+        for name, value, (lo, hi) in ranges:
+            if not lo - 1e-9 <= value <= hi + 1e-9:
+                raise PlanError(
+                    f"{name} = {value:.3f} m is outside the traversal's envelope [{lo:.3f}, {hi:.3f}] m "
+                    f"(the obstacles it is made for and measured on); plan with envelope=None "
+                    f"(cosim traverse --outside-envelope) to try it anyway"
+                )
+
+
+#: the envelope of issue 10
+ENVELOPE = TraversalEnvelope()
 
 
 @dataclass
@@ -171,11 +219,13 @@ def plan_traversal(
     omega_stance: float = 4 * math.pi / 3,
     settings: PlannerSettings = PlannerSettings(),
     tc: float = TC,
+    envelope: Optional[TraversalEnvelope] = ENVELOPE,
 ) -> TraversalPlan:
     """The five-phase schedule for ``obstacle``, or PlanError with the reason.
 
     ``mu`` and ``omega_stance`` are the FMU's (they set the walking speed), ``tc``
-    its T_c (the shape of eq. 7).
+    its T_c (the shape of eq. 7). A geometry the robot can pass but outside
+    ``envelope`` is refused too (None: no envelope).
     """
     robot = robot or RobotParams()
     _check_obstacle(obstacle)
@@ -277,6 +327,8 @@ def plan_traversal(
     predicted = min_top_clearance(starts, x_centre0, x_exit + 4 * dx_transition)
     if predicted < 0:
         raise PlanError(f"no schedule keeps the trunk clear of the hole's top (best {predicted:.3f} m)")
+    if envelope is not None:  # passable: is it one of the obstacles the traversal is made for?
+        envelope.check(obstacle, lowest_hole)
 
     phases = [
         Phase(1, "flex the front legs to approach", s1, T, posture_targets(FRONT_LEGS, crouch_hip, crouch_knee)),

@@ -117,11 +117,14 @@ class RobotParams:
     relative_tolerance: float = 1e-6  #: Newton relative tolerance
     absolute_tolerance: float = 1e-6  #: Newton absolute tolerance (residual units, N); the default 1e-10 fails at rest
     spectral_radius: float = 0.8  #: generalized-alpha rho_infinity (Exudyn default 0.8)
-    wall_contact: bool = True  #: model trunk/wall contact when a wall is given
-    wall_contact_stiffness: float = 2e4  #: N/m per penetrating sample point (spacing wall_sample_spacing)
-    wall_contact_damping: float = 200.0  #: N s/m per penetrating sample point
-    wall_friction: float = 0.3  #: trunk/wall friction coefficient
+    wall_contact: bool = True  #: model the collision of trunk and legs with a wall when one is given
+    wall_contact_stiffness: float = 1e5  #: N/m per penetrating trunk or hole-edge sample point
+    wall_contact_damping: float = 1e3  #: N s/m per penetrating trunk or hole-edge sample point
+    wall_leg_stiffness: float = 1e5  #: N/m per penetrating leg sphere (cosim.wall_contact)
+    wall_leg_damping: float = 200.0  #: N s/m per penetrating leg sphere
+    wall_friction: float = 0.3  #: robot/wall friction coefficient
     wall_sample_spacing: float = 0.05  #: m, spacing of the contact sample points on trunk and hole edges
+    wall_contact_step: float = 2.5e-4  #: s, longest solver step while a body touches a wall
 
     @property
     def total_mass(self) -> float:

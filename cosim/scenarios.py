@@ -24,7 +24,7 @@ from .fmu import ControllerFmu
 from .gait import cog_setback, gait_metrics
 from .master import CosimConfig, Event, HeadingHold, run_cosim, save_result
 from .metrics import expected_speed, fit_speed, walk_summary
-from .planner import Obstacle, PlannerSettings, eq7_share, hip_for_knee, plan_traversal
+from .planner import ENVELOPE, Obstacle, PlannerSettings, TraversalEnvelope, eq7_share, hip_for_knee, plan_traversal
 from .records import Record
 from .robot import RobotParams
 
@@ -293,10 +293,12 @@ def run_traversal(
     animate: bool = True,
     parameters: Optional[dict] = None,
     robot: Optional[RobotParams] = None,
+    envelope: Optional[TraversalEnvelope] = ENVELOPE,
 ) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 
-    Raises PlanError before any simulation when the geometry cannot be passed.
+    Raises PlanError before any simulation when the geometry cannot be passed or is
+    outside ``envelope`` (None: no envelope).
     """
     from .drawing import animation_gif, snapshot_strip
     from .plots import plot_traversal
@@ -311,6 +313,7 @@ def run_traversal(
         omega_stance=start_value(variables, "omegaStance", params),
         settings=settings,
         tc=start_value(variables, "Tc", params),
+        envelope=envelope,
     )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -349,6 +352,8 @@ def run_traversal(
         "min_left_clearance_m": c.get("left"),
         "min_right_clearance_m": c.get("right"),
         "trunk_touched_wall": bool(min(c.get("top", np.inf), c.get("left", np.inf), c.get("right", np.inf)) <= 0.0),
+        "wall_contact": result.wall_contact,
+        "touched_wall": bool(result.wall_contact and result.wall_contact["steps"]),
         "final_hip_height_m": hip_height_end,
         "max_abs_pitch_rad": summary["max_abs_pitch_rad"],
         "max_abs_roll_rad": summary["max_abs_roll_rad"],
@@ -364,6 +369,7 @@ def run_traversal(
         result.completed
         and metrics["came_out"]
         and not metrics["trunk_touched_wall"]
+        and not metrics["touched_wall"]
         and abs(hip_height_end - STANDING_HIP_HEIGHT) <= STAND_TOLERANCE
     )
     with open(out / "traversal.json", "w") as f:

@@ -47,11 +47,22 @@ def test_planner_crouches_by_inverse_kinematics_below_the_hole():
         (Obstacle(hole_width=0.70), "the robot is 0.720 m wide"),
         (Obstacle(wall_distance=0.3), "too close"),
         (Obstacle(hole_height=-0.1), "out of its valid range"),
+        # passable, but outside the envelope the traversal is made for and measured on
+        (Obstacle(hole_height=0.33), r"hole height = 0.330 m is outside the traversal's envelope \[0.342, 0.600\]"),
+        (Obstacle(hole_height=0.65), r"hole height = 0.650 m is outside the traversal's envelope"),
+        (Obstacle(hole_width=1.3), r"hole width = 1.300 m is outside the traversal's envelope \[0.760, 1.200\]"),
+        (Obstacle(wall_distance=3.5), r"wall distance = 3.500 m is outside"),
+        (Obstacle(wall_thickness=0.05), r"wall thickness = 0.050 m is outside"),
     ],
 )
 def test_planner_refuses_impossible_holes(obstacle, reason):
     with pytest.raises(PlanError, match=reason):
         plan_traversal(obstacle)
+
+
+def test_envelope_can_be_left_on_request():
+    plan = plan_traversal(Obstacle(hole_height=0.65), envelope=None)
+    assert plan.crouch_hip_height > 0.5
 
 
 def test_cli_refuses_an_impossible_hole_before_simulating(tmp_path):

@@ -294,15 +294,3 @@ def test_trunk_clearance_geometry():
         assert c.left == pytest.approx(0.4 - P[:, 1].max(), abs=2e-3)
         assert c.right == pytest.approx(P[:, 1].min() + 0.4, abs=2e-3)
         assert c.top <= 0.4 - P[:, 2].max() + 1e-12  # exact: never above the sampled value
-
-
-def test_trunk_hits_wall():
-    w = default_wall()
-    m = QuadrupedModel(obstacles=w)
-    # standing height (trunk bottom 0.557 m > hole 0.4 m), trunk front 5 mm from the wall, 1 m/s
-    m.reset_state(trunk_position=[w.x_face - 0.525 - 0.005, 0.0, m.q0[2]], trunk_velocity=[1.0, 0.0, 0.0])
-    front = []
-    run_on_grid(m, 0.3, lambda model, t: front.append(model.measure().trunk_position[0] + 0.525))
-    assert max(front) - w.x_face < 0.01  # stopped by the wall within 1 cm
-    assert m.wall_contact_steps > 0 and m.max_wall_penetration > 0.0
-    assert front[-1] < w.x_face

@@ -1,0 +1,272 @@
+"""The robot's collision with a wall: trunk and legs against the wall's boxes
+(geometry and forces only; :mod:`cosim.model` applies the loads in Exudyn).
+
+Bodies
+------
+* Trunk: the trunk box. Sample points every ``wall_sample_spacing`` on its 12
+  edges are tested against the wall's three boxes, and points on the hole's 6
+  edges against the trunk box (box/box contact is edge/face or face/edge).
+* Legs: each thigh and shank as a chain of spheres on its axis (a capsule of
+  the link's radius, sphere centres at most one radius apart, so the surface
+  between two spheres dips by at most 13 % of the radius), the shank ending in
+  the foot sphere. Each sphere is tested against each wall box exactly (the
+  closest point of an axis-aligned box).
+
+Force law (per penetrating point or sphere)
+-------------------------------------------
+A spring-damper along the contact normal, ``fn = max(k depth - d vn, 0)``, plus
+regularised Coulomb friction ``mu fn`` against the sliding velocity. A wall is
+rigid next to these bodies, so k is as high as the explicit evaluation allows:
+the forces are evaluated at the start of a solver step and held over it, and
+:class:`cosim.model.QuadrupedModel` shortens the steps to ``wall_contact_step``
+(0.25 ms) while a body touches, which keeps ``k h^2 / m`` below 0.02 for a
+shank (about 0.4 kg at its tip). With k = 1e5 N/m per point the servos' full
+push (300 N m at the hip, some 500 N at a foot) penetrates a few millimetres
+(measured in ``tests/python/test_wall_contact.py``).
+
+Loads are returned per body in the tree's link order (trunk, then per leg thigh
+and shank), as a force and a torque about the body's joint (trunk centre, hip,
+knee), world frame.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Optional
+
+import numpy as np
+
+from .contract import LEGS
+from .obstacle import BOX_EDGES, Wall, box_corners
+from .robot import (
+    HIP,
+    JOINTS_PER_LEG,
+    KNEE,
+    N_BASE,
+    N_LEGS,
+    PITCH_DOWN,
+    ROLL,
+    YAW,
+    RobotParams,
+    foot_centre_local,
+    leg_points,
+    omega_world,
+    rot_zyx,
+)
+
+#: the bodies that collide, in the order of :class:`WallLoads`' rows
+BODIES = ("trunk",) + tuple(f"{leg}.{link}" for leg in LEGS for link in ("thigh", "shank"))
+N_BODIES = len(BODIES)
+
+
+class WallLoads(NamedTuple):
+    """Wall contact loads per body (rows in :data:`BODIES` order), world frame."""
+
+    force: np.ndarray  #: N (N_BODIES, 3)
+    torque: np.ndarray  #: N m (N_BODIES, 3), about the body's joint (trunk centre, hip, knee)
+    penetration: np.ndarray  #: m (N_BODIES,), the body's deepest point, 0 without contact
+
+    @property
+    def touching(self) -> np.ndarray:
+        """Bools (N_BODIES,): the body touches the wall."""
+        return self.penetration > 0.0
+
+
+def _sample_segment(a: np.ndarray, b: np.ndarray, spacing: float) -> np.ndarray:
+    n = max(1, int(math.ceil(np.linalg.norm(b - a) / spacing)))
+    s = np.linspace(0.0, 1.0, n + 1)[:, None]
+    return a + s * (b - a)
+
+
+def _unique_rows(p: np.ndarray) -> np.ndarray:
+    return np.unique(np.round(p, 9), axis=0)
+
+
+def link_spheres(length: float, radius: float) -> np.ndarray:
+    """Sphere centres (n, 3) on a link's axis from its joint (0) to ``-length`` along
+    its z, at most ``radius`` apart, in the link's frame, m."""
+    n = max(1, int(math.ceil(length / radius)))
+    z = -np.linspace(0.0, length, n + 1)
+    return np.column_stack([np.zeros_like(z), np.zeros_like(z), z])
+
+
+def sphere_box_contact(centres: np.ndarray, radii: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """Penetration depth (n,) and unit normal (n, 3), pointing out of the box, of
+    spheres (centres (n, 3), radii (n,)) against the axis-aligned box [lo, hi];
+    depth <= 0 where a sphere does not touch. Exact: the box's closest point to
+    the centre; a centre inside the box leaves by the nearest face."""
+    closest = np.clip(centres, lo, hi)
+    gap = centres - closest
+    dist = np.linalg.norm(gap, axis=1)
+    outside = dist > 0.0
+    normal = np.zeros_like(centres)
+    normal[outside] = gap[outside] / dist[outside, None]
+    depth = radii - dist
+    inside = ~outside
+    if inside.any():
+        c = centres[inside]
+        faces = np.concatenate([c - lo, hi - c], axis=1)  # distances to the 6 faces
+        k = np.argmin(faces, axis=1)
+        rows = np.arange(len(k))
+        n_in = np.zeros((len(k), 3))
+        n_in[rows, k % 3] = np.where(k < 3, -1.0, 1.0)
+        normal[inside] = n_in
+        depth[inside] = radii[inside] + faces[rows, k]
+    return depth, normal
+
+
+def _rot_y_rows(angle: np.ndarray) -> np.ndarray:
+    """Rotations about y (n, 3, 3) for angles (n,)."""
+    c, s = np.cos(angle), np.sin(angle)
+    z, o = np.zeros_like(angle), np.ones_like(angle)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+class WallContact:
+    """Penalty contact between the robot (trunk and legs) and one wall (module docstring)."""
+
+    def __init__(self, wall: Wall, p: RobotParams):
+        self.wall = wall
+        self.p = p
+        yr, yl = wall.hole_y
+        x0, x1 = wall.x_face, wall.x_back
+        self.blocks = wall.blocks()
+        sp = p.wall_sample_spacing
+        c = box_corners(p.trunk_length, p.trunk_width, p.trunk_height)
+        self.trunk_pts = _unique_rows(np.concatenate([_sample_segment(c[a], c[b], sp) for a, b in BOX_EDGES]))
+        hh = wall.hole_height
+        edges = [
+            ([x0, yr, hh], [x0, yl, hh]),
+            ([x1, yr, hh], [x1, yl, hh]),
+            ([x0, yr, 0.0], [x0, yr, hh]),
+            ([x0, yl, 0.0], [x0, yl, hh]),
+            ([x1, yr, 0.0], [x1, yr, hh]),
+            ([x1, yl, 0.0], [x1, yl, hh]),
+        ]
+        self.wall_pts = _unique_rows(
+            np.concatenate([_sample_segment(np.array(a), np.array(b), sp) for a, b in edges])
+        )
+        self.half = np.array([p.trunk_length, p.trunk_width, p.trunk_height]) / 2
+        # legs: sphere centres in the link frames and their radii
+        self.thigh_spheres = link_spheres(p.thigh_length, p.link_radius)
+        shank_r = 0.8 * p.link_radius  # the drawn shank rod (cosim.model)
+        self.shank_spheres = np.vstack([link_spheres(p.shank_length, shank_r), foot_centre_local(p)])
+        self.thigh_radii = np.full(len(self.thigh_spheres), p.link_radius)
+        self.shank_radii = np.concatenate([np.full(len(self.shank_spheres) - 1, shank_r), [p.foot_radius]])
+        leg_reach = p.thigh_length + p.shank_length + p.foot_radius
+        self.reach = float(max(np.linalg.norm(self.half), math.hypot(p.hip_x + leg_reach, p.hip_y)))
+
+    def near(self, pos: np.ndarray) -> bool:
+        """The trunk centre at ``pos`` is close enough to the wall for any body to touch."""
+        return self.wall.x_face - self.reach <= pos[0] <= self.wall.x_back + self.reach
+
+    def _penalty(self, depth, normal, vel, k: float, d: float):
+        """Forces (n, 3) on the robot for penetrations depth (n), normals (n, 3) pointing
+        from the wall into free space and point velocities vel (n, 3)."""
+        p = self.p
+        vn = np.einsum("ij,ij->i", vel, normal)
+        fn = np.maximum(k * depth - d * vn, 0.0)
+        vt = vel - vn[:, None] * normal
+        sp = np.linalg.norm(vt, axis=1)
+        ft = -(p.wall_friction * fn / np.maximum(sp, p.friction_zone))[:, None] * vt
+        return fn[:, None] * normal + ft
+
+    def _trunk(self, pos, R, v, w):
+        """Force, torque about the trunk centre and largest penetration of the trunk."""
+        p = self.p
+        k, d = p.wall_contact_stiffness, p.wall_contact_damping
+        F = np.zeros(3)
+        T = np.zeros(3)
+        pen = 0.0
+        # (a) trunk edge points inside wall blocks
+        r = self.trunk_pts @ R.T
+        P = pos + r
+        for lo, hi in self.blocks:
+            inside = np.all((P > lo) & (P < hi), axis=1)
+            if not inside.any():
+                continue
+            Pi, ri = P[inside], r[inside]
+            dist = np.concatenate([Pi - lo, hi - Pi], axis=1)  # distances to the 6 faces
+            j = np.argmin(dist, axis=1)
+            rows = np.arange(len(j))
+            depth = dist[rows, j]
+            normal = np.zeros((len(j), 3))
+            normal[rows, j % 3] = np.where(j < 3, -1.0, 1.0)
+            f = self._penalty(depth, normal, v + np.cross(w, ri), k, d)
+            F += f.sum(0)
+            T += np.cross(ri, f).sum(0)
+            pen = max(pen, float(depth.max()))
+        # (b) hole edge points inside the trunk box
+        rw = self.wall_pts - pos
+        L = rw @ R  # trunk coordinates
+        dist = self.half - np.abs(L)
+        inside = np.all(dist > 0.0, axis=1)
+        if inside.any():
+            Li, di, ri = L[inside], dist[inside], rw[inside]
+            j = np.argmin(di, axis=1)
+            rows = np.arange(len(j))
+            depth = di[rows, j]
+            nl = np.zeros((len(j), 3))
+            nl[rows, j] = -np.sign(Li[rows, j])  # push the trunk away
+            f = self._penalty(depth, nl @ R.T, v + np.cross(w, ri), k, d)
+            F += f.sum(0)
+            T += np.cross(ri, f).sum(0)
+            pen = max(pen, float(depth.max()))
+        return F, T, pen
+
+    def _legs(self, pos, R, v, w, qj, qdj):
+        """Forces, torques about each joint and penetrations of the 8 leg links (LEGS order,
+        thigh then shank)."""
+        p = self.p
+        k, d = p.wall_leg_stiffness, p.wall_leg_damping
+        pts = leg_points(p, qj)
+        a = qj[HIP::JOINTS_PER_LEG]
+        b = a + qj[KNEE::JOINTS_PER_LEG]
+        ad = qdj[HIP::JOINTS_PER_LEG]
+        bd = ad + qdj[KNEE::JOINTS_PER_LEG]
+        ey = np.array([0.0, 1.0, 0.0])
+        # trunk-frame sphere centres (4, n, 3) and velocities relative to the trunk
+        th = pts.hips[:, None, :] + np.einsum("lij,nj->lni", _rot_y_rows(a), self.thigh_spheres)
+        sh = pts.knees[:, None, :] + np.einsum("lij,nj->lni", _rot_y_rows(b), self.shank_spheres)
+        th_v = ad[:, None, None] * np.cross(ey, th - pts.hips[:, None, :])
+        knee_v = ad[:, None] * np.cross(ey, pts.knees - pts.hips)
+        sh_v = knee_v[:, None, :] + bd[:, None, None] * np.cross(ey, sh - pts.knees[:, None, :])
+        force = np.zeros((2 * N_LEGS, 3))
+        torque = np.zeros((2 * N_LEGS, 3))
+        pen = np.zeros(2 * N_LEGS)
+        links = (
+            (0, th, th_v, self.thigh_radii, pts.hips),
+            (1, sh, sh_v, self.shank_radii, pts.knees),
+        )
+        for which, centres, vrel, radii, joints in links:
+            n = centres.shape[1]
+            rw = centres.reshape(-1, 3) @ R.T  # from the trunk centre, world axes
+            cw = pos + rw
+            rr = np.tile(radii, N_LEGS)
+            owner = np.repeat(np.arange(N_LEGS), n)
+            for lo, hi in self.blocks:
+                depth, normal = sphere_box_contact(cw, rr, lo, hi)
+                hit = depth > 0.0
+                if not hit.any():
+                    continue
+                vel = v + np.cross(w, rw[hit]) + vrel.reshape(-1, 3)[hit] @ R.T
+                f = self._penalty(depth[hit], normal[hit], vel, k, d)
+                legs = owner[hit]
+                row = 2 * legs + which
+                arm = rw[hit] - joints[legs] @ R.T  # from the body's joint
+                np.add.at(force, row, f)
+                np.add.at(torque, row, np.cross(arm, f))
+                np.maximum.at(pen, row, depth[hit])
+        return force, torque, pen
+
+    def loads(self, q: np.ndarray, qd: np.ndarray) -> Optional[WallLoads]:
+        """The contact loads on every body for generalized coordinates q and velocities qd
+        (tree signs, 14), or None when no body touches."""
+        pos, v = q[:3], qd[:3]
+        R = rot_zyx(q[YAW], q[PITCH_DOWN], q[ROLL])
+        w = omega_world(q, qd)
+        Ft, Tt, pt = self._trunk(pos, R, v, w)
+        Fl, Tl, pl = self._legs(pos, R, v, w, q[N_BASE:], qd[N_BASE:])
+        if pt <= 0.0 and not pl.any():
+            return None
+        return WallLoads(np.vstack([Ft, Fl]), np.vstack([Tt, Tl]), np.concatenate([[pt], pl]))

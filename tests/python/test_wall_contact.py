@@ -1,0 +1,124 @@
+"""The robot's collision with a wall (cosim/wall_contact.py, applied by cosim/model.py):
+the geometry against exact references, and in Exudyn the trunk and the legs stopped by
+the wall under the servos' full push, with a few millimetres of penetration at most.
+
+Run: .venv/bin/python -m pytest tests/python/test_wall_contact.py -s   (-s shows the figures)
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from cosim.contract import LEGS  # noqa: E402
+from cosim.master import run_on_grid  # noqa: E402
+from cosim.model import QuadrupedModel  # noqa: E402
+from cosim.obstacle import Wall, default_wall  # noqa: E402
+from cosim.robot import N_BASE, RobotParams, equilibrium_coordinates, leg_points, rot_zyx  # noqa: E402
+from cosim.wall_contact import BODIES, WallContact, sphere_box_contact  # noqa: E402
+
+#: a wall whose hole is too narrow for the legs (leg planes at y = +/-0.30 m) and whose lintel is
+#: above the trunk: the protruding front knees are the first bodies to reach it
+NARROW = dict(hole_width=0.30, hole_height=1.0, height=1.2)
+
+
+def test_sphere_box_contact_exact():
+    lo, hi = np.zeros(3), np.ones(3)
+    c = np.array(
+        [
+            [-0.01, 0.5, 0.5],  # 1 cm in front of the x = 0 face
+            [1.02, 1.02, 0.5],  # outside an edge, 2 cm along each of x and y
+            [0.5, 0.5, 0.98],  # centre inside, 2 cm below the top face
+            [-0.2, 0.5, 0.5],  # apart
+        ]
+    )
+    depth, normal = sphere_box_contact(c, np.full(4, 0.05), lo, hi)
+    assert depth[0] == pytest.approx(0.04) and normal[0] == pytest.approx([-1.0, 0.0, 0.0])
+    assert depth[1] == pytest.approx(0.05 - 0.02 * math.sqrt(2))
+    assert normal[1] == pytest.approx([math.sqrt(0.5), math.sqrt(0.5), 0.0])
+    assert depth[2] == pytest.approx(0.07) and normal[2] == pytest.approx([0.0, 0.0, 1.0])
+    assert depth[3] < 0.0
+
+
+def test_leg_spheres_follow_the_legs():
+    """The capsules' end spheres sit at the hips, knees and foot centres of leg_points, in the world."""
+    p = RobotParams()
+    rng = np.random.default_rng(3)
+    wc = WallContact(default_wall(p), p)
+    for _ in range(3):
+        q = equilibrium_coordinates(p) + np.concatenate(
+            [rng.normal(scale=0.05, size=N_BASE), rng.normal(scale=0.3, size=8)]
+        )
+        R = rot_zyx(q[3], q[4], q[5])
+        pts = leg_points(p, q[N_BASE:])
+        # place one wall box around each expected point in turn: that body alone must touch it
+        for which, expected in (("thigh", pts.hips), ("shank", pts.knees), ("shank", pts.foot_centres)):
+            for leg in range(4):
+                x = q[:3] + R @ expected[leg]
+                wc.blocks = np.array([[x - 0.005, x + 0.005]])
+                loads = wc._legs(q[:3], R, np.zeros(3), np.zeros(3), q[N_BASE:], np.zeros(8))
+                touching = {BODIES[1 + b] for b in np.flatnonzero(loads[2] > 0.0)}
+                assert f"{LEGS[leg]}.{which}" in touching
+
+
+def _knee_front(model) -> float:
+    """m, the largest x of the front knees' spheres (knee + thigh radius)."""
+    q, _ = model.coordinates()
+    R = rot_zyx(q[3], q[4], q[5])
+    knees = q[:3] + leg_points(model.params, q[N_BASE:]).knees @ R.T
+    return float(knees[:2, 0].max() + model.params.link_radius)
+
+
+def test_legs_stopped_by_the_wall_under_the_servos_full_push():
+    """The robot, moving at 0.3 m/s with its front knees 1 mm from a wall whose hole is too
+    narrow for the legs, runs its knees into the wall while the front hips are commanded
+    0.5 rad forward (the servos saturate at 300 N m): the knees stop at the wall's face,
+    penetrate a few millimetres at most and the push moves the robot back."""
+    p = RobotParams()
+    probe = QuadrupedModel(p)
+    gap0 = 0.001
+    x0 = probe.q0[0]
+    knee_ahead = _knee_front(probe) - x0
+    wall = Wall(x_face=x0 + knee_ahead + gap0, **NARROW)
+    model = QuadrupedModel(p, obstacles=wall)
+    model.reset_state(trunk_velocity=[0.3, 0.0, 0.0])
+    q_cmd = model.initial_joint_angles().copy()
+    q_cmd[[0, 2]] += 0.5  # LF.hip, RF.hip: forward
+    fronts, trunk_x = [], []
+
+    def push(mdl, t):
+        ramp = min(1.0, t / 0.2)
+        mdl.set_position_targets(model.initial_joint_angles() + ramp * (q_cmd - model.initial_joint_angles()))
+        fronts.append(_knee_front(mdl))
+        trunk_x.append(mdl.measure().trunk_position[0])
+
+    run_on_grid(model, 1.0, push)
+    s = model.wall_contact_summary()
+    print(f"\nknees on the wall: {s}, knee front beyond the face {max(fronts) - wall.x_face:.4f} m")
+    assert s["steps"] > 0
+    assert {"LF.thigh", "RF.thigh"} <= set(s["bodies"])  # the knees (thigh end spheres) touched
+    assert "trunk" not in s["bodies"]
+    assert max(fronts) - wall.x_face < 0.005  # stopped at the face: a few mm at most
+    assert s["max_penetration_m"] < 0.005
+    assert trunk_x[-1] < trunk_x[0]  # the push moved the robot back: the collision has consequences
+
+
+def test_trunk_stopped_by_the_wall():
+    """The trunk thrown at 1 m/s at the wall above the hole stops within a few millimetres."""
+    w = default_wall()
+    m = QuadrupedModel(obstacles=w)
+    # backwards into the lintel's back face (the front knees protrude 0.1 m ahead of the trunk,
+    # the hind legs stay within it): standing height (trunk bottom 0.557 m > hole 0.4 m), the
+    # trunk's rear 5 mm from the wall, -1 m/s
+    m.reset_state(trunk_position=[w.x_back + 0.525 + 0.005, 0.0, m.q0[2]], trunk_velocity=[-1.0, 0.0, 0.0])
+    rear = []
+    run_on_grid(m, 0.3, lambda model, t: rear.append(model.measure().trunk_position[0] - 0.525))
+    s = m.wall_contact_summary()
+    print(f"\ntrunk on the wall: {s}, rear beyond the back face {w.x_back - min(rear):.4f} m")
+    assert set(s["bodies"]) == {"trunk"}
+    assert w.x_back - min(rear) < 0.005
+    assert rear[-1] > w.x_back
