@@ -172,9 +172,17 @@ class CosimResult:
         }
 
 
+#: m, trunk centre height below which the robot has fallen: its bottom 7.5 cm above the ground,
+#: 5 cm below the deepest crouch the planner plans (hip height 0.197 m at knee 2.6 rad). (It was
+#: 0.25 m, which a planned crouch for a 0.36 m hole passes: such traversals "fell" standing.)
+FALL_HEIGHT = 0.15
+#: rad, |roll| or |pitch| beyond which the robot has fallen
+FALL_TILT = 0.6
+
+
 def has_fallen(m) -> bool:
-    """A fall: trunk below 0.25 m, or rolled or pitched beyond 0.6 rad."""
-    return m.trunk_position[2] < 0.25 or abs(m.roll) > 0.6 or abs(m.pitch) > 0.6
+    """A fall: trunk centre below FALL_HEIGHT, or rolled or pitched beyond FALL_TILT."""
+    return m.trunk_position[2] < FALL_HEIGHT or abs(m.roll) > FALL_TILT or abs(m.pitch) > FALL_TILT
 
 
 class CommunicationGrid:
