@@ -26,8 +26,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Optional
 
-import numpy as np
-
 from .description import DEFAULT_FMU, FmuError, check_values, read_variables
 from .fmu import ControllerFmu
 from .model import QuadrupedModel, SolverStep
@@ -55,10 +53,13 @@ class HeadingHold:
     """Holds the heading and the lateral line the CPG way: through the FMU's
     ``steer`` input, which shortens the hip amplitudes of one side.
 
-    steer = clip(k_yaw·(yaw_ref − ȳaw) + k_lateral·(y_ref − ȳ), ±limit), positive
-    turning left, where ȳaw and ȳ are the measured yaw and COG lateral position
-    low-passed over ``filter_time`` (s): the hold acts on the mean heading, not
-    on the rocking of every stride. Gains in 1/rad and 1/m.
+    steer = clip(k_yaw·(yaw_ref − ȳaw) + k_lateral·(y_ref − ȳ) + k_lateral_integral·∫(y_ref − ȳ) dt,
+    ±limit), positive turning left, where ȳaw and ȳ are the measured yaw and COG
+    lateral position low-passed over ``filter_time`` (s): the hold acts on the mean
+    heading, not on the rocking of every stride. Gains in 1/rad, 1/m and 1/(m s).
+    The integral (off by default) removes the steady lateral offset that a gait's
+    asymmetry leaves against the proportional terms; it stops integrating while
+    the output is saturated (anti-windup).
     """
 
     k_yaw: float = 2.0
@@ -67,12 +68,15 @@ class HeadingHold:
     yaw_ref: float = 0.0
     y_ref: float = 0.0
     filter_time: float = 0.5
+    k_lateral_integral: float = 0.0
 
     def __post_init__(self) -> None:
         self._filtered: Optional[tuple[float, float]] = None
+        self._integral = 0.0  # m s, of the filtered lateral error
 
     def reset(self) -> None:
         self._filtered = None
+        self._integral = 0.0
 
     def steer(self, yaw: float, y: float, dt: float = 1e-3) -> float:
         if self._filtered is None or self.filter_time <= 0:
@@ -82,8 +86,13 @@ class HeadingHold:
             fy, fl = self._filtered
             self._filtered = (fy + a * (yaw - fy), fl + a * (y - fl))
         fyaw, fy = self._filtered
-        s = self.k_yaw * (self.yaw_ref - fyaw) + self.k_lateral * (self.y_ref - fy)
-        return float(np.clip(s, -self.limit, self.limit))
+        error = self.y_ref - fy
+        s = self.k_yaw * (self.yaw_ref - fyaw) + self.k_lateral * error
+        integral = self._integral + error * dt
+        out = s + self.k_lateral_integral * integral
+        if abs(out) < self.limit:
+            self._integral = integral
+        return float(min(max(out, -self.limit), self.limit))
 
 
 @dataclass

@@ -13,6 +13,7 @@ Each returns a dict of measured figures and writes its CSV and PNG files.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -294,11 +295,13 @@ def run_traversal(
     parameters: Optional[dict] = None,
     robot: Optional[RobotParams] = None,
     envelope: Optional[TraversalEnvelope] = ENVELOPE,
+    heading: Optional[HeadingHold] = None,
 ) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 
     Raises PlanError before any simulation when the geometry cannot be passed or is
-    outside ``envelope`` (None: no envelope).
+    outside ``envelope`` (None: no envelope). ``heading``: the heading and lateral
+    hold (default HeadingHold(); its y_ref is set to the hole's centre).
     """
     from .drawing import animation_gif, snapshot_strip
     from .plots import plot_traversal
@@ -331,7 +334,7 @@ def run_traversal(
         events=traversal_events(plan),
         robot=robot,
         wall=wall,
-        heading=HeadingHold(),
+        heading=replace(heading or HeadingHold(), y_ref=wall.hole_center_y),
         progress=progress,
         end_after_last_event=last_T + settle_time,
     )
