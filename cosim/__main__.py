@@ -4,4 +4,6 @@ import sys
 
 from .cli import main
 
-sys.exit(main())
+# The guard: Dask's worker processes are spawned and import the main module again.
+if __name__ == "__main__":
+    sys.exit(main())

@@ -159,7 +159,83 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_obstacle_args(rep)
     rep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    _add_sweep_parser(sub)
     return parser
+
+
+SWEEP_EPILOG = """\
+examples:
+  python -m cosim sweep --factor scenario=walk --factor duration_s=8 --factor mode=position,torque \\
+      --factor friction=0.5:1.0:3 --out results/sweep-walk
+  python -m cosim sweep study.toml --out results/sweep          (a rerun skips the finished cases)
+  python -m cosim sweep --scheduler tcp://127.0.0.1:8786 study.toml
+  python -m cosim sweep --list-factors
+
+spec file (TOML; JSON with the same structure):
+  [study]
+  design = "lhs"                 # or "grid"
+  samples = 40                   # lhs
+  seed = 1
+  time_limit_s = 900             # per case
+  map = ["hole_height_m", "hole_width_m"]
+  [factors]
+  scenario = "traverse"          # a scalar: fixed
+  hole_height_m = {min = 0.36, max = 0.6}     # a range (a grid needs steps = N)
+  hole_width_m = [0.8, 1.0, 1.2]              # levels
+  mode = ["position", "torque"]
+  "param.levellingGain" = 0.8    # any FMU parameter by name
+  "robot.kp" = 2500.0            # any RobotParams field
+
+Writes OUT/results.jsonl (one line per case, as it finishes), results.csv, success_map.png,
+clearance.png (traversals), summary.md, summary.json and study.json.
+"""
+
+
+def _add_sweep_parser(sub) -> None:
+    sw = sub.add_parser(
+        "sweep",
+        help="a study over obstacle, robot, controller and scenario on Dask (grid or Latin hypercube)",
+        description="Runs every case of a study (a grid or a seeded Latin hypercube over the factors of a spec "
+        "file and/or --factor flags) as an independent co-simulation task on Dask distributed: a LocalCluster "
+        "of one single-threaded worker process per core, or an existing cluster (--scheduler). Each case's row "
+        "is written as it finishes; a rerun into the same --out skips the finished cases. A case that raises, "
+        "runs past its time limit or whose worker dies is recorded with its reason and retried once.",
+        epilog=SWEEP_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sw.add_argument("spec", nargs="?", type=Path, help="spec file, .toml or .json (optional: flags alone will do; "
+                    "without either, the spec of --out's study.json)")
+    sw.add_argument("--factor", action="append", default=[], metavar="NAME=VALUES",
+                    help="a factor: NAME=V (fixed), NAME=V1,V2,... (levels), NAME=LO:HI (a range, lhs) or "
+                    "NAME=LO:HI:STEPS (a grid's range); repeatable, over the spec file's (see --list-factors)")
+    sw.add_argument("--design", choices=("grid", "lhs"), help="every combination, or a seeded Latin hypercube "
+                    "(default: the spec's, else grid)")
+    sw.add_argument("--samples", type=int, help="cases of a Latin hypercube")
+    sw.add_argument("--seed", type=int, help="seed of the Latin hypercube (default 0)")
+    sw.add_argument("--time-limit", type=_positive, metavar="S",
+                    help="s of computing per case before it is stopped (default: a walk 60 s + 10 s per simulated "
+                    "s, a traversal 1800 s)")
+    sw.add_argument("--map", metavar="X,Y", help="the success map's two axes (default: the first two varied factors)")
+    sw.add_argument("--out", type=Path, default=Path("results/sweep"), help="the study's folder (default "
+                    "results/sweep; `cosim report --out results` shows it)")
+    sw.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU (default: the one `make fmu` "
+                    "builds)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://127.0.0.1:8786 "
+                    "(default: a LocalCluster on this machine)")
+    sw.add_argument("--workers", type=int, metavar="N", help="LocalCluster worker processes (default: the cores)")
+    ship = sw.add_mutually_exclusive_group()
+    ship.add_argument("--ship", dest="ship", action="store_true", default=None,
+                      help="upload the package and the FMU to the workers (default with --scheduler; their nannies "
+                      "restart the workers)")
+    ship.add_argument("--no-ship", dest="ship", action="store_false",
+                      help="do not upload: the workers import cosim and find the FMU themselves")
+    sw.add_argument("--retry-failed", action="store_true",
+                    help="rerun the finished cases that gave no answer (error, timeout, worker died)")
+    sw.add_argument("--keep-case-files", action="store_true",
+                    help="keep each case's record, plan and figures in OUT/cases/KEY (workers must see OUT)")
+    sw.add_argument("--dry-run", action="store_true", help="list the cases and exit")
+    sw.add_argument("--list-factors", action="store_true", help="list the factors and their valid ranges and exit")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _add_obstacle_args(p: argparse.ArgumentParser) -> None:
@@ -369,7 +445,55 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep.spec import SpecError, list_factors, load_spec_file, merge, parse_factor_flag, parse_spec
+    from .sweep.store import ResultStore
+
+    if args.list_factors:
+        print(list_factors())
+        return 0
+    try:
+        if not args.fmu.is_file():
+            raise SpecError(f"FMU not found: {args.fmu} (build it with `make fmu`)")
+        if args.workers is not None and args.workers < 1:
+            raise SpecError(f"--workers {args.workers}: at least 1")
+        if args.spec is not None:
+            raw = load_spec_file(args.spec)
+        elif not args.factor:
+            raw = ResultStore(args.out).read_meta().get("spec")
+            if raw is None:
+                raise SpecError(f"no spec: give a spec file or --factor flags ({args.out} holds no study.json)")
+        else:
+            raw = {}
+        axes = None
+        if args.map:
+            axes = [a.strip() for a in args.map.split(",")]
+            if len(axes) != 2:
+                raise SpecError(f"--map {args.map!r}: two factor names, X,Y")
+        study = {"design": args.design, "samples": args.samples, "seed": args.seed,
+                 "time_limit_s": args.time_limit, "map": axes}
+        spec = parse_spec(merge(raw, [parse_factor_flag(f) for f in args.factor], study), args.fmu)
+        cases = spec.cases(args.fmu)
+    except SpecError as e:
+        return _fail(str(e))
+    if args.dry_run:
+        for c in cases:
+            print(f"{c.key}  {c.label()}")
+        print(f"{len(cases)} cases ({spec.design})")
+        return 0
+    from .sweep.study import format_summary, run_study
+
+    outcome = run_study(spec, args.out, args.fmu, scheduler=args.scheduler, n_workers=args.workers, ship=args.ship,
+                        retry_failed=args.retry_failed, progress=not args.no_progress,
+                        keep_case_files=args.keep_case_files)
+    print(format_summary(outcome.summary))
+    print("wrote " + ", ".join(str(p) for p in outcome.files.values()))
+    unanswered = sum(outcome.summary["counts"][s] for s in ("error", "timeout", "worker-died"))
+    return 1 if unanswered else 0
+
+
 COMMANDS = {
+    "sweep": cmd_sweep,
     "bench": cmd_bench,
     "walk": cmd_walk,
     "fig2": cmd_fig2,

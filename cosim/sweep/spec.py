@@ -79,7 +79,7 @@ FACTORS: dict[str, Factor] = {
         Factor("amplitude_rad", "controller", "hip amplitude sqrt(mu), rad (default: 0.1 traverse, the FMU's walk)",
                None, 0.0, 1.0),
         Factor("period_s", "controller", "gait period, s, at the FMU's duty factor (default the FMU's 1 s)",
-               None, 0.05, 60.0),
+               None, 0.13, 60.0),
         Factor("gait", "controller", "the gait", "walk", choices=tuple(GAITS), kind="choice"),
         Factor("mode", "controller", "actuation: servo angle commands or the FMU's PD torques", "position",
                choices=("position", "torque"), kind="choice"),
@@ -212,8 +212,9 @@ def parse_spec(raw: dict, fmu_path=None) -> StudySpec:
         if not (isinstance(m, list) and len(m) == 2 and all(isinstance(a, str) for a in m)):
             raise SpecError(f"study.map = {m!r}: two factor names, e.g. [\"hole_height_m\", \"hole_width_m\"]")
         for a in m:
-            if a not in spec.factors:
-                raise SpecError(f"study.map axis {a!r} is not a factor of this study: {', '.join(spec.factors)}")
+            if a not in spec.factors and a not in FACTORS:
+                raise SpecError(f"study.map axis {a!r} is not a factor: one of {', '.join(FACTORS)} or of this "
+                                f"study's {', '.join(spec.factors)}")
         spec.map_axes = (m[0], m[1])
     n = _count(spec)
     if n > MAX_CASES:

@@ -12,6 +12,7 @@ arrives, then writes ``results.csv``, ``success_map.png``,
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import time
@@ -57,8 +58,11 @@ def _git_commit() -> str:
 def run_study(spec: StudySpec, out_dir: Path | str, fmu_path, *, scheduler: Optional[str] = None,
               n_workers: Optional[int] = None, ship: Optional[bool] = None, retry_failed: bool = False,
               progress: bool = True, keep_case_files: bool = False,
-              echo: Callable[[str], None] = print, cases: Optional[list[Case]] = None) -> StudyOutcome:
-    """Runs the study (``cases`` instead of the spec's, for tests of the runner) and writes its results."""
+              echo: Callable[[str], None] = print, cases: Optional[list[Case]] = None,
+              client=None) -> StudyOutcome:
+    """Runs the study and writes its results. ``cases``: instead of the spec's (tests of the runner);
+    ``client``: a Dask client to use instead of opening one (``scheduler``, ``n_workers`` and ``ship`` then
+    unused)."""
     from .runner import DaskRunner, open_client
 
     store = ResultStore(out_dir)
@@ -87,7 +91,9 @@ def run_study(spec: StudySpec, out_dir: Path | str, fmu_path, *, scheduler: Opti
         keep = (store.dir / "cases") if keep_case_files else None
         counts: Counter = Counter()
         last_csv = time.perf_counter()
-        with open_client(scheduler, n_workers, fmu=fmu, ship=ship) as client:
+        opened = contextlib.nullcontext(client) if client is not None else open_client(scheduler, n_workers,
+                                                                                         fmu=fmu, ship=ship)
+        with opened as client:
             workers = sum(client.nthreads().values())
             say(f"Dask: {len(client.nthreads())} workers, {workers} threads ({scheduler or 'LocalCluster'})")
             t0 = time.perf_counter()

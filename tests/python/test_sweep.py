@@ -1,0 +1,189 @@
+"""``cosim sweep``: the spec's checks, the designs, the store, and studies on a LocalCluster of 2 workers
+(short walks as cases): the results table, the map, a rerun that skips the finished cases, a case that
+raises, one past its time limit, one whose worker dies, and one the planner refuses."""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+
+import dask
+import pytest
+
+from cosim.cli import main
+from cosim.description import DEFAULT_FMU
+from cosim.sweep.case import Case, ResultRow
+from cosim.sweep.spec import SpecError, merge, normalise, parse_factor_flag, parse_spec
+from cosim.sweep.store import ResultStore
+from cosim.sweep.study import load_summary, run_study
+
+pytestmark = pytest.mark.skipif(not DEFAULT_FMU.is_file(), reason="build the FMU first (make fmu)")
+
+WALK = {"scenario": "walk", "duration_s": 2.0}
+
+
+# --------------------------------------------------------------------------- the spec
+@pytest.mark.parametrize("raw, words", [
+    ({"factors": {"hole_hight_m": 0.5}}, ["unknown factor 'hole_hight_m'", "hole_height_m"]),
+    ({"factors": {"hole_height_m": 7.0}}, ["hole_height_m = 7.0", "(0.0, 5.0]"]),
+    ({"factors": {"hole_height_m": {"min": 0.3, "max": 0.6}}}, ["hole_height_m", "needs steps"]),
+    ({"factors": {"hole_width_m": {"min": 1.0, "max": 0.8, "steps": 2}}}, ["hole_width_m", "below max"]),
+    ({"factors": {"mode": ["position", "force"]}}, ["mode = 'force'", "position, torque"]),
+    ({"factors": {"gait": "gallop"}}, ["gait = 'gallop'", "trot"]),
+    ({"factors": {"reflexes": "yes"}}, ["reflexes", "true or false"]),
+    ({"factors": {"param.mu": [0.01, 2.0]}}, ["param.mu", "[0.0, 1.0]"]),
+    ({"factors": {"param.muu": 0.01}}, ["unknown FMU variable 'muu'"]),
+    ({"factors": {"robot.kq": 1.0}}, ["RobotParams has no field 'kq'", "kp"]),
+    ({"factors": {"amplitude_rad": 0.1, "param.mu": 0.01}}, ["amplitude_rad and param.mu"]),
+    ({"factors": {"friction": [0.5, 0.5]}}, ["repeated levels"]),
+    ({"study": {"design": "random"}}, ["study.design = 'random'", "grid, lhs"]),
+    ({"study": {"design": "lhs"}}, ["study.samples is required"]),
+    ({"study": {"samples": 0}}, ["study.samples = 0", "[1, 100000]"]),
+    ({"study": {"time_limit_s": -1}}, ["study.time_limit_s = -1"]),
+    ({"study": {"map": ["friction"]}}, ["study.map"]),
+    ({"study": {"map": ["friction", "moed"]}, "factors": {"friction": 0.5}}, ["study.map axis 'moed'"]),
+    ({"study": {"colour": 1}}, ["unknown [study] key(s) colour"]),
+    ({"factorz": {}}, ["unknown spec section(s) factorz"]),
+])
+def test_spec_errors_name_the_bad_key_and_its_range(raw, words):
+    with pytest.raises(SpecError) as e:
+        parse_spec(raw)
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_flags_and_designs():
+    assert parse_factor_flag("mode=position,torque") == ("mode", ["position", "torque"])
+    assert parse_factor_flag("friction=0.5:1.0:3") == ("friction", {"min": 0.5, "max": 1.0, "steps": 3})
+    assert parse_factor_flag("reflexes=true") == ("reflexes", True)
+    with pytest.raises(SpecError, match="NAME=VALUES"):
+        parse_factor_flag("friction")
+    grid = parse_spec(merge({"factors": {"scenario": "traverse"}},
+                            [("hole_height_m", {"min": 0.4, "max": 0.6, "steps": 3}), ("mode", ["position", "torque"])],
+                            {}))
+    cases = grid.cases()
+    assert len(cases) == 6 and len({c.key for c in cases}) == 6
+    assert sorted({c["hole_height_m"] for c in cases}) == [0.4, 0.5, 0.6]
+    assert grid.axes() == ("hole_height_m", "mode")
+    # a walk ignores the obstacle: two hole heights give one walk case
+    assert len(parse_spec({"factors": {**WALK, "hole_height_m": [0.4, 0.5]}}).cases()) == 1
+    lhs = {"study": {"design": "lhs", "samples": 10, "seed": 3},
+           "factors": {"scenario": "traverse", "hole_width_m": {"min": 0.8, "max": 1.2},
+                       "mode": ["position", "torque"]}}
+    a, b = parse_spec(lhs).cases(), parse_spec(lhs).cases()
+    assert [c.key for c in a] == [c.key for c in b]  # seeded
+    widths = sorted(c["hole_width_m"] for c in a)
+    assert [int((w - 0.8) / 0.4 * 10) for w in widths] == list(range(10))  # one draw in each stratum
+    assert sum(c["mode"] == "torque" for c in a) == 5
+    other = parse_spec({**lhs, "study": {**lhs["study"], "seed": 4}}).cases()
+    assert [c.key for c in other] != [c.key for c in a]
+
+
+def test_case_key_is_of_the_normalised_inputs():
+    implicit = normalise({"scenario": "walk", "duration_s": 2.0})
+    explicit = normalise({"scenario": "walk", "duration_s": 2.0, "friction": 0.8, "mode": "position",
+                          "amplitude_rad": 0.15, "period_s": 1.0})
+    assert implicit.key == explicit.key
+    assert normalise({"scenario": "walk", "duration_s": 2.0, "friction": 0.7}).key != implicit.key
+    assert normalise({"scenario": "traverse"})["amplitude_rad"] == pytest.approx(0.1)  # the traversal's mu
+
+
+def test_store_skips_a_torn_line_and_keeps_the_last_row_of_a_key(tmp_path):
+    store = ResultStore(tmp_path)
+    store.append(ResultRow("a", {"x": 1}, "error", reason="first"))
+    store.append(ResultRow("b", {"x": 2}, "success", success=True))
+    store.append(ResultRow("a", {"x": 1}, "success", success=True))
+    with open(store.jsonl, "a") as f:
+        f.write('{"key": "c", "inputs": {"x"')  # a crash in mid-write
+    rows = store.load()
+    assert set(rows) == {"a", "b"} and rows["a"].status == "success"
+    store.export_csv(rows.values())
+    table = list(csv.DictReader(open(store.csv)))
+    assert [r["key"] for r in table] == ["a", "b"] and table[0]["x"] == "1"
+
+
+def test_cli_sweep_refuses_a_bad_spec_and_lists_a_dry_run(capsys, tmp_path):
+    assert main(["sweep", "--factor", "hole_hight_m=0.5", "--dry-run", "--out", str(tmp_path)]) == 2
+    assert "unknown factor 'hole_hight_m'" in capsys.readouterr().err
+    spec = tmp_path / "s.toml"
+    spec.write_text('[study]\ndesign = "grid"\n[factors]\nscenario = "walk"\nduration_s = 2.0\n'
+                    'mode = ["position", "torque"]\n')
+    assert main(["sweep", str(spec), "--factor", "friction=0.6,0.8", "--dry-run", "--out", str(tmp_path)]) == 0
+    assert "4 cases (grid)" in capsys.readouterr().out
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[factors\n")
+    assert main(["sweep", str(bad), "--dry-run"]) == 2
+    assert "bad.toml" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- studies on a LocalCluster
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_study_of_four_cases_table_map_rerun_and_a_case_that_raises(client, tmp_path):
+    spec = parse_spec({"study": {"time_limit_s": 120, "map": ["mode", "friction"]},
+                       "factors": {**WALK, "mode": ["position", "torque"]}})
+    cases = spec.cases()
+    refused = normalise({"scenario": "traverse", "hole_height_m": 0.3})  # below the lowest crouch
+    raises = Case.of({**cases[0].as_dict(), "param.mu": 5.0})  # out of the FMU's range: the worker raises
+    cases += [refused, raises]
+    out = tmp_path / "study"
+    o = run_study(spec, out, DEFAULT_FMU, cases=cases, client=client, progress=False)
+    rows = {r.key: r for r in o.rows}
+    assert o.ran == 4 and len(rows) == 4
+    for c in cases[:2]:
+        r = rows[c.key]
+        assert r.status == "success" and r.success and r.completed and not r.fell, r.reason
+        assert r.simulated_s == pytest.approx(2.0, abs=0.01) and r.computing_s > 0
+        assert 0.5 < r.final_hip_height_m < 0.7 and r.steady_speed_m_s is not None
+        assert r.stance_loaded_share is not None and r.attempts == 1
+    assert rows[refused.key].status == "refused" and "cannot pass" in rows[refused.key].reason
+    assert rows[refused.key].computing_s < 30
+    r = rows[raises.key]
+    assert r.status == "error" and "mu = 5.0 is out of its valid range" in r.reason and r.attempts == 2
+    assert "mu = 5.0" in r.first_error
+    # the table: one row per case, inputs and outcome
+    table = list(csv.DictReader(open(out / "results.csv")))
+    assert len(table) == 4
+    assert {"key", "mode", "friction", "status", "final_hip_height_m", "computing_s"} <= set(table[0])
+    assert sorted(t["status"] for t in table) == ["error", "refused", "success", "success"]
+    assert len((out / "results.jsonl").read_text().splitlines()) == 4
+    assert len((out / "attempts.jsonl").read_text().splitlines()) == 1  # the raising case's first attempt
+    png = (out / "success_map.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+    assert not (out / "clearance.png").exists()  # no simulated traversal
+    s = load_summary(out)
+    assert s["counts"]["success"] == 2 and s["counts"]["error"] == 1 and s["counts"]["refused"] == 1
+    assert s["cases_per_hour_per_core"] > 0
+    assert json.loads((out / "study.json").read_text())["fmu_sha256"]
+    # a rerun skips every finished case (no cluster needed); --retry-failed reruns the error only
+    again = run_study(spec, out, DEFAULT_FMU, cases=cases, progress=False)
+    assert again.ran == 0 and again.skipped == 4
+    assert len((out / "results.jsonl").read_text().splitlines()) == 4
+    retried = run_study(spec, out, DEFAULT_FMU, cases=cases, client=client, progress=False, retry_failed=True)
+    assert retried.ran == 1 and retried.skipped == 3
+
+
+def test_a_case_past_its_time_limit_and_a_dead_worker_are_recorded_and_retried_once(client, tmp_path):
+    spec = parse_spec({"study": {"time_limit_s": 1.0}, "factors": {"scenario": "walk", "duration_s": 3.0}})
+    slow = spec.cases()[0]  # 3 s of walking takes more than 1 s of computing
+    dies = Case.of(slow.as_dict(), fault="exit")
+    o = run_study(spec, tmp_path, DEFAULT_FMU, cases=[slow, dies], client=client, progress=False)
+    rows = {r.key: r for r in o.rows}
+    t = rows[slow.key]
+    assert t.status == "timeout" and "time limit of 1 s" in t.reason and t.attempts == 2
+    d = rows[dies.key]
+    assert d.status == "worker-died" and "died" in d.reason and d.attempts == 2
+    # the cluster goes on: both workers are back
+    client.wait_for_workers(2, timeout=60)
