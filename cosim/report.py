@@ -138,6 +138,20 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   ("Result: **success** (the trunk never touched the wall, the robot came out and stands at "
                    f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"]
                    else "Result: **not a success**: see the metrics above."), ""]
+    parts += sweep_sections(out)
     path = out / "report.md"
     path.write_text("\n".join(parts))
     return path
+
+
+def sweep_sections(out_dir: Path | str) -> list[str]:
+    """A section per study (``cosim sweep``) whose results are in a ``sweep*`` folder of ``out_dir``
+    (``results/sweep`` by default): counts, success rate, causes, the success map and the clearances."""
+    from .sweep.study import load_summary, markdown_section
+
+    parts: list[str] = []
+    for study in sorted(Path(out_dir).glob("sweep*")):
+        summary = load_summary(study)
+        if summary is not None:
+            parts += markdown_section(study, summary, level=2, rel=f"{study.name}/")
+    return parts

@@ -3,9 +3,9 @@
 - :func:`open_client`: a ``LocalCluster`` (one single-threaded worker process per
   core) or the scheduler at an address.
 - :func:`ship_package`: the ``cosim`` package, ``modelDescription.xml`` and the FMU
-  to every worker of a remote cluster (Dask's ``UploadDirectory`` plugin: the
-  nannies unpack it, put it on ``sys.path`` and restart their workers; a
-  worker that joins later gets it too).
+  to the scheduler (which unpickles the tasks) and every worker of a remote
+  cluster (Dask's ``UploadDirectory`` plugin: the nannies unpack it, put it on
+  ``sys.path`` and restart their workers; a worker that joins later gets it too).
 - :class:`DaskRunner`: submits the cases (as many in flight as the cluster has
   threads), yields each finished row, enforces each case's time limit (from
   the moment its task starts, which the task announces through a Dask event)
@@ -101,8 +101,9 @@ def ship_package(client, fmu: Optional[FmuRef] = None) -> str:
             dst = stage / rel
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src, dst)
+        # mode "all": the scheduler unpickles the tasks too, so it must import cosim as well
         plugin = UploadDirectory(str(stage), restart_workers=True, update_path=True,
-                                 skip_words=(".git", "__pycache__"))
+                                 skip_words=(".git", "__pycache__"), mode="all")
     client.register_plugin(plugin)
     return name
 

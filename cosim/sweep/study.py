@@ -120,7 +120,9 @@ def run_study(spec: StudySpec, out_dir: Path | str, fmu_path, *, scheduler: Opti
     rows = [done[c.key] for c in cases if c.key in done]
     outcome = StudyOutcome(store.dir, cases, rows, skipped, len(todo), wall, workers)
     outcome.files = write_outputs(store, rows, spec)
-    outcome.summary = summarise(rows, spec, ran=len(todo), wall_s=wall if todo else None, workers=workers)
+    outcome.summary = summarise(rows, spec, ran=len(todo), wall_s=wall if todo else None, workers=workers,
+                                ran_simulated=sum(done[c.key].status in ("success", "failure") for c in todo
+                                                  if c.key in done))
     write_atomic(store.dir / "summary.json", json.dumps(outcome.summary, indent=2) + "\n")
     write_atomic(store.dir / "summary.md", "\n".join(markdown_section(store.dir, outcome.summary, level=1)) + "\n")
     outcome.files["summary"] = store.dir / "summary.md"
@@ -142,8 +144,9 @@ def write_outputs(store: ResultStore, rows: list[ResultRow], spec: StudySpec) ->
 
 
 def summarise(rows: list[ResultRow], spec: Optional[StudySpec] = None, ran: Optional[int] = None,
-              wall_s: Optional[float] = None, workers: int = 0) -> dict:
-    """Counts, success rates, failures' causes, success by factor level, computing cost."""
+              wall_s: Optional[float] = None, workers: int = 0, ran_simulated: int = 0) -> dict:
+    """Counts, success rates, failures' causes, success by factor level, computing cost (per simulated case;
+    ``ran``, ``ran_simulated``, ``wall_s``, ``workers``: this run's cases, its simulated ones, wall clock, threads)."""
     counts = {s: sum(r.status == s for r in rows) for s in STATUSES}
     simulated = [r for r in rows if r.status in ("success", "failure")]
     computing = sum(r.computing_s or 0.0 for r in simulated)
@@ -179,8 +182,9 @@ def summarise(rows: list[ResultRow], spec: Optional[StudySpec] = None, ran: Opti
         "axes": list(spec.axes()) if spec else None,
     }
     if wall_s is not None and ran:
-        out.update(ran=ran, wall_s=wall_s, workers=workers,
-                   wall_cases_per_hour_per_core=ran / wall_s * 3600.0 / max(workers, 1))
+        out.update(ran=ran, ran_simulated=ran_simulated, wall_s=wall_s, workers=workers,
+                   wall_cases_per_hour_per_core=(ran_simulated / wall_s * 3600.0 / max(workers, 1)
+                                                 if ran_simulated else None))
     return out
 
 
@@ -216,8 +220,10 @@ def format_summary(s: dict) -> str:
         lines.append(f"  computing: {s['computing_s_per_case']:.1f} s per simulated case on its worker → "
                      f"{s['cases_per_hour_per_core']:.0f} cases per hour per core")
     if s.get("wall_s"):
-        lines.append(f"  this run: {s['ran']} cases in {s['wall_s']:.1f} s on {s['workers']} worker threads → "
-                     f"{s['wall_cases_per_hour_per_core']:.0f} cases per hour per core (wall clock)")
+        rate = s.get("wall_cases_per_hour_per_core")
+        lines.append(f"  this run: {s['ran']} cases ({s.get('ran_simulated', 0)} simulated) in {s['wall_s']:.1f} s "
+                     f"on {s['workers']} worker threads" + (f" → {rate:.0f} simulated cases per hour per core "
+                                                            "(wall clock)" if rate else ""))
     return "\n".join(lines)
 
 

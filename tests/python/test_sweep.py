@@ -13,6 +13,7 @@ import pytest
 
 from cosim.cli import main
 from cosim.description import DEFAULT_FMU
+from cosim.report import sweep_sections
 from cosim.sweep.case import Case, ResultRow
 from cosim.sweep.spec import SpecError, merge, normalise, parse_factor_flag, parse_spec
 from cosim.sweep.store import ResultStore
@@ -104,6 +105,9 @@ def test_store_skips_a_torn_line_and_keeps_the_last_row_of_a_key(tmp_path):
 
 
 def test_cli_sweep_refuses_a_bad_spec_and_lists_a_dry_run(capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", "--help"])
+    assert e.value.code == 0 and "spec file (TOML" in capsys.readouterr().out
     assert main(["sweep", "--factor", "hole_hight_m=0.5", "--dry-run", "--out", str(tmp_path)]) == 2
     assert "unknown factor 'hole_hight_m'" in capsys.readouterr().err
     spec = tmp_path / "s.toml"
@@ -138,7 +142,7 @@ def test_study_of_four_cases_table_map_rerun_and_a_case_that_raises(client, tmp_
     refused = normalise({"scenario": "traverse", "hole_height_m": 0.3})  # below the lowest crouch
     raises = Case.of({**cases[0].as_dict(), "param.mu": 5.0})  # out of the FMU's range: the worker raises
     cases += [refused, raises]
-    out = tmp_path / "study"
+    out = tmp_path / "sweep"
     o = run_study(spec, out, DEFAULT_FMU, cases=cases, client=client, progress=False)
     rows = {r.key: r for r in o.rows}
     assert o.ran == 4 and len(rows) == 4
@@ -167,6 +171,8 @@ def test_study_of_four_cases_table_map_rerun_and_a_case_that_raises(client, tmp_
     assert s["counts"]["success"] == 2 and s["counts"]["error"] == 1 and s["counts"]["refused"] == 1
     assert s["cases_per_hour_per_core"] > 0
     assert json.loads((out / "study.json").read_text())["fmu_sha256"]
+    section = "\n".join(sweep_sections(tmp_path))  # the report's section
+    assert "Study `sweep`" in section and "](sweep/success_map.png)" in section and "| error | 1 |" in section
     # a rerun skips every finished case (no cluster needed); --retry-failed reruns the error only
     again = run_study(spec, out, DEFAULT_FMU, cases=cases, progress=False)
     assert again.ran == 0 and again.skipped == 4
