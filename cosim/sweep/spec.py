@@ -406,14 +406,14 @@ def _grid(factors: dict) -> list[dict]:
 
 
 def _lhs(factors: dict, n: int, seed: int) -> list[dict]:
-    """A Latin hypercube of n samples: each range cut into n strata, one draw in each, strata
+    """A Latin hypercube of n samples: each range cut into n strata, one draw in each (rounded to 1e-6), strata
     permuted independently per factor; a list of levels spread evenly (each level n/k times, permuted)."""
     rng = np.random.default_rng(seed)
     columns = {}
     for name, value in factors.items():
         if isinstance(value, Range):
             u = (rng.permutation(n) + rng.random(n)) / n
-            columns[name] = [float(value.lo + (value.hi - value.lo) * x) for x in u]
+            columns[name] = [round(float(value.lo + (value.hi - value.lo) * x), 6) for x in u]
         elif isinstance(value, list):
             k = len(value)
             idx = (rng.permutation(n) * k) // n

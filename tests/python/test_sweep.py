@@ -15,7 +15,7 @@ from cosim.cli import main
 from cosim.description import DEFAULT_FMU
 from cosim.report import sweep_sections
 from cosim.sweep.case import Case, ResultRow
-from cosim.sweep.spec import SpecError, merge, normalise, parse_factor_flag, parse_spec
+from cosim.sweep.spec import SpecError, load_spec_file, merge, normalise, parse_factor_flag, parse_spec
 from cosim.sweep.store import ResultStore
 from cosim.sweep.study import load_summary, run_study
 
@@ -79,6 +79,15 @@ def test_flags_and_designs():
     assert sum(c["mode"] == "torque" for c in a) == 5
     other = parse_spec({**lhs, "study": {**lhs["study"], "seed": 4}}).cases()
     assert [c.key for c in other] != [c.key for c in a]
+
+
+def test_the_example_studies_parse():
+    root = DEFAULT_FMU.parents[2]
+    envelope = parse_spec(load_spec_file(root / "studies" / "envelope.toml"))
+    cases = envelope.cases()
+    assert len(cases) == 100 and {c.scenario for c in cases} == {"traverse"}
+    assert min(c["hole_height_m"] for c in cases) >= 0.342 and max(c["trunk_mass_kg"] for c in cases) <= 43.2
+    assert len(parse_spec(load_spec_file(root / "studies" / "walks.toml")).cases()) == 12
 
 
 def test_case_key_is_of_the_normalised_inputs():
