@@ -70,6 +70,8 @@ def success_map(rows: Sequence[ResultRow], x: Optional[str], y: Optional[str], p
             ax.set_xticks(range(len(xticks)), xticks)
         if yticks:
             ax.set_yticks(range(len(yticks)), yticks)
+        elif not y:
+            ax.set_yticks([])
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1))

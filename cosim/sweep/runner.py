@@ -24,6 +24,7 @@ import shutil
 import tempfile
 import time
 import uuid
+import warnings
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,7 +59,9 @@ def open_client(scheduler: Optional[str] = None, n_workers: Optional[int] = None
         return
     n = n_workers or os.cpu_count() or 1
     # A worker death fails its task at once (KilledWorker): the runner records it and retries it once.
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    # (The scheduler's HTTP routes move to a free port when 8787 is taken: no need to say so.)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Port .* is already in use")
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
     client = Client(cluster)

@@ -158,11 +158,11 @@ def summarise(rows: list[ResultRow], spec: Optional[StudySpec] = None, ran: Opti
     by_level: dict = {}
     varied = spec.varied() if spec else []
     for name in varied:
+        if not isinstance(spec.factors[name], list):
+            continue  # a continuous range: see the map
         levels: dict = {}
         for r in simulated:
             v = r.inputs.get(name)
-            if isinstance(v, float):
-                continue  # a continuous factor: see the map
             levels.setdefault(str(v), [0, 0])
             levels[str(v)][0] += int(r.success)
             levels[str(v)][1] += 1
