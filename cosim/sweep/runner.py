@@ -117,6 +117,7 @@ class Attempt:
     number: int  #: 1 for the first attempt
     dask_key: str
     first_error: str = ""
+    requeued: int = 0  #: times resubmitted as a bystander of a deliberate restart
 
 
 @dataclass
@@ -176,7 +177,8 @@ class DaskRunner:
                     a = inflight.pop(f)
                     row = self._row_of(f, a)
                     if row is None:  # a bystander of a deliberate restart: again, same attempt
-                        pending.appendleft(Attempt(a.case, a.number, _dask_key(a.case, a.number), a.first_error))
+                        pending.appendleft(Attempt(a.case, a.number, _dask_key(a.case, a.number), a.first_error,
+                                                   a.requeued + 1))
                         continue
                     yield from self._settle(a, row, pending)
                 now = time.time()
@@ -212,7 +214,7 @@ class DaskRunner:
         worker = self._started.get(a.dask_key, ("", 0.0))[0]
         if type(exc).__name__ == "KilledWorker":
             recent = [w for w, t in self._restarted.items() if time.time() - t < RESTART_GRACE_S]
-            if worker in recent or (not worker and recent):
+            if a.requeued < 2 and (worker in recent or (not worker and recent)):
                 return None
             return ResultRow(a.case.key, a.case.as_dict(), "worker-died",
                              reason=f"its worker process died ({worker or 'before it started'}): {exc}",

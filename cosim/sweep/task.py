@@ -130,6 +130,7 @@ def _fault(fault: Optional[str]) -> None:
         while True:
             time.sleep(1.0)
     if fault == "exit":
+        time.sleep(0.5)  # the start event on its way first
         os._exit(3)
     raise ValueError(f"unknown fault {fault!r}")
 
