@@ -22,6 +22,7 @@ import logging
 import os
 import shutil
 import tempfile
+import threading
 import time
 import uuid
 import warnings
@@ -141,6 +142,7 @@ class DaskRunner:
         self.poll_s = poll_s
         self._started: dict[str, tuple[str, float]] = {}  # dask key -> (worker, client time of the start)
         self._restarted: dict[str, float] = {}  # worker -> client time of a deliberate restart
+        self._restarts: list[threading.Thread] = []
 
     def _on_start(self, event) -> None:
         _, msg = event
@@ -197,15 +199,25 @@ class DaskRunner:
         finally:
             for f in inflight:
                 f.cancel()
+            for t in self._restarts:
+                t.join(timeout=150)
             with contextlib.suppress(Exception):
                 self.client.unsubscribe_topic(START_TOPIC)
 
     def _restart(self, worker: str) -> None:
+        """Restarts ``worker`` through its nanny, in a thread: the loop goes on meanwhile (other cases' time
+        limits, finished rows)."""
         self._restarted[worker] = time.time()
-        try:
-            self.client.restart_workers([worker], timeout=120, raise_for_error=False)
-        except Exception as e:  # no nanny (a worker started with --no-nanny): it stays busy
-            logging.getLogger(__name__).warning("could not restart worker %s: %s", worker, e)
+
+        def restart():
+            try:
+                self.client.restart_workers([worker], timeout=120, raise_for_error=False)
+            except Exception as e:  # no nanny (a worker started with --no-nanny): it stays busy
+                logging.getLogger(__name__).warning("could not restart worker %s: %s", worker, e)
+
+        t = threading.Thread(target=restart, name=f"restart {worker}", daemon=True)
+        t.start()
+        self._restarts.append(t)
 
     def _row_of(self, f, a: Attempt) -> Optional[ResultRow]:
         if f.status == "finished":

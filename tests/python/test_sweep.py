@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import warnings
 
 import dask
 import pytest
@@ -135,7 +136,8 @@ def test_cli_sweep_refuses_a_bad_spec_and_lists_a_dry_run(capsys, tmp_path):
 def client():
     from distributed import Client, LocalCluster
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Port .* is already in use")  # another cluster's routes
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
     c = Client(cluster)
