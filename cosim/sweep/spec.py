@@ -207,6 +207,7 @@ def parse_spec(raw: dict, fmu_path=None) -> StudySpec:
     for name, value in spec.factors.items():
         spec.factors[name] = _check_factor(name, value, spec.design, variables)
     _check_conflicts(spec.factors)
+    _check_scenarios(spec.factors)
     if study.get("map") is not None:
         m = study["map"]
         if not (isinstance(m, list) and len(m) == 2 and all(isinstance(a, str) for a in m)):
@@ -335,6 +336,17 @@ def _check_conflicts(factors: dict) -> None:
         raise SpecError("amplitude_rad and param.mu both set the FMU's mu (mu = amplitude_rad**2): give one")
     if "period_s" in factors and ({"param.omegaStance", "param.omegaSwing"} & set(factors)):
         raise SpecError("period_s and param.omegaStance/omegaSwing both set the gait's frequencies: give one")
+
+
+def _check_scenarios(factors: dict) -> None:
+    """A factor of one scenario only (the obstacle, a walk's duration) in a study without that scenario."""
+    value = factors.get("scenario", FACTORS["scenario"].default)
+    scenarios = set(value) if isinstance(value, list) else {value}
+    for name in factors:
+        f = FACTORS.get(name)
+        if f is not None and not scenarios & set(f.scenarios):
+            raise SpecError(f"factor {name} applies to the {'/'.join(f.scenarios)} scenario only, but this study's "
+                            f"scenario is {'/'.join(sorted(scenarios))}")
 
 
 def _count(spec: StudySpec) -> int:

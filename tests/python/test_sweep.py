@@ -39,6 +39,8 @@ WALK = {"scenario": "walk", "duration_s": 2.0}
     ({"factors": {"robot.kq": 1.0}}, ["RobotParams has no field 'kq'", "kp"]),
     ({"factors": {"amplitude_rad": 0.1, "param.mu": 0.01}}, ["amplitude_rad and param.mu"]),
     ({"factors": {"friction": [0.5, 0.5]}}, ["repeated levels"]),
+    ({"factors": {"scenario": "walk", "hole_height_m": 0.5}}, ["hole_height_m applies to the traverse scenario"]),
+    ({"factors": {"duration_s": 5.0}}, ["duration_s applies to the walk scenario only", "is traverse"]),
     ({"study": {"design": "random"}}, ["study.design = 'random'", "grid, lhs"]),
     ({"study": {"design": "lhs"}}, ["study.samples is required"]),
     ({"study": {"samples": 0}}, ["study.samples = 0", "[1, 100000]"]),
@@ -68,8 +70,9 @@ def test_flags_and_designs():
     assert len(cases) == 6 and len({c.key for c in cases}) == 6
     assert sorted({c["hole_height_m"] for c in cases}) == [0.4, 0.5, 0.6]
     assert grid.axes() == ("hole_height_m", "mode")
-    # a walk ignores the obstacle: two hole heights give one walk case
-    assert len(parse_spec({"factors": {**WALK, "hole_height_m": [0.4, 0.5]}}).cases()) == 1
+    # in a study of both scenarios a walk ignores the obstacle: two hole heights give one walk case
+    both = parse_spec({"factors": {"scenario": ["walk", "traverse"], "duration_s": 2.0, "hole_height_m": [0.4, 0.5]}})
+    assert sorted(c.scenario for c in both.cases()) == ["traverse", "traverse", "walk"]
     lhs = {"study": {"design": "lhs", "samples": 10, "seed": 3},
            "factors": {"scenario": "traverse", "hole_width_m": {"min": 0.8, "max": 1.2},
                        "mode": ["position", "torque"]}}
