@@ -196,11 +196,14 @@ def _cause_class(status: str, cause: str) -> str:
         return "timeout"
     if status == "refused":
         text = cause.split(":")[0]
+        if "envelope" in cause:
+            return f"refused (outside the envelope: {cause.split(' =')[0]})"
         for key in ("wide", "high", "too close", "amplitude", "schedule", "range"):
             if key in cause:
                 return f"refused ({key})"
         return f"refused: {text[:60]}"
-    for prefix in ("fell", "trunk touched the wall", "did not come out", "final hip height", "stopped"):
+    for prefix in ("fell", "trunk touched the wall", "touched the wall", "did not come out", "final hip height",
+                   "stopped"):
         if cause.startswith(prefix):
             return prefix
     return cause[:60]

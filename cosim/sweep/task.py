@@ -233,6 +233,10 @@ def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> Res
         c = {k: m[f"min_{k}_clearance_m"] for k in ("top", "left", "right")}
         touched = ", ".join(f"{k} {v * 1e3:.0f} mm" for k, v in c.items() if v is not None and v <= 0)
         causes.append(f"trunk touched the wall ({touched})")
+    contact = m.get("wall_contact")  # the legs' and trunk's wall contacts, where the model reports them
+    if m.get("touched_wall") and not m["trunk_touched_wall"]:
+        bodies = ", ".join(sorted((contact or {}).get("bodies", {}))) or "the robot"
+        causes.append(f"touched the wall ({bodies})")
     if not m["came_out"]:
         causes.append("did not come out")
     dh = m["final_hip_height_m"] - STANDING_HIP_HEIGHT
@@ -251,6 +255,7 @@ def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> Res
         slip_per_stance_mean_m=g["slip_mean_m"], duty_measured=g["duty_measured"],
         dragged_swings=g["dragged_swings"], simulated_s=result.simulated_time,
         extra={"cog_setback_m": m["cog_setback_m"], "max_abs_lateral_m": m["max_abs_lateral_m"],
+               "wall_contact": contact,
                "computing_s_per_simulated_s": m["computing_s_per_simulated_s"],
                "events_fired": m["events_fired"]},
     )
