@@ -152,8 +152,9 @@ def summarise(rows: list[ResultRow], spec: Optional[StudySpec] = None, ran: Opti
     computing = sum(r.computing_s or 0.0 for r in simulated)
     causes = Counter()
     for r in rows:
-        if r.status != "success":
-            for cause in (r.reason or r.status).split("; "):
+        if r.status != "success":  # a failure's causes are joined by "; " (cosim.sweep.task)
+            text = r.reason or r.status
+            for cause in (text.split("; ") if r.status == "failure" else [text]):
                 causes[_cause_class(r.status, cause)] += 1
     by_level: dict = {}
     varied = spec.varied() if spec else []
