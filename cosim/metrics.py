@@ -77,6 +77,31 @@ def walk_summary(record: Record, settle: float = 2.0, expected: Optional[float] 
     return summary
 
 
+#: issue 9's walking envelope: a walk in it must not fall, never go backwards, keep its steady
+#: speed within these ratios of the kinematic speed and |pitch|, |roll| below the tilt (rad)
+WALK_ENVELOPE = {"speed_ratio": (0.75, 1.25), "max_abs_tilt_rad": 0.15}
+
+
+def walk_envelope_failures(summary: Mapping[str, float], settle: float = 2.0, min_steady: float = 2.0) -> list[str]:
+    """The ways a walk's :func:`walk_summary` (with ``expected``) misses :data:`WALK_ENVELOPE`,
+    as texts (empty: it meets it). The speed is judged only on a walk with at least
+    ``min_steady`` s after ``settle`` (a shorter one's fit holds the start-up)."""
+    out = []
+    tilt = WALK_ENVELOPE["max_abs_tilt_rad"]
+    for name in ("pitch", "roll"):
+        v = summary[f"max_abs_{name}_rad"]
+        if not v < tilt:
+            out.append(f"|{name}| {v:.3f} rad, not below {tilt} rad")
+    ratio = summary.get("speed_ratio")
+    if summary["duration_s"] >= settle + min_steady and ratio is not None:
+        lo, hi = WALK_ENVELOPE["speed_ratio"]
+        if not math.isfinite(ratio) or ratio <= 0.0:
+            out.append(f"walked backwards or in place ({ratio:.2f} of the kinematic speed)")
+        elif not lo <= ratio <= hi:
+            out.append(f"speed {ratio:.2f} of the kinematic speed, outside {lo}-{hi}")
+    return out
+
+
 def format_summary(summary: Mapping[str, float], extra: Optional[Mapping[str, object]] = None) -> str:
     """A one-screen text table."""
     rows = list(summary.items()) + list((extra or {}).items())

@@ -189,6 +189,7 @@ def _simulate(case: Case, fmu_path: Path, out: Path) -> ResultRow:
 
 
 def _walk(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> ResultRow:
+    from ..metrics import walk_envelope_failures
     from ..records import Record
     from ..scenarios import run_gait_walk
 
@@ -198,8 +199,11 @@ def _walk(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> ResultR
     rec = Record.from_csv(out / "record.csv")
     tail = rec.time >= rec.time[-1] - 1.0
     fell = s["fell_at_s"] is not None
-    success = bool(s["completed"] and not fell)
-    reason = "" if success else (f"fell at {s['fell_at_s']:.2f} s" if fell else "stopped before its end time")
+    causes = [f"fell at {s['fell_at_s']:.2f} s"] if fell else [] if s["completed"] else ["stopped before its end time"]
+    if not fell:
+        causes += walk_envelope_failures(s)  # issue 9's walking envelope: speed, never backwards, tilt
+    success = not causes
+    reason = "; ".join(causes)
     return ResultRow(
         case.key, case.as_dict(), "success" if success else "failure", success=success, reason=reason,
         completed=bool(s["completed"]), fell=fell, fell_at_s=s["fell_at_s"],

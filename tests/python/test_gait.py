@@ -181,3 +181,16 @@ def test_short_real_walk_has_the_gait_columns_and_finite_figures(tmp_path):
     assert 0.0 < q["stance_loaded_share"] <= 1.0
     assert q["speed_ratio"] > 0.0  # it walks forward
     plot_footfall(rec, tmp_path / "footfall.png", t_range=(2.5, 5.0))
+
+
+def test_walk_envelope_failures():
+    from cosim.metrics import walk_envelope_failures
+
+    good = {"duration_s": 8.0, "max_abs_pitch_rad": 0.05, "max_abs_roll_rad": 0.05, "speed_ratio": 1.0}
+    assert walk_envelope_failures(good) == []
+    slow = walk_envelope_failures({**good, "speed_ratio": 0.02})
+    assert slow == ["speed 0.02 of the kinematic speed, outside 0.75-1.25"]
+    assert "backwards" in walk_envelope_failures({**good, "speed_ratio": -0.3})[0]
+    assert walk_envelope_failures({**good, "max_abs_roll_rad": 0.16}) == ["|roll| 0.160 rad, not below 0.15 rad"]
+    # too short to judge the speed: only the tilt counts
+    assert walk_envelope_failures({**good, "duration_s": 3.0, "speed_ratio": 0.1}) == []
