@@ -26,6 +26,11 @@ class FmuError(RuntimeError):
     """An FMU that is missing, or a call or value it refused (with its log)."""
 
 
+class FmuConfigurationError(FmuError):
+    """Parameters the FMU refused at its initialization (each in range, but not together):
+    the run cannot start, with the FMU's reason."""
+
+
 @dataclass(frozen=True)
 class Variable:
     """What the model description says of one variable."""

@@ -34,6 +34,7 @@ from .contract import GAITS, JOINT_NAMES, LEGS, joint_vars, leg_vars
 from .description import (
     DEFAULT_FMU,
     REPO_ROOT,
+    FmuConfigurationError,
     FmuError,
     Variable,
     check_values,
@@ -162,12 +163,10 @@ class ControllerFmu:
             self._set_values(parameters)
             self.slave.enterInitializationMode()
             self.slave.exitInitializationMode()
-        except FMICallException as e:
-            self.close()
-            raise FmuError(self._explain(e)) from None
-        except Exception as e:  # fmpy raises a plain Exception when fmi2Instantiate returns NULL
-            self.close()
-            raise FmuError(self._explain(e)) from None
+        except Exception as e:  # FMICallException; fmpy raises a plain Exception when fmi2Instantiate returns NULL
+            message = self._explain(e)  # before close(), whose own calls log messages too
+            self.close(initialized=False)
+            raise FmuConfigurationError(message) from None
 
     # ---------------------------------------------------------------- plumbing
     def _refs(self, names: Iterable[str]) -> list[int]:
@@ -252,13 +251,15 @@ class ControllerFmu:
                 out.append(bool(self.slave.getBoolean([var.value_reference])[0]))
         return out
 
-    def close(self) -> None:
-        """Terminates and frees the instance and removes the unpacked FMU."""
+    def close(self, initialized: bool = True) -> None:
+        """Terminates (when ``initialized``: fmi2Terminate is not allowed before the end of the
+        initialization) and frees the instance and removes the unpacked FMU."""
         if self._instantiated:
-            try:
-                self.slave.terminate()
-            except FMICallException:
-                pass
+            if initialized:
+                try:
+                    self.slave.terminate()
+                except FMICallException:
+                    pass
             self.slave.freeInstance()
             self._instantiated = False
         route_log(self.instance_name, None)

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Optional
 
 #: How a case ended. ``success``/``failure``: simulated, the scenario's success
-#: test passed or not; ``refused``: the planner refused the geometry (no
+#: test passed or not; ``refused``: the planner refused the geometry or the FMU its parameters (no
 #: simulation); ``error``: the case raised; ``timeout``: it ran past its time
 #: limit (its worker was restarted); ``worker-died``: its worker process died.
 STATUSES = ("success", "failure", "refused", "error", "timeout", "worker-died")

@@ -99,9 +99,10 @@ def run_case(case: Case, fmu: FmuRef, dask_key: str = "", keep_dir: Optional[str
             with tempfile.TemporaryDirectory(prefix="cosim-case-") as d:
                 row = _simulate(case, fmu_path, Path(d))
     except Exception as e:  # any failure of the case is its result, not the study's
+        from ..description import FmuConfigurationError
         from ..planner import PlanError
 
-        if isinstance(e, PlanError):
+        if isinstance(e, (PlanError, FmuConfigurationError)):  # refused before it runs: the reason is final
             row = ResultRow(case.key, case.as_dict(), "refused", reason=str(e))
         else:
             row = ResultRow(case.key, case.as_dict(), "error", reason=f"{type(e).__name__}: {e}",

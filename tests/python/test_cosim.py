@@ -126,3 +126,16 @@ def test_cli_refuses_bad_input_before_simulating(args, message, tmp_path):
     assert r.returncode != 0
     assert message in r.stderr, r.stderr
     assert not (tmp_path / "out").exists(), "nothing may be simulated or written"
+
+
+def test_fmu_refusing_its_parameters_names_the_reason(fmu_path):
+    """Parameters each in range but together too stiff for the FMU's internal step: the
+    error carries the FMU's own reason, not the clean-up's (fmi2Terminate is not allowed
+    before the initialization ends), and no instance is left behind."""
+    from cosim.description import FmuConfigurationError
+    from cosim.fmu import ControllerFmu
+
+    with pytest.raises(FmuConfigurationError, match="too stiff for the internal step.*lower alpha"):
+        ControllerFmu(fmu_path, parameters={"omegaStance": 6.74, "omegaSwing": 20.23})
+    with ControllerFmu(fmu_path) as fmu:  # the next instance is fine
+        assert fmu.commands()[0].shape == (8,)
