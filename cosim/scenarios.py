@@ -35,8 +35,14 @@ STAND_TOLERANCE = 0.02
 #: FMU settings of the traversal beside the defaults. A hip amplitude of 0.1 rad
 #: (μ = 0.01): crouched, eq. (8) raises it to 0.23 rad instead of 0.35 rad from
 #: 0.15 rad, and the stride's yaw rocking, which eats into the 4 cm side
-#: margin, shrinks with it (see the README for the measured figures).
-TRAVERSAL_PARAMETERS = {"mu": 0.01}
+#: margin, shrinks with it (see the README for the measured figures). The bias
+#: compensation subtracts the pitch the medium values imply (posturePitchCompensation)
+#: instead of the measured pitch: with the measured pitch (the paper's RBC) the
+#: stand-up after the hole walks the robot back 0.26-0.28 m, into the wall on some
+#: solver paths; with the posture's pitch 1 cm (README, Experiment 2).
+#: ``PAPER_TRAVERSAL_PARAMETERS`` keeps the paper's RBC.
+PAPER_TRAVERSAL_PARAMETERS = {"mu": 0.01}
+TRAVERSAL_PARAMETERS = {**PAPER_TRAVERSAL_PARAMETERS, "posturePitchCompensation": True}
 
 #: The three control structures of Fig. 5 (FMU switches).
 PAPER_STRUCTURES = {

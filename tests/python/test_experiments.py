@@ -84,6 +84,10 @@ def test_traversal_passes_the_hole_without_touching_it(traversal):
     assert m["completed"] and m["came_out"]
     assert m["min_top_clearance_m"] > 0 and m["min_left_clearance_m"] > 0 and m["min_right_clearance_m"] > 0
     assert not m["trunk_touched_wall"]
+    assert m["wall_contact"]["steps"] == 0  # no body (trunk or leg) touched the wall
+    # issue 9: no posture change walks the COG back by more than 2 cm (the paper's RBC with the
+    # measured pitch walked it back 0.26-0.28 m after the stand-up; TRAVERSAL_PARAMETERS)
+    assert m["cog_setback_m"] <= 0.02
     assert abs(m["final_hip_height_m"] - 0.632) <= 0.02
     assert m["max_abs_pitch_rad"] < 0.6 and m["max_abs_roll_rad"] < 0.2
     assert [e["label"][:7] for e in m["events_fired"]] == ["phase 1", "phase 2", "phase 4", "phase 5"]
