@@ -80,6 +80,7 @@ Notes on Exudyn 1.13.6
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, replace
 from typing import Callable, Optional, Sequence
@@ -132,6 +133,9 @@ __all__ = [
     "default_wall",
     "contract_foot_offset",
 ]
+
+#: RobotParams.servo values (module docstring, "Servo and actuation")
+SERVOS = ("limited", "python", "builtin")
 
 #: the trunk's link: the last link of the floating base (its roll joint)
 TRUNK_LINK = N_BASE - 1
@@ -251,6 +255,9 @@ class QuadrupedModel:
         self._tau_hold = np.zeros(N_JOINTS)  # tree signs (torque mode)
         self._f = np.zeros(N_COORD)
         self._wall_applied = False
+        self._correcting = False  # servo='limited': the limit correction is on for this step
+        self.servo_corrected_steps = 0  #: servo='limited': solver steps run with the limit correction
+        self.servo_limit_misses = 0  #: servo='limited': steps run without it that ended beyond the limit
         self.wall_force = np.zeros(3)  # N, trunk/wall contact force applied in the current step
         self.wall_penetration = 0.0  # m, largest trunk/wall penetration in the current step
         self.wall_contact_steps = 0  # solver steps with trunk/wall contact
@@ -300,12 +307,12 @@ class QuadrupedModel:
                 numberOfODE2Coordinates=N_COORD,
             )
         )
-        builtin = p.servo == "builtin"
-        if p.servo not in ("builtin", "limited"):
-            raise ValueError(f"servo must be 'builtin' or 'limited', not {p.servo!r}")
+        if p.servo not in SERVOS:
+            raise ValueError(f"servo must be one of {', '.join(SERVOS)}, not {p.servo!r}")
+        builtin_pd = p.servo != "python"  # Exudyn's PD ('limited': with the limit correction)
         pvec = np.zeros(N_COORD)
         dvec = np.zeros(N_COORD)
-        if builtin:
+        if builtin_pd:
             pvec[N_BASE:] = p.kp
             dvec[N_BASE:] = p.kd
         self.oKT = mbs.AddObject(
@@ -324,7 +331,7 @@ class QuadrupedModel:
                 jointVelocityOffsetVector=[0.0] * N_COORD,
                 jointPControlVector=list(pvec),
                 jointDControlVector=list(dvec),
-                forceUserFunction=0 if builtin else self._force_user_function,
+                forceUserFunction=0 if builtin_pd else self._force_user_function,
                 visualization=eii.VObjectKinematicTree(graphicsDataList=self._link_graphics()),
             )
         )
@@ -439,7 +446,7 @@ class QuadrupedModel:
 
     # ------------------------------------------------------------------ servo and actuation
     def _force_user_function(self, mbs, t, itemNumber, q, q_t):
-        """Generalized joint forces (tree signs, 14): saturated PD or held torques."""
+        """servo='python': generalized joint forces (tree signs, 14), saturated PD or held torques."""
         f = self._f
         if self.mode == "position":
             p = self.params
@@ -448,6 +455,33 @@ class QuadrupedModel:
         else:
             f[N_BASE:] = self._tau_hold
         return f
+
+    def _limit_correction(self, mbs, t, itemNumber, q, q_t):
+        """servo='limited', on a step near the limit: generalized forces (tree signs, 14) that
+        turn Exudyn's PD torque into the saturated one, clip(tau) - tau."""
+        f = self._f
+        p = self.params
+        tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - q_t[N_BASE:])
+        f[N_BASE:] = np.clip(tau, -p.torque_limit, p.torque_limit) - tau
+        return f
+
+    def _update_limit_correction(self) -> None:
+        """servo='limited', at a solver step start with the step's targets set: switches the
+        limit correction on for the step if a joint's PD torque is within
+        ``servo_limit_margin`` of the limit, off otherwise; counts a miss if a step run
+        without it ended beyond the limit."""
+        p = self.params
+        q, qd = self.coordinates()
+        tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - qd[N_BASE:])
+        peak = float(np.max(np.abs(tau)))
+        if not self._correcting and peak > p.torque_limit:
+            self.servo_limit_misses += 1
+        near = peak > p.torque_limit - p.servo_limit_margin
+        if near != self._correcting:
+            self.mbs.SetObjectParameter(self.oKT, "forceUserFunction", self._limit_correction if near else 0)
+            self._correcting = near
+        if near:
+            self.servo_corrected_steps += 1
 
     def set_position_targets(self, q_cmd: Sequence[float], qd_cmd: Optional[Sequence[float]] = None) -> None:
         """Position mode: PD servo toward contract angles q_cmd (rad, 8) and velocities qd_cmd (rad/s, 8).
@@ -458,13 +492,14 @@ class QuadrupedModel:
         """
         self._q_cmd = JOINT_SIGN * np.asarray(q_cmd, dtype=float)
         self._qd_cmd = JOINT_SIGN * (np.zeros(N_JOINTS) if qd_cmd is None else np.asarray(qd_cmd, dtype=float))
+        builtin_pd = self.params.servo != "python"
         if self.mode != "position":
             self.mode = "position"
             self._tau_hold[:] = 0.0
-            if self.params.servo == "builtin":
+            if builtin_pd:
                 self._set_builtin_gains(True)
                 self.mbs.SetObjectParameter(self.oKT, "jointForceVector", np.zeros(N_COORD))
-        if self.params.servo == "builtin":
+        if builtin_pd:
             mbs = self.mbs
             mbs.SetObjectParameter(
                 self.oKT, "jointPositionOffsetVector", np.concatenate([np.zeros(N_BASE), self._q_cmd])
@@ -488,11 +523,15 @@ class QuadrupedModel:
         held constant until the next call (no internal PD)."""
         p = self.params
         self._tau_hold = np.clip(JOINT_SIGN * np.asarray(tau, dtype=float), -p.torque_limit, p.torque_limit)
+        builtin_pd = p.servo != "python"
         if self.mode != "torque":
             self.mode = "torque"
-            if p.servo == "builtin":
+            if builtin_pd:
                 self._set_builtin_gains(False)
-        if p.servo == "builtin":
+            if self._correcting:
+                self.mbs.SetObjectParameter(self.oKT, "forceUserFunction", 0)
+                self._correcting = False
+        if builtin_pd:
             self.mbs.SetObjectParameter(
                 self.oKT, "jointForceVector", np.concatenate([np.zeros(N_BASE), self._tau_hold])
             )
@@ -639,7 +678,11 @@ class QuadrupedModel:
         ti = s.timeIntegration
         ti.startTime = self.time
         ti.endTime = t_end
-        n = max(1, int(round((t_end - self.time) / p.step_size)))
+        # Exudyn's largest step is the span over numberOfSteps. Whole steps of at least
+        # step_size (floor, not round): a largest step a hair below a 1 ms grid would
+        # make every grid interval two solver steps, one of them tiny (twice the steps
+        # and a Jacobian for nearly every step: the traversal ran 3.6 s/s instead of 1).
+        n = max(1, math.floor((t_end - self.time) / p.step_size + 1e-9))
         ti.numberOfSteps = n
         ti.adaptiveStep = True
         ti.minimumStepSize = p.min_step_size
@@ -679,6 +722,7 @@ class QuadrupedModel:
         step = SolverStep(mbs)
         start_of_step = exu.ConfigurationType.StartOfStep
         stopped = False
+        limited = self.params.servo == "limited"
 
         def pre_step(mbs_, t_step_end):
             nonlocal stopped
@@ -687,11 +731,15 @@ class QuadrupedModel:
             if self._wall_contacts:
                 self._update_wall_contact()
             if before_step is None:
+                if limited and self.mode == "position":
+                    self._update_limit_correction()
                 return True
             step.start, step.end = t0, t_step_end
             if before_step(step) is False:
                 stopped = True
                 return False
+            if limited and self.mode == "position":
+                self._update_limit_correction()
             return True
 
         mbs.SetPreStepUserFunction(pre_step)

@@ -110,7 +110,10 @@ class RobotParams:
     kp: float = 3000.0  #: N m/rad, servo stiffness (position mode)
     kd: float = 120.0  #: N m s/rad, servo damping (position mode)
     torque_limit: float = 300.0  #: N m, |joint torque| limit (position and torque mode)
-    servo: str = "limited"  #: "limited" (user-function PD with limit) or "builtin" (Exudyn PD, no limit)
+    #: "limited" (Exudyn's PD, limited by a user function on the steps near the limit), "python" (a
+    #: user-function PD with the limit on every step) or "builtin" (Exudyn's PD, no limit): cosim.model
+    servo: str = "limited"
+    servo_limit_margin: float = 150.0  #: N m, servo='limited': limit on for a step starting this close to it
     start_in_equilibrium: bool = True  #: start in the estimated static equilibrium
     step_size: float = 1e-3  #: s, maximum solver step
     min_step_size: float = 1e-6  #: s, adaptive step lower bound
