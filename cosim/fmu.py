@@ -11,6 +11,7 @@ values is :mod:`cosim.description`'s; its names are re-exported here.
 from __future__ import annotations
 
 import itertools
+import math
 import shutil
 import sys
 from ctypes import byref
@@ -23,10 +24,13 @@ from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
+    fmi2Boolean,
     fmi2CallbackAllocateMemoryTYPE,
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Real,
+    fmi2ValueReference,
 )
 from fmpy.logging import addLoggerProxy
 
@@ -105,6 +109,55 @@ def route_log(instance_name: str, sink: Optional[Callable[[int, str, str], None]
 _instance_count = itertools.count(1)
 
 
+class VariableBlock:
+    """A fixed list of Real or Boolean variables exchanged in one fmi2Get/fmi2Set call
+    through ctypes buffers made once (fmpy's getReal/setReal build them from lists at
+    every call); :attr:`values` is a numpy view of the buffer."""
+
+    def __init__(self, slave: FMU2Slave, refs: list[int], boolean: bool = False):
+        n = len(refs)
+        self._slave = slave
+        self._n = n
+        self._refs = (fmi2ValueReference * n)(*refs)
+        self._buffer = (fmi2Boolean * n)() if boolean else (fmi2Real * n)()
+        self._get = slave.fmi2GetBoolean if boolean else slave.fmi2GetReal
+        self._set = slave.fmi2SetBoolean if boolean else slave.fmi2SetReal
+        self.values = np.ctypeslib.as_array(self._buffer)
+
+    def get(self) -> np.ndarray:
+        """The variables' current values (a copy)."""
+        self._get(self._slave.component, self._refs, self._n, self._buffer)
+        return self.values.copy()
+
+    def set(self) -> None:
+        """Sends :attr:`values` to the FMU."""
+        self._set(self._slave.component, self._refs, self._n, self._buffer)
+
+
+class RealInput:
+    """One Real input set at every step (e.g. ``steer``): its range checked as
+    :meth:`ControllerFmu.set` checks it, without a look-up by name."""
+
+    def __init__(self, fmu: "ControllerFmu", name: str):
+        var = fmu.variables[name]
+        if var.type != "Real" or var.causality != "input":
+            raise FmuError(f"{name} is not a Real input")
+        self.name = name
+        self._fmu = fmu
+        self._low = -math.inf if var.min is None else var.min
+        self._high = math.inf if var.max is None else var.max
+        self._block = VariableBlock(fmu.slave, [var.value_reference])
+
+    def set(self, value: float) -> None:
+        if not (self._low <= value <= self._high):  # also refuses NaN
+            check_values(self._fmu.variables, {self.name: value})  # raises with the message
+        self._block.values[0] = value
+        try:
+            self._block.set()
+        except FMICallException as e:
+            raise FmuError(self._fmu._explain(e)) from None
+
+
 class ControllerFmu:
     """One instance of the QuadrupedCpg FMU, initialized and ready to step.
 
@@ -154,6 +207,11 @@ class ControllerFmu:
         self._vr_diagnostics = self._refs(self.diagnostic_names)
         self._vr_stance = self._refs(leg_vars("stance"))
         self._vr_held = self._refs(leg_vars("held"))
+        self._measured = VariableBlock(self.slave, self._vr_measured)
+        self._commands = VariableBlock(self.slave, self._vr_commands)
+        self._diagnostics = VariableBlock(self.slave, self._vr_diagnostics)
+        self._stance = VariableBlock(self.slave, self._vr_stance, boolean=True)
+        self._held = VariableBlock(self.slave, self._vr_held, boolean=True)
         self._instantiated = False
         try:
             self.slave.instantiate(callbacks=LOG_CALLBACKS, loggingOn=logging)
@@ -191,6 +249,10 @@ class ControllerFmu:
                 raise FmuError(f"{name}: unsupported type {var.type}")
 
     # ---------------------------------------------------------------- use
+    def real_input(self, name: str) -> RealInput:
+        """A handle that sets the Real input ``name`` at every step without a look-up."""
+        return RealInput(self, name)
+
     def set(self, values: Mapping[str, object]) -> None:
         """Sets inputs (or tunable parameters) by name, checked first."""
         check_values(self.variables, values)
@@ -207,9 +269,15 @@ class ControllerFmu:
         on each foot (N; a contact model's tensile or overshooting value is clipped into the
         input's range). The roll only acts with the FMU's ``levelling`` on, the forces with
         ``contactFeedback`` or ``touchdownSearch``."""
-        values = np.concatenate(([pitch, roll], q, qd, np.clip(foot_forces, *self.foot_force_range)))
+        v = self._measured.values
+        n = len(q)
+        v[0] = pitch
+        v[1] = roll
+        v[2 : 2 + n] = q
+        v[2 + n : 2 + 2 * n] = qd
+        np.clip(foot_forces, *self.foot_force_range, out=v[2 + 2 * n :])
         try:
-            self.slave.setReal(self._vr_measured, values.tolist())
+            self._measured.set()
         except FMICallException as e:
             raise FmuError(self._explain(e)) from None
 
@@ -224,20 +292,20 @@ class ControllerFmu:
 
     def commands(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint angle commands (rad), their rates (rad/s) and PD torques (N·m), 8 each."""
-        v = np.asarray(self.slave.getReal(self._vr_commands))
+        v = self._commands.get()
         return v[:8], v[8:16], v[16:24]
 
     def diagnostics(self) -> np.ndarray:
         """The values of :attr:`diagnostic_names` (medium values, x, z, amplitude, leg length)."""
-        return np.asarray(self.slave.getReal(self._vr_diagnostics))
+        return self._diagnostics.get()
 
     def stance(self) -> np.ndarray:
         """z > 0 per leg."""
-        return np.asarray(self.slave.getBoolean(self._vr_stance), dtype=bool)
+        return self._stance.get().astype(bool)
 
     def held(self) -> np.ndarray:
         """Per leg, whether the contact feedback holds its oscillator at a switch."""
-        return np.asarray(self.slave.getBoolean(self._vr_held), dtype=bool)
+        return self._held.get().astype(bool)
 
     def get(self, names: Iterable[str]) -> list:
         """Values of any variables by name."""

@@ -314,6 +314,7 @@ class ClosedLoop:
         self.fell_at: Optional[float] = None  #: s, time of the fall
         self.ended_after_last_event = False  #: stopped by config.end_after_last_event
         self.min_clearance = MinClearance()
+        self.steer = fmu.real_input("steer") if config.heading is not None else None
 
     @property
     def completed(self) -> bool:
@@ -346,7 +347,7 @@ class ClosedLoop:
             self.fired.append((t, e.label))
             self.next_event += 1
         if config.heading is not None:
-            fmu.set({"steer": config.heading.steer(m.yaw, float(m.cog[1]), h)})
+            self.steer.set(config.heading.steer(m.yaw, float(m.cog[1]), h))
         fmu.set_measurements(m.pitch, m.roll, m.q, m.qd, m.foot_forces)
         fmu.do_step(h)
         cmd, rate, tau = fmu.commands()

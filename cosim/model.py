@@ -105,6 +105,7 @@ from .robot import (  # noqa: E402
     PITCH_DOWN,
     ROLL,
     YAW,
+    LegKinematics,
     RobotParams,
     equilibrium_coordinates,
     foot_centre_local,
@@ -133,6 +134,8 @@ __all__ = [
     "default_wall",
     "contract_foot_offset",
 ]
+
+_NO_FORCE = np.zeros(3)
 
 #: RobotParams.servo values (module docstring, "Servo and actuation")
 SERVOS = ("limited", "python", "builtin")
@@ -248,6 +251,7 @@ class QuadrupedModel:
         self.walls: list[Wall] = list(obstacles or [])
         self.SC = exu.SystemContainer()
         self.mbs = self.SC.AddSystem()
+        self._legs = LegKinematics(self.params)
         self.time = 0.0  # s, time of the current state
         self.mode = "position"
         self._q_cmd = JOINT_SIGN * self.initial_joint_angles()  # tree signs
@@ -256,6 +260,10 @@ class QuadrupedModel:
         self._f = np.zeros(N_COORD)
         self._wall_applied = False
         self._correcting = False  # servo='limited': the limit correction is on for this step
+        self._step_state = None  # (q, qd, LegKinematics.world) during a pre-step hook
+        self._foot_on = [True] * N_LEGS  # foot/ground contacts switched on (foot_contact_margin)
+        self.foot_contact_off_steps = 0  #: foot-steps run with the foot's ground contact off
+        self.foot_contact_misses = 0  #: steps that ended with a switched-off foot in the ground
         self.servo_corrected_steps = 0  #: servo='limited': solver steps run with the limit correction
         self.servo_limit_misses = 0  #: servo='limited': steps run without it that ended beyond the limit
         self.wall_force = np.zeros(3)  # N, trunk/wall contact force applied in the current step
@@ -465,6 +473,24 @@ class QuadrupedModel:
         f[N_BASE:] = np.clip(tau, -p.torque_limit, p.torque_limit) - tau
         return f
 
+    def _update_foot_contacts(self) -> None:
+        """At a solver step start: switches a foot's ground contact off for the step while
+        its sphere is more than ``foot_contact_margin`` above the ground, on otherwise (an
+        unloaded contact costs as much as a loaded one: marker Jacobians at every Newton
+        iteration); counts a miss if a step run with it off ended in the ground."""
+        margin = self.params.foot_contact_margin
+        radius = self.params.foot_radius
+        centres = self._step_state[2][2]
+        for leg, on in enumerate(self._foot_on):
+            gap = centres[leg][2] - radius
+            if not on and gap < 0.0:
+                self.foot_contact_misses += 1
+            off = gap > margin
+            if off == on:
+                self.mbs.SetObjectParameter(self.foot_contacts[leg], "activeConnector", not off)
+                self._foot_on[leg] = not off
+            self.foot_contact_off_steps += off
+
     def _update_limit_correction(self) -> None:
         """servo='limited', at a solver step start with the step's targets set: switches the
         limit correction on for the step if a joint's PD torque is within
@@ -538,7 +564,10 @@ class QuadrupedModel:
 
     # ------------------------------------------------------------------ measurement
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
-        """Generalized coordinates and velocities (14 each, tree signs) of the current state."""
+        """Generalized coordinates and velocities (14 each, tree signs) of the current state
+        (read once per solver step: do not modify them)."""
+        if self._step_state is not None:
+            return self._step_state[0], self._step_state[1]
         mbs = self.mbs
         return (
             mbs.GetNodeOutput(self.nKT, exu.OutputVariableType.Coordinates),
@@ -564,18 +593,16 @@ class QuadrupedModel:
 
     def measure(self) -> Measurement:
         """Read the current state (see Measurement; contract conventions, SI units)."""
-        p = self.params
         q, qd = self.coordinates()
-        R = trunk_rotation(q)
-        pos = q[:3]
-        pts = leg_points(p, q[N_BASE:])
-        cog_local = (p.thigh_mass * pts.thigh_coms.sum(0) + p.shank_mass * pts.shank_coms.sum(0)) / p.total_mass
-        cog = pos + R @ cog_local
-        feet = pos + pts.tips @ R.T
-        fvec = np.array([self.mbs.GetObjectOutput(oc, exu.OutputVariableType.Force) for oc in self.foot_contacts])
+        _, tips, centres, cog = self._step_state[2] if self._step_state is not None else self._legs.world(q.tolist())
+        force = exu.OutputVariableType.Force
+        # a switched-off contact's foot is above the ground (foot_contact_margin): no force
+        mbs = self.mbs
+        on = zip(self.foot_contacts, self._foot_on)
+        fvec = np.array([mbs.GetObjectOutput(oc, force) if active else _NO_FORCE for oc, active in on])
         return Measurement(
             time=self.time,
-            trunk_position=pos.copy(),
+            trunk_position=q[:3].copy(),
             roll=float(q[ROLL]),
             pitch=float(-q[PITCH_DOWN]),
             yaw=float(q[YAW]),
@@ -583,13 +610,13 @@ class QuadrupedModel:
             q=JOINT_SIGN * q[N_BASE:],
             qd=JOINT_SIGN * qd[N_BASE:],
             tau=self.joint_torques(q, qd),
-            cog=cog,
-            feet=feet,
+            cog=np.array(cog),
+            feet=np.array(tips),
             foot_forces=fvec[:, 2].copy(),
             foot_contact_forces=fvec,
             wall_force=self.wall_force.copy(),
             wall_penetration=self.wall_penetration,
-            foot_centres=pos + pts.foot_centres @ R.T,
+            foot_centres=np.array(centres),
             # trunk (Exudyn's pitch, nose down) + hip + knee, all about +y in Exudyn's signs
             shank_pitch=q[PITCH_DOWN] + q[N_BASE + HIP :: 2] + q[N_BASE + KNEE :: 2],
         )
@@ -728,19 +755,23 @@ class QuadrupedModel:
             nonlocal stopped
             t0 = mbs_.systemData.GetTime(start_of_step)
             self.time = t0
-            if self._wall_contacts:
-                self._update_wall_contact()
-            if before_step is None:
+            q, qd = self.coordinates()
+            self._step_state = (q, qd, self._legs.world(q.tolist()))  # read once per step
+            try:
+                if self._wall_contacts:
+                    self._update_wall_contact()
+                if self.params.foot_contact_margin > 0:
+                    self._update_foot_contacts()
+                if before_step is not None:
+                    step.start, step.end = t0, t_step_end
+                    if before_step(step) is False:
+                        stopped = True
+                        return False
                 if limited and self.mode == "position":
                     self._update_limit_correction()
                 return True
-            step.start, step.end = t0, t_step_end
-            if before_step(step) is False:
-                stopped = True
-                return False
-            if limited and self.mode == "position":
-                self._update_limit_correction()
-            return True
+            finally:
+                self._step_state = None
 
         mbs.SetPreStepUserFunction(pre_step)
         s = settings or self.simulation_settings(t_end)

@@ -114,6 +114,9 @@ class RobotParams:
     #: user-function PD with the limit on every step) or "builtin" (Exudyn's PD, no limit): cosim.model
     servo: str = "limited"
     servo_limit_margin: float = 150.0  #: N m, servo='limited': limit on for a step starting this close to it
+    #: m, a foot's ground contact is switched off for a solver step that starts with the foot sphere
+    #: higher than this above the ground (0: always on); exact while the foot cannot fall this far in a step
+    foot_contact_margin: float = 0.005
     start_in_equilibrium: bool = True  #: start in the estimated static equilibrium
     step_size: float = 1e-3  #: s, maximum solver step
     min_step_size: float = 1e-6  #: s, adaptive step lower bound
@@ -216,6 +219,58 @@ def leg_points(p: RobotParams, qj: np.ndarray) -> LegPoints:
         [np.sin(b), zero, np.cos(b)]
     )
     return LegPoints(hips, knees, tips, hips + 0.5 * p.thigh_length * d1, knees + 0.5 * p.shank_length * d2, centres)
+
+
+class LegKinematics:
+    """The leg points a measurement needs, in the world, for one robot's parameters: the
+    values of :func:`leg_points` and :func:`trunk_rotation` (to rounding), with the
+    constants computed once and scalar floats instead of numpy (a measurement at every
+    1 ms step: numpy calls on 4-vectors cost about a microsecond each)."""
+
+    def __init__(self, p: RobotParams):
+        self.hips = [tuple(h) for h in leg_points(p, np.zeros(N_JOINTS)).hips.tolist()]
+        self.thigh = p.thigh_length
+        self.shank = p.shank_length
+        self.centre_x, _, self.centre_z = foot_centre_local(p).tolist()
+        m1, m2 = p.thigh_mass / p.total_mass, p.shank_mass / p.total_mass  # one thigh's, one shank's share
+        self.cog_thigh = (0.5 * m1 + m2) * p.thigh_length  # COG moment per unit thigh direction
+        self.cog_shank = 0.5 * m2 * p.shank_length  # ... per unit shank direction
+        hips = np.array(self.hips)
+        self.cog_hips = ((m1 + m2) * hips.sum(0)).tolist()  # the legs' masses all at their hips
+
+    def world(self, q: list) -> tuple[list, list, list, list]:
+        """(trunk rotation rows (3 x 3), shank tips (4 x 3), foot-sphere centres (4 x 3),
+        COG (3)) in the world for generalized coordinates q (14, a list of floats)."""
+        x, y, z, yaw, q4, roll = q[:N_BASE]
+        cz, sz, cy, sy = math.cos(yaw), math.sin(yaw), math.cos(q4), math.sin(q4)
+        cx, sx = math.cos(roll), math.sin(roll)
+        r00, r01, r02 = cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx
+        r10, r11, r12 = sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx
+        r20, r21, r22 = -sy, cy * sx, cy * cx
+        l1, l2, fx, fz = self.thigh, self.shank, self.centre_x, self.centre_z
+        tips, centres = [], []
+        gx, gy, gz = self.cog_hips
+        for leg in range(N_LEGS):
+            a = q[N_BASE + JOINTS_PER_LEG * leg + HIP]  # thigh angle about +y
+            b = a + q[N_BASE + JOINTS_PER_LEG * leg + KNEE]  # shank angle about +y
+            sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+            hx, hy, hz = self.hips[leg]
+            kx, kz = hx - l1 * sa, hz - l1 * ca
+            for px, pz, out in (
+                (kx - l2 * sb, kz - l2 * cb, tips),
+                (kx + fx * cb + fz * sb, kz - fx * sb + fz * cb, centres),
+            ):
+                out.append([x + r00 * px + r01 * hy + r02 * pz, y + r10 * px + r11 * hy + r12 * pz,
+                            z + r20 * px + r21 * hy + r22 * pz])
+            gx -= self.cog_thigh * sa + self.cog_shank * sb
+            gz -= self.cog_thigh * ca + self.cog_shank * cb
+        rot = [[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]]
+        cog = [
+            x + r00 * gx + r01 * gy + r02 * gz,
+            y + r10 * gx + r11 * gy + r12 * gz,
+            z + r20 * gx + r21 * gy + r22 * gz,
+        ]
+        return rot, tips, centres, cog
 
 
 def equilibrium_coordinates(p: RobotParams) -> np.ndarray:
