@@ -55,7 +55,17 @@ fmu: setup
 model-description: setup
 	UPDATE_MODEL_DESCRIPTION=1 cargo test --release --lib model_description
 
-bench: setup fmu
+# The co-simulation bench times this tree against issue 11's reference commit, checked
+# out under target/ with an FMU built from its own sources (cosim/bench.py).
+BENCH_BASE_COMMIT := c9ab64f
+BENCH_BASE := target/base-$(BENCH_BASE_COMMIT)
+
+$(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu:
+	test -d $(BENCH_BASE)/cosim || git worktree add -f --detach $(BENCH_BASE) $(BENCH_BASE_COMMIT)
+	ln -sfn $(CURDIR)/$(VENV) $(BENCH_BASE)/.venv
+	cd $(BENCH_BASE) && $(CURDIR)/$(PY) fmu/package.py
+
+bench: setup fmu $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu
 	cargo bench --bench controller_step
 	$(PY) -m cosim bench --out results/bench.json
 

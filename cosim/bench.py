@@ -1,74 +1,135 @@
-"""Timing of the closed loop against its physical floor (``python -m cosim bench``).
+"""Timing of the co-simulation against a baseline commit (``python -m cosim bench``).
 
-1. The walk in closed loop with the FMU (fmpy), timed as a whole and in the
-   FMU and fmpy calls alone.
-2. The same model replaying the recorded joint commands with no FMU: what the
-   Exudyn dynamics cost by themselves.
+Three figures, each as computing time per simulated second (s/s):
 
-The coupling overhead is (closed loop − replay) / replay.
+1. **walk**: the closed loop with the FMU (fmpy) and the heading hold, as
+   ``cosim walk`` runs it; with the share of it spent in the FMU and fmpy calls.
+2. **floor**: the same model replaying the walk's recorded joint commands with
+   no FMU: what the Exudyn model costs by itself (with a measurement per step).
+3. **traversal**: the first :data:`TRAVERSAL_SECONDS` s of the traversal
+   scenario (approach, crouch and the trunk into the hole, with the wall contact).
+
+Every figure is measured for this tree and for the baseline, a checkout of
+commit :data:`BASELINE_COMMIT` (issue 11's reference; ``make bench`` checks it
+out under ``target/`` and builds its own FMU there), in separate processes
+(:mod:`cosim.bench_probe`), alternately old, new, old, new, ... for
+:data:`PAIRS` pairs: the machines are shared and noisy, and alternating runs
+see the same load. Reported: the medians of the wall-clock figures, the
+medians of the process-time (CPU) figures (less sensitive to the other
+processes), their ratios old/new and the goals of issue 11. Without a
+baseline checkout only this tree is timed.
 """
 
 from __future__ import annotations
 
 import json
-import time
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 from typing import Optional
 
-import numpy as np
+from .description import DEFAULT_FMU, REPO_ROOT
 
-from .description import DEFAULT_FMU
-from .master import CommunicationGrid, CosimConfig, run_cosim
-from .model import QuadrupedModel
-from .robot import N_JOINTS, RobotParams
-
-
-class CommandReplay:
-    """Plays a table of recorded commands (rows: angles then rates, 8 each) into
-    the model's servos, one row per communication point."""
-
-    def __init__(self, table: np.ndarray):
-        self.table = table
-        self.row = 0  #: the next row to play
-
-    def at_point(self, model: QuadrupedModel, t: float) -> bool:
-        if self.row >= len(self.table):
-            return False
-        model.measure()  # the master reads the state every step too
-        command = self.table[self.row]
-        model.set_position_targets(command[:N_JOINTS], command[N_JOINTS:])
-        self.row += 1
-        return True
+BASELINE_COMMIT = "c9ab64f"
+BASELINE_DIR = REPO_ROOT / "target" / f"base-{BASELINE_COMMIT}"
+PAIRS = 3  #: old/new pairs per figure
+TRAVERSAL_SECONDS = 10.0  #: s of the traversal scenario timed
+#: issue 11: (ratio old/new, s/s on the machine that measured the baseline at 0.48 and 2.4 s/s)
+GOALS = {"walk": (3.0, 0.15), "traversal": (6.0, 0.4)}
+PROBE = Path(__file__).resolve().parent / "bench_probe.py"
 
 
-def run_bench(duration: float = 20.0, fmu_path: Path | str = DEFAULT_FMU, out: Optional[Path] = None) -> dict:
-    commands: list[np.ndarray] = []
+class Tree:
+    """A source tree whose ``cosim`` package a probe runs against."""
 
-    def capture(t, cmd, rate, tau):
-        commands.append(np.concatenate([cmd, rate]))
+    def __init__(self, name: str, root: Path):
+        self.name = name
+        self.root = Path(root)
 
-    config = CosimConfig(duration=duration, fmu_path=Path(fmu_path), progress=False)
-    closed = run_cosim(config, on_step=capture)
-    table = np.asarray(commands)
+    def probe(self, *args: str) -> dict:
+        env = {**os.environ, "PYTHONPATH": str(self.root)}
+        out = subprocess.run(
+            [sys.executable, str(PROBE), *args], cwd=self.root, env=env, capture_output=True, text=True
+        )
+        if out.returncode != 0:
+            raise RuntimeError(f"bench probe {args[0]} in {self.root} failed:\n{out.stderr[-3000:]}")
+        return json.loads(out.stdout.strip().splitlines()[-1])
 
-    model = QuadrupedModel(RobotParams())
-    t0 = time.perf_counter()
-    CommunicationGrid(config.step, CommandReplay(table).at_point).run(
-        model, len(table) * config.step + 0.5 * config.step
-    )
-    floor = time.perf_counter() - t0
-    simulated = len(table) * config.step
-    result = {
-        "simulated_s": simulated,
-        "closed_loop_s_per_s": closed.wall_time / simulated,
-        "fmu_and_fmpy_share": closed.fmu_time / closed.wall_time,
-        "fmu_and_fmpy_us_per_step": 1e6 * closed.fmu_time / len(table),
-        "replay_floor_s_per_s": floor / simulated,
-        "coupling_overhead": (closed.wall_time - floor) / floor,
-        "replay_distance_m": float(model.measure().cog[0]),
-        "closed_loop_distance_m": float(closed.record["cog.x"][-1]),
+
+def _per_second(runs: list[dict], key: str) -> float:
+    return statistics.median(r[key] / r["simulated_s"] for r in runs)
+
+
+def _figure(runs: dict[str, list[dict]]) -> dict:
+    """Medians (s/s) per tree and the ratios baseline/new."""
+    fig: dict = {}
+    for tree, rs in runs.items():
+        fig[f"{tree}_wall_s_per_s"] = _per_second(rs, "wall_s")
+        fig[f"{tree}_cpu_s_per_s"] = _per_second(rs, "cpu_s")
+    if "baseline" in runs:
+        fig["ratio_wall"] = fig["baseline_wall_s_per_s"] / fig["new_wall_s_per_s"]
+        fig["ratio_cpu"] = fig["baseline_cpu_s_per_s"] / fig["new_cpu_s_per_s"]
+    fig["runs"] = runs
+    return fig
+
+
+def run_bench(
+    duration: float = 20.0,
+    fmu_path: Path | str = DEFAULT_FMU,
+    out: Optional[Path] = None,
+    baseline: Optional[Path] = None,
+    pairs: int = PAIRS,
+    traversal_seconds: float = TRAVERSAL_SECONDS,
+) -> dict:
+    """Times walk, floor and traversal for this tree and the baseline (module docstring);
+    writes the full figures (every run) to ``out`` and returns a flat summary.
+
+    ``fmu_path`` must be this tree's default FMU (each tree's probes use their own).
+    """
+    if Path(fmu_path).resolve() != Path(DEFAULT_FMU).resolve():
+        raise ValueError("the bench times each tree with its own default FMU (make fmu)")
+    base_root = Path(baseline) if baseline is not None else BASELINE_DIR
+    trees = [Tree("new", REPO_ROOT)]
+    if (base_root / "cosim").is_dir() and (base_root / "target" / "fmu" / "QuadrupedCpg.fmu").is_file():
+        trees = [Tree("baseline", base_root), Tree("new", REPO_ROOT)]  # old first in every pair
+    runs: dict[str, dict[str, list[dict]]] = {k: {t.name: [] for t in trees} for k in ("walk", "floor", "traversal")}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(pairs):
+            for tree in trees:
+                commands = str(Path(tmp) / f"{tree.name}-{i}.npy")
+                runs["walk"][tree.name].append(tree.probe("walk", str(duration), commands))
+                runs["floor"][tree.name].append(tree.probe("floor", commands))
+            for tree in trees:
+                runs["traversal"][tree.name].append(tree.probe("traverse", str(traversal_seconds)))
+    figures = {kind: _figure(r) for kind, r in runs.items()}
+    walk_new = runs["walk"]["new"]
+    fmu_share = statistics.median(r["fmu_s"] / r["wall_s"] for r in walk_new)
+    fmu_us = statistics.median(1e6 * r["fmu_s"] / (r["simulated_s"] / 1e-3) for r in walk_new)
+    summary: dict = {
+        "baseline": f"{BASELINE_COMMIT} ({base_root})" if len(trees) == 2 else "none (no baseline checkout)",
+        "pairs": pairs,
+        "walk_duration_s": duration,
+        "traversal_first_s": traversal_seconds,
     }
+    for kind in ("walk", "floor", "traversal"):
+        f = figures[kind]
+        summary[f"{kind}_s_per_s"] = f["new_wall_s_per_s"]
+        summary[f"{kind}_cpu_s_per_s"] = f["new_cpu_s_per_s"]
+        if len(trees) == 2:
+            summary[f"{kind}_baseline_s_per_s"] = f["baseline_wall_s_per_s"]
+            summary[f"{kind}_baseline_cpu_s_per_s"] = f["baseline_cpu_s_per_s"]
+            summary[f"{kind}_ratio"] = f["ratio_wall"]
+            summary[f"{kind}_ratio_cpu"] = f["ratio_cpu"]
+        if kind in GOALS:
+            ratio, absolute = GOALS[kind]
+            summary[f"{kind}_goal"] = f">= {ratio:g}x, <= {absolute:g} s/s"
+    summary["fmu_and_fmpy_share"] = fmu_share
+    summary["fmu_and_fmpy_us_per_step"] = fmu_us
+    summary["walk_distance_m"] = statistics.median(r["distance_m"] for r in walk_new)
     if out is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
-        Path(out).write_text(json.dumps(result, indent=2))
-    return result
+        Path(out).write_text(json.dumps({"summary": summary, "figures": figures}, indent=2, default=float))
+    return summary

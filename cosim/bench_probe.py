@@ -1,0 +1,121 @@
+"""One timed run for ``python -m cosim bench``, in a process of its own, against
+whichever ``cosim`` package is on the path (this tree's, or a baseline commit's
+checked out elsewhere): the bench runs this file as a script for both and
+compares. Absolute imports only, and only what every compared version has.
+
+    python cosim/bench_probe.py walk DURATION COMMANDS.npy   # closed loop; saves the commands
+    python cosim/bench_probe.py floor COMMANDS.npy           # the model replaying them, no FMU
+    python cosim/bench_probe.py traverse DURATION            # the first DURATION s of the traversal
+
+Prints one JSON object: wall_s and cpu_s (process time) of the run alone,
+simulated_s, and what the run gives to compare (distance, FMU time, clearances).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+def walk(duration: float, commands_path: str) -> dict:
+    from cosim.master import CosimConfig, HeadingHold, run_cosim
+
+    commands: list = []
+    config = CosimConfig(duration=duration, heading=HeadingHold(), progress=False)
+    c0 = time.process_time()
+    result = run_cosim(config, on_step=lambda t, cmd, rate, tau: commands.append(np.concatenate([cmd, rate])))
+    cpu = time.process_time() - c0
+    np.save(commands_path, np.asarray(commands))
+    rec = result.record
+    return {
+        "wall_s": result.wall_time,
+        "cpu_s": cpu,
+        "simulated_s": len(commands) * config.step,
+        "fmu_s": result.fmu_time,
+        "completed": bool(result.completed),
+        "distance_m": float(rec["cog.x"][-1] - rec["cog.x"][0]),
+    }
+
+
+def floor(commands_path: str) -> dict:
+    from cosim.model import QuadrupedModel
+
+    table = np.load(commands_path)
+    h = 1e-3
+    state = {"row": 0}
+
+    def at_point(model, t):
+        row = state["row"]
+        if row >= len(table):
+            return False
+        model.measure()  # the master reads the state every step too
+        model.set_position_targets(table[row, :8], table[row, 8:])
+        state["row"] = row + 1
+        return True
+
+    model = QuadrupedModel()
+    t_end = len(table) * h + 0.5 * h
+    w0, c0 = time.perf_counter(), time.process_time()
+    if hasattr(model, "run"):  # the older model owned the grid loop
+        model.run(t_end, at_point, h_comm=h)
+    else:
+        from cosim.master import CommunicationGrid
+
+        CommunicationGrid(h, at_point).run(model, t_end)
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    return {"wall_s": wall, "cpu_s": cpu, "simulated_s": len(table) * h, "distance_m": float(model.measure().cog[0])}
+
+
+class _Stop(Exception):
+    pass
+
+
+def traverse(duration: float) -> dict:
+    import dataclasses
+
+    import cosim.scenarios as scenarios
+
+    real_run = scenarios.run_cosim
+    captured = {}
+
+    def shortened(config, *args, **kwargs):
+        config = dataclasses.replace(config, duration=min(config.duration, duration), end_after_last_event=None)
+        c0 = time.process_time()
+        captured["result"] = real_run(config, *args, **kwargs)
+        captured["cpu"] = time.process_time() - c0
+        raise _Stop  # skip the figures and metrics after the run
+
+    scenarios.run_cosim = shortened
+    with tempfile.TemporaryDirectory() as out:
+        try:
+            scenarios.run_traversal(out, progress=False, animate=False)
+        except _Stop:
+            pass
+    result = captured["result"]
+    rec = result.record
+    return {
+        "wall_s": result.wall_time,
+        "cpu_s": captured["cpu"],
+        "simulated_s": float(rec.time[-1]),
+        "fmu_s": result.fmu_time,
+        "completed": bool(result.completed),
+        "distance_m": float(rec["cog.x"][-1] - rec["cog.x"][0]),
+        "min_clearance_m": result.min_clearance,
+    }
+
+
+if __name__ == "__main__":
+    kind, args = sys.argv[1], sys.argv[2:]
+    if kind == "walk":
+        out = walk(float(args[0]), args[1])
+    elif kind == "floor":
+        out = floor(args[0])
+    elif kind == "traverse":
+        out = traverse(float(args[0]))
+    else:
+        raise SystemExit(f"unknown probe {kind!r}")
+    print(json.dumps(out, default=float))

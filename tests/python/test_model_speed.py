@@ -1,0 +1,89 @@
+"""The model's fast paths give the results of the paths they replace (issue 11).
+
+* servo='limited' (Exudyn's PD, the limit correction only on steps near the
+  limit) against servo='python' (the user-function PD with the limit at every
+  evaluation, the servo before the change);
+* the foot contacts switched off above the ground against always on;
+* one solver step per 1 ms grid interval, whatever the duration.
+"""
+
+import numpy as np
+import pytest
+
+from cosim.description import DEFAULT_FMU
+from cosim.master import CommunicationGrid, CosimConfig, HeadingHold, run_cosim
+from cosim.model import QuadrupedModel
+from cosim.robot import RobotParams
+
+H = 1e-3
+
+
+def replay(table: np.ndarray, **params) -> QuadrupedModel:
+    """A model replaying a table of commands (angles then rates, 8 each, one row per 1 ms)."""
+    model = QuadrupedModel(RobotParams(**params))
+    row = iter(table)
+
+    def at_point(m, t):
+        command = next(row, None)
+        if command is None:
+            return False
+        m.measure()
+        m.set_position_targets(command[:8], command[8:])
+        return True
+
+    CommunicationGrid(H, at_point).run(model, len(table) * H + 0.5 * H)
+    return model
+
+
+@pytest.fixture(scope="module")
+def walk_commands():
+    """3 s of the closed-loop walk's commands with the old servo (servo='python')."""
+    assert DEFAULT_FMU.is_file(), f"{DEFAULT_FMU} is missing: run `make fmu` (make test does)"
+    commands = []
+    config = CosimConfig(duration=3.0, heading=HeadingHold(), robot=RobotParams(servo="python"), progress=False)
+    result = run_cosim(config, on_step=lambda t, c, r, tau: commands.append(np.concatenate([c, r])))
+    assert result.completed
+    return np.asarray(commands), result
+
+
+def test_limited_servo_is_the_python_servo(walk_commands):
+    table, _ = walk_commands
+    old = replay(table, servo="python", foot_contact_margin=0.0)
+    new = replay(table, servo="limited", foot_contact_margin=0.0)
+    assert new.servo_corrected_steps > 0  # the walk comes near the limit
+    assert new.servo_limit_misses == 0  # and no step run without the correction ended beyond it
+    a, b = old.measure(), new.measure()
+    # the same dynamics to the Newton tolerance (measured: 1e-6 m over 8 s)
+    assert np.abs(a.cog - b.cog).max() < 1e-5
+    assert np.abs(a.q - b.q).max() < 1e-4
+    assert np.abs(a.tau - b.tau).max() < 0.5
+
+
+def test_foot_contacts_switched_off_in_the_air_change_nothing(walk_commands):
+    table, _ = walk_commands
+    on = replay(table, foot_contact_margin=0.0)
+    off = replay(table)  # the default margin
+    assert off.foot_contact_off_steps > 0.1 * len(table)  # swing feet are switched off
+    assert off.foot_contact_misses == 0
+    a, b = on.measure(), off.measure()
+    assert np.abs(a.cog - b.cog).max() < 1e-9
+    assert np.abs(a.foot_contact_forces - b.foot_contact_forces).max() < 1e-6
+
+
+def test_closed_loop_walk_new_servo_as_old(walk_commands):
+    _, old = walk_commands
+    new = run_cosim(CosimConfig(duration=3.0, heading=HeadingHold(), progress=False))
+    assert new.completed
+    for column in ("cog.x", "cog.y", "trunk.z", "pitch", "roll"):
+        assert np.abs(new.record[column] - old.record[column]).max() < 1e-4, column
+
+
+@pytest.mark.parametrize("duration", [0.2, 2.0, 2.3])  # t_end / 1 ms rounded up for 2.0 and 2.3 s
+def test_one_solver_step_per_grid_interval(duration):
+    model = QuadrupedModel()
+    q0 = model.initial_joint_angles()
+    grid = CommunicationGrid(H, lambda m, t: m.set_position_targets(q0))
+    n = int(round(duration / H))
+    grid.run(model, n * H + 0.5 * H)
+    assert grid.points == n + 1
+    assert grid.solver_steps <= 1.02 * grid.points  # not two steps per interval
