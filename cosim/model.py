@@ -252,6 +252,9 @@ class QuadrupedModel:
         self.SC = exu.SystemContainer()
         self.mbs = self.SC.AddSystem()
         self._legs = LegKinematics(self.params)
+        p = self.params
+        #: m, trunk centre to a corner
+        self._trunk_reach = 0.5 * math.sqrt(p.trunk_length**2 + p.trunk_width**2 + p.trunk_height**2)
         self.time = 0.0  # s, time of the current state
         self.mode = "position"
         self._q_cmd = JOINT_SIGN * self.initial_joint_angles()  # tree signs
@@ -625,6 +628,8 @@ class QuadrupedModel:
         """Trunk clearance to ``wall`` (default: the first obstacle) at the current state, m."""
         w = wall or self.walls[0]
         q = self.coordinates()[0]
+        if q[0] + self._trunk_reach < w.x_face or q[0] - self._trunk_reach > w.x_back:
+            return Clearance(math.inf, math.inf, math.inf, False)  # trunk_clearance's: no box point in the slab
         return trunk_clearance(w, q[:3], self.trunk_rotation(q), self.params)
 
     def _update_wall_contact(self) -> None:
