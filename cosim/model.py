@@ -35,12 +35,21 @@ Servo and actuation
 -------------------
 * Position mode (:meth:`QuadrupedModel.set_position_targets`): a PD servo with a
   torque limit, ``tau = clip(kp (q_cmd - q) + kd (qd_cmd - qd), -L, L)``,
-  evaluated by an ``ObjectKinematicTree`` ``forceUserFunction`` at *every*
-  evaluation of the equations of motion (implicitly, inside Newton), so the
-  saturation is exact and the servo is as stable as Exudyn's built-in PD.
-  Exudyn's built-in ``jointPControlVector``/``jointDControlVector`` PD has no
-  limit; it is used only with ``servo='builtin'`` (about 25 % faster, torques
-  above the limit: 430 N m seen in the test walk).
+  evaluated implicitly (inside Newton), so the saturation is exact and the servo
+  is as stable as Exudyn's built-in PD. Three implementations (``servo``):
+
+  - ``'limited'`` (default): Exudyn's built-in ``jointPControlVector``/
+    ``jointDControlVector`` PD (C++), plus, only for a solver step that starts
+    with some joint's PD torque within ``servo_limit_margin`` (150 N m) of the
+    limit, a ``forceUserFunction`` adding ``clip(tau) - tau`` at every
+    evaluation of that step. A step run without it that ends beyond the limit is
+    counted (``servo_limit_misses``; 0 in the walks). In the 8 s walk 6 % of the
+    steps run with the correction; same results as ``'python'`` to 1e-6 m.
+  - ``'python'``: the same servo as a Python ``forceUserFunction`` at every
+    evaluation of every step (the servo before issue 11; a third of the walk's
+    computing).
+  - ``'builtin'``: Exudyn's PD without limit (torques above the limit: 430 N m
+    seen in the test walk).
 * Defaults kp = 3000 N m/rad, kd = 120 N m s/rad. In the open-loop test walk
   (T = 1 s, duty 0.75) kp >= 2000 with kd >= 80 walked reliably; kd <= 40 or
   kp <= 1000 made the trunk rock on the diagonals and the walk fail. The test
@@ -59,15 +68,35 @@ Solver
 ------
 Generalized-alpha (``exu.SolveDynamic``, spectral radius 0.8) with maximum step
 h = 1 ms, ``discontinuous.useRecommendedStepSize=False``,
-``newton.relativeTolerance=1e-6``, adaptive step on. Additionally
+``newton.relativeTolerance=1e-6``, adaptive step on, Exudyn's modified Newton
+(its default: the Jacobian is kept over steps while Newton contracts; about 6.5
+iterations and 0.18 Jacobians per step in the walk). Additionally
 ``newton.absoluteTolerance=1e-6`` (the default 1e-10 cannot be met near rest:
 Newton fails at relative errors ~1e-6 and the step is reduced to the minimum).
-``sys.exudynFast = True`` is set before the first ``import exudyn`` (the fast
-build); if exudyn was imported before this module, whatever build was loaded is
-used. One ``SolveDynamic`` with a pre-step hook is the cheapest way to step the
-model from outside (a solver call per communication step forces a new Jacobian
-each time); :class:`SolverStep` lets the hook shorten a step, which is how
+The span of a solve is divided into whole steps of at least h (a largest step a
+hair below a 1 ms grid made every grid interval two solver steps, one of them
+tiny, with a Jacobian for nearly every step). ``sys.exudynFast = True`` is set
+before the first ``import exudyn`` (the fast build); if exudyn was imported
+before this module, whatever build was loaded is used. One ``SolveDynamic`` with
+a pre-step hook is the cheapest way to step the model from outside (a solver
+call per communication step forces a new Jacobian each time);
+:class:`SolverStep` lets the hook shorten a step, which is how
 :class:`cosim.master.CommunicationGrid` keeps the adaptive steps on its grid.
+
+Cost (issue 11)
+---------------
+The state is read once per solver step (:meth:`QuadrupedModel.coordinates`
+returns it during the hook) and the measurement's leg points come from
+:class:`cosim.robot.LegKinematics` in scalar floats. Most of the solver's own
+time is the four foot contacts' marker Jacobians (the tree's transformations
+at every Newton iteration, loaded or not): a foot's contact is switched off
+(``activeConnector``) for a step that starts with its sphere more than
+``foot_contact_margin`` (5 mm) above the ground, exact while no foot falls 5 mm
+in 1 ms (a step that ends with a switched-off foot in the ground is counted,
+``foot_contact_misses``). Exudyn's symbolic user functions
+(``exudyn.symbolic``) were tried for the servo: in 1.13.6 indexing a symbolic
+vector while recording crashed the process (heap corruption), so they are not
+used.
 
 Notes on Exudyn 1.13.6
 ----------------------
