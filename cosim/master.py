@@ -26,8 +26,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Optional
 
-import numpy as np
-
 from .description import DEFAULT_FMU, FmuError, check_values, read_variables
 from .fmu import ControllerFmu
 from .model import QuadrupedModel, SolverStep
@@ -83,7 +81,7 @@ class HeadingHold:
             self._filtered = (fy + a * (yaw - fy), fl + a * (y - fl))
         fyaw, fy = self._filtered
         s = self.k_yaw * (self.yaw_ref - fyaw) + self.k_lateral * (self.y_ref - fy)
-        return float(np.clip(s, -self.limit, self.limit))
+        return float(min(max(s, -self.limit), self.limit))
 
 
 @dataclass

@@ -286,8 +286,10 @@ class QuadrupedModel:
         self._trunk_reach = 0.5 * math.sqrt(p.trunk_length**2 + p.trunk_width**2 + p.trunk_height**2)
         self.time = 0.0  # s, time of the current state
         self.mode = "position"
-        self._q_cmd = JOINT_SIGN * self.initial_joint_angles()  # tree signs
-        self._qd_cmd = np.zeros(N_JOINTS)
+        self._offsets = np.zeros((2, N_COORD))  # Exudyn's PD offsets: position and velocity targets
+        self._q_cmd = self._offsets[0, N_BASE:]  # tree signs (a view)
+        self._qd_cmd = self._offsets[1, N_BASE:]
+        self._q_cmd[:] = JOINT_SIGN * self.initial_joint_angles()
         self._tau_hold = np.zeros(N_JOINTS)  # tree signs (torque mode)
         self._f = np.zeros(N_COORD)
         self._wall_applied = False
@@ -548,8 +550,12 @@ class QuadrupedModel:
         (servo='limited'); with servo='builtin', Exudyn's PD without limit.
         Holds until the next call.
         """
-        self._q_cmd = JOINT_SIGN * np.asarray(q_cmd, dtype=float)
-        self._qd_cmd = JOINT_SIGN * (np.zeros(N_JOINTS) if qd_cmd is None else np.asarray(qd_cmd, dtype=float))
+        # the tree-sign targets are the joint part of Exudyn's offset vectors (base part 0)
+        np.multiply(JOINT_SIGN, q_cmd, out=self._q_cmd)
+        if qd_cmd is None:
+            self._qd_cmd[:] = 0.0
+        else:
+            np.multiply(JOINT_SIGN, qd_cmd, out=self._qd_cmd)
         builtin_pd = self.params.servo != "python"
         if self.mode != "position":
             self.mode = "position"
@@ -559,12 +565,8 @@ class QuadrupedModel:
                 self.mbs.SetObjectParameter(self.oKT, "jointForceVector", np.zeros(N_COORD))
         if builtin_pd:
             mbs = self.mbs
-            mbs.SetObjectParameter(
-                self.oKT, "jointPositionOffsetVector", np.concatenate([np.zeros(N_BASE), self._q_cmd])
-            )
-            mbs.SetObjectParameter(
-                self.oKT, "jointVelocityOffsetVector", np.concatenate([np.zeros(N_BASE), self._qd_cmd])
-            )
+            mbs.SetObjectParameter(self.oKT, "jointPositionOffsetVector", self._offsets[0])
+            mbs.SetObjectParameter(self.oKT, "jointVelocityOffsetVector", self._offsets[1])
 
     def _set_builtin_gains(self, on: bool) -> None:
         p = self.params
