@@ -6,6 +6,7 @@ compares. Absolute imports only, and only what every compared version has.
     python cosim/bench_probe.py walk DURATION COMMANDS.npy   # closed loop; saves the commands
     python cosim/bench_probe.py floor COMMANDS.npy           # the model replaying them, no FMU
     python cosim/bench_probe.py traverse DURATION            # the first DURATION s of the traversal
+                                                             # (or a few ms more: same_step_division)
 
 Prints one JSON object: wall_s and cpu_s (process time) of the run alone,
 simulated_s, and what the run gives to compare (distance, FMU time, clearances).
@@ -70,6 +71,22 @@ def floor(commands_path: str) -> dict:
     return {"wall_s": wall, "cpu_s": cpu, "simulated_s": len(table) * h, "distance_m": float(model.measure().cog[0])}
 
 
+def rounds_up(duration: float, h: float) -> bool:
+    """Whether the older model (``round``) divided the solve of a ``duration`` s run into
+    one step more than its grid points: then every 1 ms took two solver steps."""
+    n = int(round(duration / h))
+    return int(round((n * h + 0.5 * h) / h)) > n
+
+
+def same_step_division(full: float, wanted: float, h: float) -> float:
+    """The first duration >= ``wanted`` (s, on the 1 ms grid) whose solve the older model
+    divided as it did the full run's: a shortened run costs what the full run cost."""
+    n = int(round(wanted / h))
+    while rounds_up(n * h, h) != rounds_up(full, h):
+        n += 1
+    return n * h
+
+
 class _Stop(Exception):
     pass
 
@@ -83,7 +100,8 @@ def traverse(duration: float) -> dict:
     captured = {}
 
     def shortened(config, *args, **kwargs):
-        config = dataclasses.replace(config, duration=min(config.duration, duration), end_after_last_event=None)
+        short = same_step_division(config.duration, duration, config.step)
+        config = dataclasses.replace(config, duration=min(config.duration, short), end_after_last_event=None)
         c0 = time.process_time()
         captured["result"] = real_run(config, *args, **kwargs)
         captured["cpu"] = time.process_time() - c0
