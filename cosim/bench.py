@@ -36,7 +36,7 @@ from .description import DEFAULT_FMU, REPO_ROOT
 BASELINE_COMMIT = "c9ab64f"
 BASELINE_DIR = REPO_ROOT / "target" / f"base-{BASELINE_COMMIT}"
 PAIRS = 3  #: old/new pairs per figure
-TRAVERSAL_SECONDS = 10.0  #: s of the traversal scenario timed
+TRAVERSAL_SECONDS = 16.0  #: s of the traversal scenario timed: approach, crouch, the trunk into the hole
 #: issue 11: (ratio old/new, s/s on the machine that measured the baseline at 0.48 and 2.4 s/s)
 GOALS = {"walk": (3.0, 0.15), "traversal": (6.0, 0.4)}
 PROBE = Path(__file__).resolve().parent / "bench_probe.py"
