@@ -731,6 +731,10 @@ class QuadrupedModel:
         gaps = x[2] + cen @ R[2] - self.params.foot_radius
         for nd, g in zip(self.foot_data, gaps):
             mbs.SetNodeParameter(nd, "initialCoordinates", [float(g), 0.0, 0.0, 0.0])
+        for leg, on in enumerate(self._foot_on):  # the next step decides from the new state
+            if not on:
+                mbs.SetObjectParameter(self.foot_contacts[leg], "activeConnector", True)
+                self._foot_on[leg] = True
         mbs.Assemble()
 
     # ------------------------------------------------------------------ simulation
