@@ -6,6 +6,11 @@ parameter is refused with its valid range), collects the FMU's log messages,
 and exchanges the closed-loop signals as numpy arrays in the contract's joint
 order (:data:`cosim.contract.JOINT_NAMES`). Reading descriptions and checking
 values is :mod:`cosim.description`'s; its names are re-exported here.
+
+The signals exchanged at every step go through :class:`VariableBlock` (ctypes
+buffers made once, one fmi2SetReal/fmi2GetReal per block) and
+:class:`RealInput` (one checked input without a look-up by name): fmpy's
+``setReal``/``getReal`` build ctypes arrays from lists at every call.
 """
 
 from __future__ import annotations
