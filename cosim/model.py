@@ -504,7 +504,7 @@ class QuadrupedModel:
         f = self._f
         p = self.params
         tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - q_t[N_BASE:])
-        f[N_BASE:] = np.clip(tau, -p.torque_limit, p.torque_limit) - tau
+        f[N_BASE:] = tau.clip(-p.torque_limit, p.torque_limit) - tau
         return f
 
     def _update_foot_contacts(self) -> None:
@@ -533,7 +533,7 @@ class QuadrupedModel:
         p = self.params
         q, qd = self.coordinates()
         tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - qd[N_BASE:])
-        peak = float(np.max(np.abs(tau)))
+        peak = float(abs(tau).max())
         if not self._correcting and peak > p.torque_limit:
             self.servo_limit_misses += 1
         near = peak > p.torque_limit - p.servo_limit_margin
@@ -622,7 +622,7 @@ class QuadrupedModel:
         else:
             tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - qd[N_BASE:])
             if p.servo != "builtin":
-                tau = np.clip(tau, -p.torque_limit, p.torque_limit)
+                tau = tau.clip(-p.torque_limit, p.torque_limit)
         return JOINT_SIGN * tau
 
     def measure(self) -> Measurement:
