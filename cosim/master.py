@@ -53,10 +53,13 @@ class HeadingHold:
     """Holds the heading and the lateral line the CPG way: through the FMU's
     ``steer`` input, which shortens the hip amplitudes of one side.
 
-    steer = clip(k_yaw·(yaw_ref − ȳaw) + k_lateral·(y_ref − ȳ), ±limit), positive
-    turning left, where ȳaw and ȳ are the measured yaw and COG lateral position
-    low-passed over ``filter_time`` (s): the hold acts on the mean heading, not
-    on the rocking of every stride. Gains in 1/rad and 1/m.
+    steer = clip(k_yaw·(yaw_ref − ȳaw) + k_lateral·(y_ref − ȳ) + k_lateral_integral·∫(y_ref − ȳ) dt,
+    ±limit), positive turning left, where ȳaw and ȳ are the measured yaw and COG
+    lateral position low-passed over ``filter_time`` (s): the hold acts on the mean
+    heading, not on the rocking of every stride. Gains in 1/rad, 1/m and 1/(m s).
+    The integral (off by default) removes the steady lateral offset that a gait's
+    asymmetry leaves against the proportional terms; it stops integrating while
+    the output is saturated (anti-windup).
     """
 
     k_yaw: float = 2.0
@@ -65,12 +68,15 @@ class HeadingHold:
     yaw_ref: float = 0.0
     y_ref: float = 0.0
     filter_time: float = 0.5
+    k_lateral_integral: float = 0.0
 
     def __post_init__(self) -> None:
         self._filtered: Optional[tuple[float, float]] = None
+        self._integral = 0.0  # m s, of the filtered lateral error
 
     def reset(self) -> None:
         self._filtered = None
+        self._integral = 0.0
 
     def steer(self, yaw: float, y: float, dt: float = 1e-3) -> float:
         if self._filtered is None or self.filter_time <= 0:
@@ -80,8 +86,13 @@ class HeadingHold:
             fy, fl = self._filtered
             self._filtered = (fy + a * (yaw - fy), fl + a * (y - fl))
         fyaw, fy = self._filtered
-        s = self.k_yaw * (self.yaw_ref - fyaw) + self.k_lateral * (self.y_ref - fy)
-        return float(min(max(s, -self.limit), self.limit))
+        error = self.y_ref - fy
+        s = self.k_yaw * (self.yaw_ref - fyaw) + self.k_lateral * error
+        integral = self._integral + error * dt
+        out = s + self.k_lateral_integral * integral
+        if abs(out) < self.limit:
+            self._integral = integral
+        return float(min(max(out, -self.limit), self.limit))
 
 
 @dataclass
@@ -133,6 +144,8 @@ class CosimResult:
     config: CosimConfig
     messages: list  #: the FMU's log messages (status, category, text)
     min_clearance: Optional[dict] = None  #: m, minimum top/left/right trunk clearance (with a wall)
+    #: the robot's wall contacts (QuadrupedModel.wall_contact_summary; with a wall)
+    wall_contact: Optional[dict] = None
     fired: list = field(default_factory=list)  #: (time, label) of each event when it fired
 
     @property
@@ -164,12 +177,21 @@ class CosimResult:
             "wall_time_s": self.wall_time,
             "fmu_time_s": self.fmu_time,
             "min_clearance_m": self.min_clearance,
+            "wall_contact": self.wall_contact,
         }
 
 
+#: m, trunk centre height below which the robot has fallen: its bottom 7.5 cm above the ground,
+#: 5 cm below the deepest crouch the planner plans (hip height 0.197 m at knee 2.6 rad). (It was
+#: 0.25 m, which a planned crouch for a 0.36 m hole passes: such traversals "fell" standing.)
+FALL_HEIGHT = 0.15
+#: rad, |roll| or |pitch| beyond which the robot has fallen
+FALL_TILT = 0.6
+
+
 def has_fallen(m) -> bool:
-    """A fall: trunk below 0.25 m, or rolled or pitched beyond 0.6 rad."""
-    return m.trunk_position[2] < 0.25 or abs(m.roll) > 0.6 or abs(m.pitch) > 0.6
+    """A fall: trunk centre below FALL_HEIGHT, or rolled or pitched beyond FALL_TILT."""
+    return m.trunk_position[2] < FALL_HEIGHT or abs(m.roll) > FALL_TILT or abs(m.pitch) > FALL_TILT
 
 
 class CommunicationGrid:
@@ -421,6 +443,7 @@ def run_cosim(
         config=config,
         messages=messages,
         min_clearance=asdict(loop.min_clearance) if model.walls else None,
+        wall_contact=model.wall_contact_summary() if model.walls else None,
         fired=loop.fired,
     )
 
