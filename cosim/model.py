@@ -39,12 +39,21 @@ Servo and actuation
 -------------------
 * Position mode (:meth:`QuadrupedModel.set_position_targets`): a PD servo with a
   torque limit, ``tau = clip(kp (q_cmd - q) + kd (qd_cmd - qd), -L, L)``,
-  evaluated by an ``ObjectKinematicTree`` ``forceUserFunction`` at *every*
-  evaluation of the equations of motion (implicitly, inside Newton), so the
-  saturation is exact and the servo is as stable as Exudyn's built-in PD.
-  Exudyn's built-in ``jointPControlVector``/``jointDControlVector`` PD has no
-  limit; it is used only with ``servo='builtin'`` (about 25 % faster, torques
-  above the limit: 430 N m seen in the test walk).
+  evaluated implicitly (inside Newton), so the saturation is exact and the servo
+  is as stable as Exudyn's built-in PD. Three implementations (``servo``):
+
+  - ``'limited'`` (default): Exudyn's built-in ``jointPControlVector``/
+    ``jointDControlVector`` PD (C++), plus, only for a solver step that starts
+    with some joint's PD torque within ``servo_limit_margin`` (150 N m) of the
+    limit, a ``forceUserFunction`` adding ``clip(tau) - tau`` at every
+    evaluation of that step. A step run without it that ends beyond the limit is
+    counted (``servo_limit_misses``; 0 in the walks). In the 8 s walk 6 % of the
+    steps run with the correction; same results as ``'python'`` to 1e-6 m.
+  - ``'python'``: the same servo as a Python ``forceUserFunction`` at every
+    evaluation of every step (the servo before issue 11; a third of the walk's
+    computing).
+  - ``'builtin'``: Exudyn's PD without limit (torques above the limit: 430 N m
+    seen in the test walk).
 * Defaults kp = 3000 N m/rad, kd = 120 N m s/rad. In the open-loop test walk
   (T = 1 s, duty 0.75) kp >= 2000 with kd >= 80 walked reliably; kd <= 40 or
   kp <= 1000 made the trunk rock on the diagonals and the walk fail. The test
@@ -63,15 +72,35 @@ Solver
 ------
 Generalized-alpha (``exu.SolveDynamic``, spectral radius 0.8) with maximum step
 h = 1 ms, ``discontinuous.useRecommendedStepSize=False``,
-``newton.relativeTolerance=1e-6``, adaptive step on. Additionally
+``newton.relativeTolerance=1e-6``, adaptive step on, Exudyn's modified Newton
+(its default: the Jacobian is kept over steps while Newton contracts; about 6.5
+iterations and 0.18 Jacobians per step in the walk). Additionally
 ``newton.absoluteTolerance=1e-6`` (the default 1e-10 cannot be met near rest:
 Newton fails at relative errors ~1e-6 and the step is reduced to the minimum).
-``sys.exudynFast = True`` is set before the first ``import exudyn`` (the fast
-build); if exudyn was imported before this module, whatever build was loaded is
-used. One ``SolveDynamic`` with a pre-step hook is the cheapest way to step the
-model from outside (a solver call per communication step forces a new Jacobian
-each time); :class:`SolverStep` lets the hook shorten a step, which is how
+The span of a solve is divided into whole steps of at least h (a largest step a
+hair below a 1 ms grid made every grid interval two solver steps, one of them
+tiny, with a Jacobian for nearly every step). ``sys.exudynFast = True`` is set
+before the first ``import exudyn`` (the fast build); if exudyn was imported
+before this module, whatever build was loaded is used. One ``SolveDynamic`` with
+a pre-step hook is the cheapest way to step the model from outside (a solver
+call per communication step forces a new Jacobian each time);
+:class:`SolverStep` lets the hook shorten a step, which is how
 :class:`cosim.master.CommunicationGrid` keeps the adaptive steps on its grid.
+
+Cost (issue 11)
+---------------
+The state is read once per solver step (:meth:`QuadrupedModel.coordinates`
+returns it during the hook) and the measurement's leg points come from
+:class:`cosim.robot.LegKinematics` in scalar floats. Most of the solver's own
+time is the four foot contacts' marker Jacobians (the tree's transformations
+at every Newton iteration, loaded or not): a foot's contact is switched off
+(``activeConnector``) for a step that starts with its sphere more than
+``foot_contact_margin`` (5 mm) above the ground, exact while no foot falls 5 mm
+in 1 ms (a step that ends with a switched-off foot in the ground is counted,
+``foot_contact_misses``). Exudyn's symbolic user functions
+(``exudyn.symbolic``) were tried for the servo: in 1.13.6 indexing a symbolic
+vector while recording crashed the process (heap corruption), so they are not
+used.
 
 Notes on Exudyn 1.13.6
 ----------------------
@@ -84,6 +113,7 @@ Notes on Exudyn 1.13.6
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, replace
 from typing import Callable, Optional, Sequence
@@ -108,6 +138,7 @@ from .robot import (  # noqa: E402
     PITCH_DOWN,
     ROLL,
     YAW,
+    LegKinematics,
     RobotParams,
     equilibrium_coordinates,
     foot_centre_local,
@@ -136,6 +167,11 @@ __all__ = [
     "default_wall",
     "contract_foot_offset",
 ]
+
+_NO_FORCE = np.zeros(3)
+
+#: RobotParams.servo values (module docstring, "Servo and actuation")
+SERVOS = ("limited", "python", "builtin")
 
 #: the trunk's link: the last link of the floating base (its roll joint)
 TRUNK_LINK = N_BASE - 1
@@ -248,10 +284,16 @@ class QuadrupedModel:
         self.walls: list[Wall] = list(obstacles or [])
         self.SC = exu.SystemContainer()
         self.mbs = self.SC.AddSystem()
+        self._legs = LegKinematics(self.params)
+        p = self.params
+        #: m, trunk centre to a corner
+        self._trunk_reach = 0.5 * math.sqrt(p.trunk_length**2 + p.trunk_width**2 + p.trunk_height**2)
         self.time = 0.0  # s, time of the current state
         self.mode = "position"
-        self._q_cmd = JOINT_SIGN * self.initial_joint_angles()  # tree signs
-        self._qd_cmd = np.zeros(N_JOINTS)
+        self._offsets = np.zeros((2, N_COORD))  # Exudyn's PD offsets: position and velocity targets
+        self._q_cmd = self._offsets[0, N_BASE:]  # tree signs (a view)
+        self._qd_cmd = self._offsets[1, N_BASE:]
+        self._q_cmd[:] = JOINT_SIGN * self.initial_joint_angles()
         self._tau_hold = np.zeros(N_JOINTS)  # tree signs (torque mode)
         self._f = np.zeros(N_COORD)
         self._wall_applied = np.zeros(N_BODIES, dtype=bool)
@@ -263,6 +305,13 @@ class QuadrupedModel:
         self.wall_contact_body_steps = dict.fromkeys(BODIES, 0)
         #: m, largest penetration per body over all steps
         self.max_wall_body_penetration = dict.fromkeys(BODIES, 0.0)
+        self._correcting = False  # servo='limited': the limit correction is on for this step
+        self._step_state = None  # (q, qd, LegKinematics.world) during a pre-step hook
+        self._foot_on = [True] * N_LEGS  # foot/ground contacts switched on (foot_contact_margin)
+        self.foot_contact_off_steps = 0  #: foot-steps run with the foot's ground contact off
+        self.foot_contact_misses = 0  #: steps that ended with a switched-off foot in the ground
+        self.servo_corrected_steps = 0  #: servo='limited': solver steps run with the limit correction
+        self.servo_limit_misses = 0  #: servo='limited': steps run without it that ended beyond the limit
         self._build()
 
     def initial_joint_angles(self) -> np.ndarray:
@@ -308,12 +357,12 @@ class QuadrupedModel:
                 numberOfODE2Coordinates=N_COORD,
             )
         )
-        builtin = p.servo == "builtin"
-        if p.servo not in ("builtin", "limited"):
-            raise ValueError(f"servo must be 'builtin' or 'limited', not {p.servo!r}")
+        if p.servo not in SERVOS:
+            raise ValueError(f"servo must be one of {', '.join(SERVOS)}, not {p.servo!r}")
+        builtin_pd = p.servo != "python"  # Exudyn's PD ('limited': with the limit correction)
         pvec = np.zeros(N_COORD)
         dvec = np.zeros(N_COORD)
-        if builtin:
+        if builtin_pd:
             pvec[N_BASE:] = p.kp
             dvec[N_BASE:] = p.kd
         self.oKT = mbs.AddObject(
@@ -332,7 +381,7 @@ class QuadrupedModel:
                 jointVelocityOffsetVector=[0.0] * N_COORD,
                 jointPControlVector=list(pvec),
                 jointDControlVector=list(dvec),
-                forceUserFunction=0 if builtin else self._force_user_function,
+                forceUserFunction=0 if builtin_pd else self._force_user_function,
                 visualization=eii.VObjectKinematicTree(graphicsDataList=self._link_graphics()),
             )
         )
@@ -451,7 +500,7 @@ class QuadrupedModel:
 
     # ------------------------------------------------------------------ servo and actuation
     def _force_user_function(self, mbs, t, itemNumber, q, q_t):
-        """Generalized joint forces (tree signs, 14): saturated PD or held torques."""
+        """servo='python': generalized joint forces (tree signs, 14), saturated PD or held torques."""
         f = self._f
         if self.mode == "position":
             p = self.params
@@ -461,6 +510,51 @@ class QuadrupedModel:
             f[N_BASE:] = self._tau_hold
         return f
 
+    def _limit_correction(self, mbs, t, itemNumber, q, q_t):
+        """servo='limited', on a step near the limit: generalized forces (tree signs, 14) that
+        turn Exudyn's PD torque into the saturated one, clip(tau) - tau."""
+        f = self._f
+        p = self.params
+        tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - q_t[N_BASE:])
+        f[N_BASE:] = tau.clip(-p.torque_limit, p.torque_limit) - tau
+        return f
+
+    def _update_foot_contacts(self) -> None:
+        """At a solver step start: switches a foot's ground contact off for the step while
+        its sphere is more than ``foot_contact_margin`` above the ground, on otherwise (an
+        unloaded contact costs as much as a loaded one: marker Jacobians at every Newton
+        iteration); counts a miss if a step run with it off ended in the ground."""
+        margin = self.params.foot_contact_margin
+        radius = self.params.foot_radius
+        centres = self._step_state[2][2]
+        for leg, on in enumerate(self._foot_on):
+            gap = centres[leg][2] - radius
+            if not on and gap < 0.0:
+                self.foot_contact_misses += 1
+            off = gap > margin
+            if off == on:
+                self.mbs.SetObjectParameter(self.foot_contacts[leg], "activeConnector", not off)
+                self._foot_on[leg] = not off
+            self.foot_contact_off_steps += off
+
+    def _update_limit_correction(self) -> None:
+        """servo='limited', at a solver step start with the step's targets set: switches the
+        limit correction on for the step if a joint's PD torque is within
+        ``servo_limit_margin`` of the limit, off otherwise; counts a miss if a step run
+        without it ended beyond the limit."""
+        p = self.params
+        q, qd = self.coordinates()
+        tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - qd[N_BASE:])
+        peak = float(abs(tau).max())
+        if not self._correcting and peak > p.torque_limit:
+            self.servo_limit_misses += 1
+        near = peak > p.torque_limit - p.servo_limit_margin
+        if near != self._correcting:
+            self.mbs.SetObjectParameter(self.oKT, "forceUserFunction", self._limit_correction if near else 0)
+            self._correcting = near
+        if near:
+            self.servo_corrected_steps += 1
+
     def set_position_targets(self, q_cmd: Sequence[float], qd_cmd: Optional[Sequence[float]] = None) -> None:
         """Position mode: PD servo toward contract angles q_cmd (rad, 8) and velocities qd_cmd (rad/s, 8).
 
@@ -468,22 +562,23 @@ class QuadrupedModel:
         (servo='limited'); with servo='builtin', Exudyn's PD without limit.
         Holds until the next call.
         """
-        self._q_cmd = JOINT_SIGN * np.asarray(q_cmd, dtype=float)
-        self._qd_cmd = JOINT_SIGN * (np.zeros(N_JOINTS) if qd_cmd is None else np.asarray(qd_cmd, dtype=float))
+        # the tree-sign targets are the joint part of Exudyn's offset vectors (base part 0)
+        np.multiply(JOINT_SIGN, q_cmd, out=self._q_cmd)
+        if qd_cmd is None:
+            self._qd_cmd[:] = 0.0
+        else:
+            np.multiply(JOINT_SIGN, qd_cmd, out=self._qd_cmd)
+        builtin_pd = self.params.servo != "python"
         if self.mode != "position":
             self.mode = "position"
             self._tau_hold[:] = 0.0
-            if self.params.servo == "builtin":
+            if builtin_pd:
                 self._set_builtin_gains(True)
                 self.mbs.SetObjectParameter(self.oKT, "jointForceVector", np.zeros(N_COORD))
-        if self.params.servo == "builtin":
+        if builtin_pd:
             mbs = self.mbs
-            mbs.SetObjectParameter(
-                self.oKT, "jointPositionOffsetVector", np.concatenate([np.zeros(N_BASE), self._q_cmd])
-            )
-            mbs.SetObjectParameter(
-                self.oKT, "jointVelocityOffsetVector", np.concatenate([np.zeros(N_BASE), self._qd_cmd])
-            )
+            mbs.SetObjectParameter(self.oKT, "jointPositionOffsetVector", self._offsets[0])
+            mbs.SetObjectParameter(self.oKT, "jointVelocityOffsetVector", self._offsets[1])
 
     def _set_builtin_gains(self, on: bool) -> None:
         p = self.params
@@ -500,18 +595,25 @@ class QuadrupedModel:
         held constant until the next call (no internal PD)."""
         p = self.params
         self._tau_hold = np.clip(JOINT_SIGN * np.asarray(tau, dtype=float), -p.torque_limit, p.torque_limit)
+        builtin_pd = p.servo != "python"
         if self.mode != "torque":
             self.mode = "torque"
-            if p.servo == "builtin":
+            if builtin_pd:
                 self._set_builtin_gains(False)
-        if p.servo == "builtin":
+            if self._correcting:
+                self.mbs.SetObjectParameter(self.oKT, "forceUserFunction", 0)
+                self._correcting = False
+        if builtin_pd:
             self.mbs.SetObjectParameter(
                 self.oKT, "jointForceVector", np.concatenate([np.zeros(N_BASE), self._tau_hold])
             )
 
     # ------------------------------------------------------------------ measurement
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
-        """Generalized coordinates and velocities (14 each, tree signs) of the current state."""
+        """Generalized coordinates and velocities (14 each, tree signs) of the current state
+        (read once per solver step: do not modify them)."""
+        if self._step_state is not None:
+            return self._step_state[0], self._step_state[1]
         mbs = self.mbs
         return (
             mbs.GetNodeOutput(self.nKT, exu.OutputVariableType.Coordinates),
@@ -532,23 +634,21 @@ class QuadrupedModel:
         else:
             tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - qd[N_BASE:])
             if p.servo != "builtin":
-                tau = np.clip(tau, -p.torque_limit, p.torque_limit)
+                tau = tau.clip(-p.torque_limit, p.torque_limit)
         return JOINT_SIGN * tau
 
     def measure(self) -> Measurement:
         """Read the current state (see Measurement; contract conventions, SI units)."""
-        p = self.params
         q, qd = self.coordinates()
-        R = trunk_rotation(q)
-        pos = q[:3]
-        pts = leg_points(p, q[N_BASE:])
-        cog_local = (p.thigh_mass * pts.thigh_coms.sum(0) + p.shank_mass * pts.shank_coms.sum(0)) / p.total_mass
-        cog = pos + R @ cog_local
-        feet = pos + pts.tips @ R.T
-        fvec = np.array([self.mbs.GetObjectOutput(oc, exu.OutputVariableType.Force) for oc in self.foot_contacts])
+        _, tips, centres, cog = self._step_state[2] if self._step_state is not None else self._legs.world(q.tolist())
+        force = exu.OutputVariableType.Force
+        # a switched-off contact's foot is above the ground (foot_contact_margin): no force
+        mbs = self.mbs
+        on = zip(self.foot_contacts, self._foot_on)
+        fvec = np.array([mbs.GetObjectOutput(oc, force) if active else _NO_FORCE for oc, active in on])
         return Measurement(
             time=self.time,
-            trunk_position=pos.copy(),
+            trunk_position=q[:3].copy(),
             roll=float(q[ROLL]),
             pitch=float(-q[PITCH_DOWN]),
             yaw=float(q[YAW]),
@@ -556,13 +656,13 @@ class QuadrupedModel:
             q=JOINT_SIGN * q[N_BASE:],
             qd=JOINT_SIGN * qd[N_BASE:],
             tau=self.joint_torques(q, qd),
-            cog=cog,
-            feet=feet,
+            cog=np.array(cog),
+            feet=np.array(tips),
             foot_forces=fvec[:, 2].copy(),
             foot_contact_forces=fvec,
             wall_force=self.wall_force.copy(),
             wall_penetration=self.wall_penetration,
-            foot_centres=pos + pts.foot_centres @ R.T,
+            foot_centres=np.array(centres),
             # trunk (Exudyn's pitch, nose down) + hip + knee, all about +y in Exudyn's signs
             shank_pitch=q[PITCH_DOWN] + q[N_BASE + HIP :: 2] + q[N_BASE + KNEE :: 2],
         )
@@ -571,6 +671,8 @@ class QuadrupedModel:
         """Trunk clearance to ``wall`` (default: the first obstacle) at the current state, m."""
         w = wall or self.walls[0]
         q = self.coordinates()[0]
+        if q[0] + self._trunk_reach < w.x_face or q[0] - self._trunk_reach > w.x_back:
+            return Clearance(math.inf, math.inf, math.inf, False)  # trunk_clearance's: no box point in the slab
         return trunk_clearance(w, q[:3], self.trunk_rotation(q), self.params)
 
     def _update_wall_contact(self) -> bool:
@@ -657,6 +759,10 @@ class QuadrupedModel:
         gaps = x[2] + cen @ R[2] - self.params.foot_radius
         for nd, g in zip(self.foot_data, gaps):
             mbs.SetNodeParameter(nd, "initialCoordinates", [float(g), 0.0, 0.0, 0.0])
+        for leg, on in enumerate(self._foot_on):  # the next step decides from the new state
+            if not on:
+                mbs.SetObjectParameter(self.foot_contacts[leg], "activeConnector", True)
+                self._foot_on[leg] = True
         mbs.Assemble()
 
     # ------------------------------------------------------------------ simulation
@@ -667,7 +773,11 @@ class QuadrupedModel:
         ti = s.timeIntegration
         ti.startTime = self.time
         ti.endTime = t_end
-        n = max(1, int(round((t_end - self.time) / p.step_size)))
+        # Exudyn's largest step is the span over numberOfSteps. Whole steps of at least
+        # step_size (floor, not round): a largest step a hair below a 1 ms grid would
+        # make every grid interval two solver steps, one of them tiny (twice the steps
+        # and a Jacobian for nearly every step: the traversal ran 3.6 s/s instead of 1).
+        n = max(1, math.floor((t_end - self.time) / p.step_size + 1e-9))
         ti.numberOfSteps = n
         ti.adaptiveStep = True
         ti.minimumStepSize = p.min_step_size
@@ -707,22 +817,30 @@ class QuadrupedModel:
         step = SolverStep(mbs)
         start_of_step = exu.ConfigurationType.StartOfStep
         stopped = False
+        limited = self.params.servo == "limited"
 
         def pre_step(mbs_, t_step_end):
             nonlocal stopped
             t0 = mbs_.systemData.GetTime(start_of_step)
             self.time = t0
             step.start, step.end = t0, t_step_end
-            if self._wall_contacts and self._update_wall_contact():
-                h_contact = self.params.wall_contact_step
-                if t_step_end - t0 > h_contact:
-                    step.resize(h_contact)  # a stiff contact held over the step needs a short one
-            if before_step is None:
+            q, qd = self.coordinates()
+            self._step_state = (q, qd, self._legs.world(q.tolist()))  # read once per step
+            try:
+                if self._wall_contacts and self._update_wall_contact():
+                    h_contact = self.params.wall_contact_step
+                    if t_step_end - t0 > h_contact:
+                        step.resize(h_contact)  # a stiff contact held over the step needs a short one
+                if self.params.foot_contact_margin > 0:
+                    self._update_foot_contacts()
+                if before_step is not None and before_step(step) is False:
+                    stopped = True
+                    return False
+                if limited and self.mode == "position":
+                    self._update_limit_correction()
                 return True
-            if before_step(step) is False:
-                stopped = True
-                return False
-            return True
+            finally:
+                self._step_state = None
 
         mbs.SetPreStepUserFunction(pre_step)
         s = settings or self.simulation_settings(t_end)
