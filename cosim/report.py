@@ -134,14 +134,31 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   "", "![Fig. 7](traversal/fig7_snapshots.png)", "", "![traversal](traversal/traversal.gif)", "",
                   "![Fig. 8](traversal/fig8_joint_signals.png)", "", "![Fig. 9](traversal/fig9_cog.png)", "",
                   "![clearance](traversal/clearance.png)", "",
-                  _table(["metric", "value"], [[k, v] for k, v in m.items() if k != "events_fired"]), "",
-                  ("Result: **success** (the trunk never touched the wall, the robot came out and stands at "
+                  _table(["metric", "value"], [[k, _traversal_value(k, v)] for k, v in m.items()
+                                               if k != "events_fired"]), "",
+                  f"FMU settings beside the defaults: {_settings_text(traversal)}.", "",
+                  ("Result: **success** (no body touched the wall, the robot came out and stands at "
                    f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"]
                    else "Result: **not a success**: see the metrics above."), ""]
     parts += sweep_sections(out)
     path = out / "report.md"
     path.write_text("\n".join(parts))
     return path
+
+
+def _traversal_value(key: str, value):
+    """A traversal metric as the report shows it (the wall contacts in words)."""
+    if key == "wall_contact" and isinstance(value, dict):
+        bodies = ", ".join(f"{b} ({c['steps']} steps, {c['max_penetration_m'] * 1e3:.1f} mm)"
+                           for b, c in value["bodies"].items())
+        return f"{value['steps']} solver steps with contact" + (f": {bodies}" if bodies else "")
+    return value
+
+
+def _settings_text(traversal: dict) -> str:
+    result = traversal.get("result")
+    params = dict(getattr(getattr(result, "config", None), "parameters", {}) or {})
+    return ", ".join(f"`{k}` = {v}" for k, v in params.items()) or "none"
 
 
 def sweep_sections(out_dir: Path | str) -> list[str]:
