@@ -87,6 +87,42 @@ fn controller_state_decodes_to_the_same_state(file: &str, version: u16) {
     controller_state_of(file, version, controller_procedure);
 }
 
+/// Tolerance between a state written by an earlier build and the same
+/// procedure run by this build, relative to max(1, |value|): the coupling
+/// rotations from cached (cos, sin) pairs (issue 11) changed results at the
+/// rounding level, about 1e-14 (tests/reference_trajectory.rs bounds it over 5 s).
+const REBUILT_TOLERANCE: f64 = 1e-9;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= REBUILT_TOLERANCE * a.abs().max(b.abs()).max(1.0)
+}
+
+fn all_close(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(&x, &y)| close(x, y))
+}
+
+/// The numbers of a controller's state, in a fixed order.
+fn state_numbers(c: &Controller) -> Vec<f64> {
+    let s = c.state();
+    let n = &s.network;
+    let mut v = vec![s.time_s, n.blend];
+    v.extend(n.q.iter().flat_map(|q| [q.x, q.y]));
+    v.extend(n.offsets_from.iter().chain(&n.offsets_to));
+    v.extend(s.medium.iter().flat_map(|m| [m.y, m.v]));
+    v.extend(s.l_org_m.iter().chain(&s.pitch_filter));
+    v.extend(s.contact.iter().map(|h| h.held_s));
+    v.extend(s.levelling_weight.iter().chain(&s.search_m));
+    v
+}
+
+/// What of a state is not a computed number: equal in every build.
+fn state_flags(c: &Controller) -> Vec<bool> {
+    let s = c.state();
+    let mut v = s.amplitude_clamped.to_vec();
+    v.extend(s.contact.iter().flat_map(|h| [h.held, h.loaded_once]));
+    v
+}
+
 fn controller_state_of(file: &str, version: u16, procedure: fn() -> Controller) {
     let controller_procedure = procedure;
     let bytes = fixture(file, || controller_procedure().encode());
@@ -97,15 +133,40 @@ fn controller_state_of(file: &str, version: u16, procedure: fn() -> Controller) 
         "format version"
     );
     let mut decoded = Controller::decode(&bytes).expect("decodes");
+    // The format: what decodes re-encodes (in the current version) to the same controller.
+    let mut again = Controller::decode(&decoded.encode()).expect("re-decodes");
+    assert!(again == decoded, "re-encoded state differs");
+    // The same procedure in this build: the same state to rounding.
     let mut expected = controller_procedure();
-    assert!(decoded == expected, "decoded state differs");
+    assert_eq!(decoded.params(), expected.params());
+    assert_eq!(decoded.inputs(), expected.inputs());
+    assert_eq!(decoded.state().gait, expected.state().gait);
+    assert_eq!(state_flags(&decoded), state_flags(&expected));
+    assert!(
+        all_close(&state_numbers(&decoded), &state_numbers(&expected)),
+        "decoded state differs beyond rounding"
+    );
+    // A controller encoded and decoded goes on bit for bit as the original
+    // (its caches are derived, not stored), and the fixture's state as this build's.
+    let mut original = controller_procedure();
+    let mut copy = Controller::decode(&original.encode()).expect("decodes");
     for _ in 0..500 {
-        decoded.step(H).unwrap();
-        expected.step(H).unwrap();
-        assert_eq!(
-            decoded.outputs().command_rad.map(f64::to_bits),
-            expected.outputs().command_rad.map(f64::to_bits)
-        );
+        for c in [
+            &mut decoded,
+            &mut again,
+            &mut expected,
+            &mut original,
+            &mut copy,
+        ] {
+            c.step(H).unwrap();
+        }
+        let bits = |c: &Controller| c.outputs().command_rad.map(f64::to_bits);
+        assert_eq!(bits(&decoded), bits(&again));
+        assert_eq!(bits(&copy), bits(&original));
+        assert!(all_close(
+            &decoded.outputs().command_rad,
+            &expected.outputs().command_rad
+        ));
     }
 }
 
@@ -197,32 +258,38 @@ fn fmu_state_decodes_to_the_same_state(file: &str, version: u16) {
     );
     let restored = Fmu::instantiate("restored");
     assert_eq!(restored.restore(&bytes), fmi2Status_fmi2OK, "decodes");
+    // The format: the restored state, serialized again (current format) and
+    // restored, is the same state.
+    let again = Fmu::instantiate("again");
+    assert_eq!(again.restore(&restored.serialize()), fmi2Status_fmi2OK);
+    assert_eq!(again.serialize(), restored.serialize());
+    // The same procedure in this build: the same outputs to rounding (see
+    // REBUILT_TOLERANCE).
     let expected = Fmu::instantiate("expected");
     fmu_procedure(&expected);
     let outs = output_vrs();
     let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<_>>();
-    assert_eq!(
-        bits(restored.get_real(&outs).1),
-        bits(expected.get_real(&outs).1)
-    );
+    assert!(all_close(
+        &restored.get_real(&outs).1,
+        &expected.get_real(&outs).1
+    ));
     // The parameters as set, too.
     let params = [vr("mu"), vr("couplingGain")];
     assert_eq!(restored.get_real(&params).1, vec![0.04, 2.0]);
-    assert_eq!(
-        restored.serialize(),
-        expected.serialize(),
-        "the same state in the current format"
-    );
     let vrs = measured_vrs();
     for k in 500..800 {
-        for f in [&restored, &expected] {
+        for f in [&restored, &again, &expected] {
             assert_eq!(f.set_real(&vrs, &measured(k)), fmi2Status_fmi2OK);
             assert_eq!(f.step(k as f64 * H, H), fmi2Status_fmi2OK);
         }
         assert_eq!(
             bits(restored.get_real(&outs).1),
-            bits(expected.get_real(&outs).1)
+            bits(again.get_real(&outs).1)
         );
+        assert!(all_close(
+            &restored.get_real(&outs).1,
+            &expected.get_real(&outs).1
+        ));
     }
 }
 
@@ -267,8 +334,13 @@ fn paper_run_hash(params: Params, inputs: Inputs) -> u64 {
     quadruped_cpg::frame::fnv1a64(&bytes)
 }
 
-/// The outputs of the paper's CPG, as this project computed them before the
-/// contact feedback existed, bit for bit (a hash in `tests/data`).
+/// The outputs of the paper's CPG, bit for bit (a hash in `tests/data`).
+///
+/// The hash was last rewritten by the controller-speed work of issue 11: the
+/// coupling rotations from cached (cos, sin) pairs changed the outputs at the
+/// rounding level (about 1e-14 rad). That change is bounded against the
+/// outputs of the code before it by `tests/reference_trajectory.rs` (1e-9 rad);
+/// this hash guards every later change, bit for bit.
 #[test]
 fn the_paper_cpg_gives_the_outputs_it_always_gave() {
     let hash = fixture("paper_cpg_outputs.hex", || {

@@ -18,17 +18,23 @@
 //! √μ_i as asked, whatever K, and legs with different amplitudes (eq. 8,
 //! steering) do not pull each other's amplitudes.
 
-use nalgebra::{Matrix2, Rotation2, Vector2};
-use std::f64::consts::{PI, TAU};
+use nalgebra::Vector2;
+use std::f64::consts::{LN_2, PI, TAU};
 
 use super::feedback::Gate;
 use super::{Gait, LEG_COUNT};
+
+/// Above this argument 1/(1 + e^{−s}) is 1.0 exactly in f64: e^{−37} < 2^{−53},
+/// half an ulp of 1, so 1 + e^{−s} rounds to 1. Skipping the exp there is exact.
+const LOGISTIC_ONE_ABOVE: f64 = 37.0;
 
 /// Logistic function 1/(1 + e^{−s}) in a form that never overflows.
 #[must_use]
 #[inline]
 pub fn logistic(s: f64) -> f64 {
-    if s >= 0.0 {
+    if s > LOGISTIC_ONE_ABOVE {
+        1.0
+    } else if s >= 0.0 {
         1.0 / (1.0 + (-s).exp())
     } else {
         let e = s.exp();
@@ -44,6 +50,33 @@ pub fn frequency(z: f64, b: f64, omega_swing: f64, omega_stance: f64) -> f64 {
     omega_swing + (omega_stance - omega_swing) * logistic(b * z)
 }
 
+/// Eq. (3) as [`frequency`], bit for bit, with the sigmoid's exp skipped
+/// where it cannot change the result (deep in swing, see [`swing_floor`]; deep
+/// in stance, see [`logistic`]): with b = 500 most of a cycle.
+#[must_use]
+#[inline]
+pub fn frequency_saturated(z: f64, p: &NetworkInputs) -> f64 {
+    let s = p.b * z;
+    if s < p.swing_floor {
+        p.omega_swing
+    } else {
+        frequency(z, p.b, p.omega_swing, p.omega_stance)
+    }
+}
+
+/// The argument of eq. (3)'s sigmoid below which ω is ω_swing exactly in f64.
+///
+/// There σ(s) = e^s (1 + e^s rounds to 1 below −37), and the term
+/// (ω_stance − ω_swing)·e^s is below a quarter ulp of ω_swing (ulp(ω) >
+/// ω·2^{−53}; the quarter covers the ulp below a power of two and the
+/// product's own rounding, with a margin of 2^{−1}), so ω_swing + that term
+/// rounds to ω_swing.
+#[must_use]
+pub fn swing_floor(omega_swing: f64, omega_stance: f64) -> f64 {
+    let ratio = omega_swing / (omega_stance - omega_swing).abs();
+    // ratio = inf (equal frequencies) gives −37: every σ there adds exactly 0.
+    (ratio.ln() - 56.0 * LN_2).min(-LOGISTIC_ONE_ABOVE)
+}
 /// Period T = π/ω_swing + π/ω_stance of the oscillation for large b, s.
 #[must_use]
 pub fn period(omega_swing: f64, omega_stance: f64) -> f64 {
@@ -154,6 +187,232 @@ pub fn phase_offsets(gait: Gait) -> [f64; LEG_COUNT] {
     gait.lags().map(|lag| -TAU * lag)
 }
 
+/// A rotation scaled by a gain, s·R(θ), as the complex number s·e^{iθ}:
+/// applying it to q = (x, z) is one complex multiplication, and composing two
+/// is another, with no sin or cos.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Turn {
+    /// s·cos θ.
+    pub re: f64,
+    /// s·sin θ.
+    pub im: f64,
+}
+
+impl Turn {
+    /// No coupling (s = 0).
+    pub const ZERO: Turn = Turn { re: 0.0, im: 0.0 };
+    /// R(0).
+    pub const IDENTITY: Turn = Turn { re: 1.0, im: 0.0 };
+    /// A table slot not yet computed.
+    const UNSET: Turn = Turn {
+        re: f64::NAN,
+        im: f64::NAN,
+    };
+
+    /// R(θ), one sin/cos.
+    #[must_use]
+    #[inline]
+    pub fn of_angle(theta: f64) -> Self {
+        let (s, c) = theta.sin_cos();
+        Self { re: c, im: s }
+    }
+
+    /// R(φ) from a point at angle φ, by normalising it (no sin or cos).
+    /// The origin, which has no angle, gives R(0).
+    #[must_use]
+    #[inline]
+    pub fn of_point(q: &Vector2<f64>) -> Self {
+        let r = (q.x * q.x + q.y * q.y).sqrt();
+        if r > 0.0 && r.is_finite() {
+            Self {
+                re: q.x / r,
+                im: q.y / r,
+            }
+        } else {
+            Self::IDENTITY
+        }
+    }
+
+    /// s·R(θ) from R(θ).
+    #[must_use]
+    #[inline]
+    pub fn scaled(self, s: f64) -> Self {
+        Self {
+            re: self.re * s,
+            im: self.im * s,
+        }
+    }
+
+    /// R(θ₁ + θ₂) = R(θ₁)·R(θ₂): the complex product.
+    #[must_use]
+    #[inline]
+    pub fn then(self, other: Self) -> Self {
+        Self {
+            re: self.re * other.re - self.im * other.im,
+            im: self.re * other.im + self.im * other.re,
+        }
+    }
+
+    /// R(nθ) from R(θ) by repeated multiplication (|n| small).
+    #[must_use]
+    pub fn power(self, n: i32) -> Self {
+        let base = if n < 0 {
+            Self {
+                re: self.re,
+                im: -self.im,
+            }
+        } else {
+            self
+        };
+        (0..n.unsigned_abs()).fold(Self::IDENTITY, |acc, _| acc.then(base))
+    }
+
+    /// s·R(θ)·q. The same operations, in the same order, as the matrix
+    /// product [[s cos θ, −s sin θ], [s sin θ, s cos θ]]·q.
+    #[must_use]
+    #[inline]
+    pub fn apply(self, q: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(self.re * q.x - self.im * q.y, self.im * q.x + self.re * q.y)
+    }
+}
+
+/// The coupling terms s_ij·R(θ_ij) of all pairs (zero on the diagonal).
+pub type Coupling = [[Turn; LEG_COUNT]; LEG_COUNT];
+
+/// Largest |n| for which R(κφ) with an integer κ = n is taken as a power of
+/// R(φ) rather than with a sin/cos.
+const MAX_POWER: i32 = 8;
+
+/// Half of a cycle of a leg or of a target: stance (0 ≤ φ ≤ π) or swing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Half {
+    Stance = 0,
+    Swing = 1,
+}
+
+/// Wraps by −2πm, m in −M_RANGE..=M_RANGE, that the table holds; others are
+/// computed directly (offsets far outside one turn, after many transitions).
+const M_RANGE: i32 = 2;
+const M_COUNT: usize = (2 * M_RANGE + 1) as usize;
+
+/// The parts of the coupling angles θ_ij of [`Network::coupling`] that are
+/// constant while the phase offsets and the frequencies are, so that a
+/// substep needs no sin/cos per pair.
+///
+/// With φ̂_j ∈ [0, 2π) the angle of leg j, ψ_j = Ψ(φ̂_j) its time phase and
+/// ψ* = ψ_j + ψ_i − ψ_j(offset) − 2πm the wrapped target phase, the two maps Ψ
+/// and Φ are linear on each half cycle, so θ_ij = Φ(ψ*) − φ̂_j is, for the
+/// halves of leg j and of the target and for the wrap m,
+///
+/// ```text
+/// stance → stance: θ = (Δ − 2πm)/s_st               (constant)
+/// swing  → swing:  θ = (Δ − 2πm)/s_sw               (constant)
+/// stance → swing:  θ = π + (Δ − 2πm − ψ_π)/s_sw + (s_st/s_sw − 1)·φ̂_j
+/// swing  → stance: θ = (ψ_π − π·s_sw + Δ − 2πm)/s_st + (s_sw/s_st − 1)·φ̂_j
+/// ```
+///
+/// with Δ = offset_i − offset_j, s_st, s_sw the slopes of Ψ ([`PhaseMap`]) and
+/// ψ_π = Ψ(π). R(θ) is then R(constant), from this table, times R(κφ̂_j), one
+/// per leg and substep (a power of R(φ̂_j) when κ is an integer: κ = 2 in
+/// stance with the default duty factor 0.75). The table is filled lazily and
+/// is a pure function of its key, so a decoded controller (which starts with
+/// an empty table) goes on bit for bit.
+#[derive(Clone, Debug)]
+pub struct CouplingTable {
+    offsets: [f64; LEG_COUNT],
+    omega_swing: f64,
+    omega_stance: f64,
+    map: PhaseMap,
+    /// κ for leg j in stance (target in swing) and in swing (target in stance).
+    kappa: [f64; 2],
+    /// κ when it is an integer of at most [`MAX_POWER`].
+    kappa_power: [Option<i32>; 2],
+    /// R(constant) per [i][j][2·half_j + half_target][m + M_RANGE]; NaN: not yet computed.
+    turns: [[[Turn; M_COUNT]; 4]; LEG_COUNT * LEG_COUNT],
+}
+
+impl CouplingTable {
+    /// An empty table for these offsets and frequencies.
+    #[must_use]
+    pub fn new(offsets: [f64; LEG_COUNT], omega_swing: f64, omega_stance: f64) -> Self {
+        let map = PhaseMap::new(omega_swing, omega_stance);
+        let kappa = [
+            map.stance_scale / map.swing_scale - 1.0,
+            map.swing_scale / map.stance_scale - 1.0,
+        ];
+        let kappa_power = kappa.map(|k| {
+            let n = k.round();
+            ((k - n).abs() <= 1e-12 * k.abs().max(1.0) && n.abs() <= f64::from(MAX_POWER))
+                .then_some(n as i32)
+        });
+        Self {
+            offsets,
+            omega_swing,
+            omega_stance,
+            map,
+            kappa,
+            kappa_power,
+            turns: [[[Turn::UNSET; M_COUNT]; 4]; LEG_COUNT * LEG_COUNT],
+        }
+    }
+
+    /// Whether the table is the one of these offsets and frequencies.
+    #[must_use]
+    pub fn is_for(&self, offsets: &[f64; LEG_COUNT], omega_swing: f64, omega_stance: f64) -> bool {
+        self.offsets == *offsets
+            && self.omega_swing == omega_swing
+            && self.omega_stance == omega_stance
+    }
+
+    /// The constant angle of θ_ij for these halves and wrap (see the type's documentation).
+    #[must_use]
+    fn constant_angle(&self, i: usize, j: usize, leg: Half, target: Half, m: i32) -> f64 {
+        let map = &self.map;
+        let shift = self.offsets[i] - self.offsets[j] - TAU * f64::from(m);
+        match (leg, target) {
+            (Half::Stance, Half::Stance) => shift / map.stance_scale,
+            (Half::Swing, Half::Swing) => shift / map.swing_scale,
+            (Half::Stance, Half::Swing) => PI + (shift - map.psi_at_pi) / map.swing_scale,
+            (Half::Swing, Half::Stance) => {
+                (map.psi_at_pi - PI * map.swing_scale + shift) / map.stance_scale
+            }
+        }
+    }
+
+    /// R(constant) of pair (i, j), from the table or computed into it; None
+    /// for a wrap outside the table's range.
+    fn constant_turn(
+        &mut self,
+        i: usize,
+        j: usize,
+        leg: Half,
+        target: Half,
+        m: i32,
+    ) -> Option<Turn> {
+        if m.abs() > M_RANGE {
+            return None;
+        }
+        let k = (m + M_RANGE) as usize;
+        let case = 2 * leg as usize + target as usize;
+        let slot = self.turns[i * LEG_COUNT + j][case][k];
+        if !slot.re.is_nan() {
+            return Some(slot);
+        }
+        let t = Turn::of_angle(self.constant_angle(i, j, leg, target, m));
+        self.turns[i * LEG_COUNT + j][case][k] = t;
+        Some(t)
+    }
+
+    /// R(κφ̂) for a leg at `unit` = R(φ) in half `leg` (φ̂ = `phi_hat`).
+    #[must_use]
+    fn varying_turn(&self, leg: Half, unit: Turn, phi_hat: f64) -> Turn {
+        match self.kappa_power[leg as usize] {
+            Some(n) => unit.power(n),
+            None => Turn::of_angle(self.kappa[leg as usize] * phi_hat),
+        }
+    }
+}
+
 /// State of the oscillator network: the oscillators, plus the progress of a
 /// gait transition (offsets blended from `offsets_from` to `offsets_to`).
 #[derive(Clone, Debug, PartialEq)]
@@ -175,6 +434,8 @@ pub struct NetworkInputs {
     pub omega_stance: f64,
     /// √μ_i in effect per leg (after eq. 8 and steering), rad.
     pub amplitude: [f64; LEG_COUNT],
+    /// [`swing_floor`] of the two frequencies.
+    pub swing_floor: f64,
 }
 
 impl Network {
@@ -232,34 +493,84 @@ impl Network {
     /// what was asked (by 3–12 % for K = 0.5–5 with the default walk). Here
     /// θ_ij is the angle that leg i must have *now*, given leg j's state, to
     /// lag it by lag_i − lag_j of a cycle in time: φ*_ij = Φ(Ψ(φ_j) + ψ_i − ψ_j)
-    /// with Ψ the time phase of an angle (see [`time_phase`]) and θ_ij = φ*_ij − φ_j.
+    /// with Ψ the time phase of an angle (see [`PhaseMap`]) and θ_ij = φ*_ij − φ_j.
     /// At the phase-locked gait every coupling term then vanishes and each
     /// oscillator runs exactly as alone: period π/ω_swing + π/ω_stance, duty
     /// factor (π/ω_stance)/T and amplitude √μ_i (for large b).
     ///
     /// Returned premultiplied by s_ij = √μ_i/√μ_j (`amplitude` is √μ per leg),
-    /// as the coupling matrices C_ij = s_ij·R(θ_ij) that [`Network::derivative`] uses.
+    /// as the coupling terms C_ij = s_ij·R(θ_ij) that [`Network::derivative`] uses.
+    ///
+    /// With a `table` for the offsets in effect (outside gait transitions) the
+    /// rotations come from its constant parts ([`CouplingTable`]): the same
+    /// angles to rounding, without a sin/cos per pair. Without one (during a
+    /// transition, when the offsets change every substep) each θ_ij is
+    /// computed and turned into a rotation directly.
     #[must_use]
-    pub fn coupling_matrices(
+    pub fn coupling(
         &self,
         amplitude: &[f64; LEG_COUNT],
         omega_swing: f64,
         omega_stance: f64,
-    ) -> [[Matrix2<f64>; LEG_COUNT]; LEG_COUNT] {
+        table: Option<&mut CouplingTable>,
+    ) -> Coupling {
         let offsets = self.offsets();
         let map = PhaseMap::new(omega_swing, omega_stance);
         let angle: [f64; LEG_COUNT] = std::array::from_fn(|j| self.q[j].y.atan2(self.q[j].x));
         let psi: [f64; LEG_COUNT] = std::array::from_fn(|j| map.time_phase(angle[j]));
-        std::array::from_fn(|i| {
-            std::array::from_fn(|j| {
-                if i == j || amplitude[j] <= 0.0 {
-                    Matrix2::zeros()
-                } else {
-                    let target = map.angle(psi[j] + offsets[i] - offsets[j]);
-                    Rotation2::new(target - angle[j]).into_inner() * (amplitude[i] / amplitude[j])
+        let mut out = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
+        let Some(table) = table else {
+            for (i, row) in out.iter_mut().enumerate() {
+                for (j, c) in row.iter_mut().enumerate() {
+                    if i != j && amplitude[j] > 0.0 {
+                        let target = map.angle(psi[j] + offsets[i] - offsets[j]);
+                        *c = Turn::of_angle(target - angle[j]).scaled(amplitude[i] / amplitude[j]);
+                    }
                 }
-            })
-        })
+            }
+            return out;
+        };
+        for j in 0..LEG_COUNT {
+            if amplitude[j] <= 0.0 {
+                continue;
+            }
+            let phi_hat = wrap_positive(angle[j]);
+            let leg = if phi_hat <= PI {
+                Half::Stance
+            } else {
+                Half::Swing
+            };
+            let unit = Turn::of_point(&self.q[j]);
+            // R(κφ̂_j), computed once for all i that need it.
+            let mut varying = None;
+            for (i, row) in out.iter_mut().enumerate() {
+                if i == j {
+                    continue;
+                }
+                let raw = psi[j] + offsets[i] - offsets[j];
+                let wrapped = wrap_positive(raw);
+                let target = if wrapped <= map.psi_at_pi {
+                    Half::Stance
+                } else {
+                    Half::Swing
+                };
+                // The number of turns wrap_positive took off (an integer, to
+                // rounding); a truncating cast, where `round` is a libm call.
+                let turns = (raw - wrapped) / TAU;
+                let m = (turns + 0.5f64.copysign(turns)) as i32;
+                let s = amplitude[i] / amplitude[j];
+                row[j] = match table.constant_turn(i, j, leg, target, m) {
+                    Some(t) if leg == target => t.scaled(s),
+                    Some(t) => {
+                        let v =
+                            *varying.get_or_insert_with(|| table.varying_turn(leg, unit, phi_hat));
+                        t.then(v).scaled(s)
+                    }
+                    None => Turn::of_angle(map.angle(wrapped) - angle[j]).scaled(s),
+                };
+            }
+        }
+        out
     }
 
     /// Time derivative of the network state, eqs. (1)–(5) with the amplitude
@@ -267,7 +578,7 @@ impl Network {
     #[must_use]
     pub fn derivative(
         q: &[Vector2<f64>; LEG_COUNT],
-        coupling: &[[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+        coupling: &Coupling,
         p: &NetworkInputs,
         gates: Option<&[Gate; LEG_COUNT]>,
     ) -> [Vector2<f64>; LEG_COUNT] {
@@ -281,13 +592,15 @@ impl Network {
             if gate.hold {
                 return Vector2::new(radial * x, radial * z);
             }
-            let omega = frequency(z, p.b, p.omega_swing, p.omega_stance);
+            let omega = frequency_saturated(z, p);
             let mut d = Vector2::new(radial * x - omega * z, radial * z + omega * x);
             if p.coupling_gain != 0.0 {
-                // Σ_{j≠i} (s_ij R(θ_ij) q_j − q_i); C_ii = 0.
+                // Σ_{j≠i} (s_ij R(θ_ij) q_j − q_i), in the order of j.
                 let mut c = q[i] * -((LEG_COUNT - 1) as f64);
-                for j in 0..LEG_COUNT {
-                    c += coupling[i][j] * q[j];
+                for (j, (t, qj)) in coupling[i].iter().zip(q).enumerate() {
+                    if j != i {
+                        c += t.apply(qj);
+                    }
                 }
                 d += c * p.coupling_gain;
             }
@@ -299,18 +612,23 @@ impl Network {
     }
 
     /// One classical Runge–Kutta step of length `h` (s), and the gait blend's progress.
-    /// `coupling` is [`Network::coupling_matrices`] at the start of the step.
+    /// `coupling` is [`Network::coupling`] at the start of the step, `k1` the
+    /// derivative there when the caller has it already (the same value, computed once).
     pub fn step(
         &mut self,
         h: f64,
         p: &NetworkInputs,
-        rot: &[[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+        rot: &Coupling,
         gait_transition_time: f64,
         gates: Option<&[Gate; LEG_COUNT]>,
+        k1: Option<&[Vector2<f64>; LEG_COUNT]>,
     ) {
         let q0 = self.q;
         let g = gates;
-        let k1 = Self::derivative(&q0, rot, p, g);
+        let k1 = match k1 {
+            Some(k) => *k,
+            None => Self::derivative(&q0, rot, p, g),
+        };
         let k2 = Self::derivative(
             &std::array::from_fn(|i| q0[i] + k1[i] * (0.5 * h)),
             rot,
@@ -350,6 +668,71 @@ mod tests {
         }
         assert_eq!(frequency(1e6, 1e3, 2.0, 5.0), 5.0);
         assert_eq!(frequency(-1e6, 1e3, 2.0, 5.0), 2.0);
+    }
+
+    /// The table's rotations are the direct ones to rounding, for integer and
+    /// non-integer frequency ratios, every gait and offsets a few turns out.
+    #[test]
+    fn coupling_from_the_table_equals_the_direct_rotations() {
+        let amplitude = [0.15, 0.12, 0.15, 0.18];
+        for (ws, wt) in [
+            (4.0 * PI, 4.0 * PI / 3.0),
+            (3.0, 2.2),
+            (5.0, 5.0),
+            (2.0, 7.0),
+        ] {
+            for gait in Gait::ALL {
+                for shift in [0.0, -TAU, 2.0 * TAU, 0.3] {
+                    let mut net = Network::new(gait, amplitude, ws, wt, 1.0);
+                    net.offsets_from = net.offsets_from.map(|o| o + shift);
+                    net.offsets_to = net.offsets_from;
+                    let mut table = CouplingTable::new(net.offsets(), ws, wt);
+                    for k in 0..200 {
+                        // Legs spread round their cycles, off the gait's phases.
+                        net.q = std::array::from_fn(|i| {
+                            let a = 0.0377 * k as f64 + 1.3 * i as f64;
+                            Vector2::new(a.cos(), a.sin()) * amplitude[i]
+                        });
+                        let direct = net.coupling(&amplitude, ws, wt, None);
+                        let cached = net.coupling(&amplitude, ws, wt, Some(&mut table));
+                        for (a, b) in direct.iter().flatten().zip(cached.iter().flatten()) {
+                            assert!(
+                                (a.re - b.re).abs() < 1e-12 && (a.im - b.im).abs() < 1e-12,
+                                "{ws} {wt} {gait:?} {shift} {k}: {a:?} against {b:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn saturated_frequency_is_the_frequency_bit_for_bit() {
+        for (ws, wt) in [
+            (4.0 * PI, 4.0 * PI / 3.0),
+            (1.0, 1000.0),
+            (1000.0, 1.0),
+            (2.0, 2.0),
+        ] {
+            let p = NetworkInputs {
+                alpha: 100.0,
+                b: 500.0,
+                coupling_gain: 2.0,
+                omega_swing: ws,
+                omega_stance: wt,
+                amplitude: [0.15; LEG_COUNT],
+                swing_floor: swing_floor(ws, wt),
+            };
+            for k in -4000..=4000 {
+                let z = f64::from(k) * 1e-4;
+                assert_eq!(
+                    frequency_saturated(z, &p).to_bits(),
+                    frequency(z, p.b, ws, wt).to_bits(),
+                    "z = {z}, ω = {ws}, {wt}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -23,7 +23,7 @@ pub use cpg::Network;
 pub use params::{ConfigError, INPUTS, Inputs, InvalidValue, PARAMS, Params, Range, ranges};
 pub use transition::MediumValue;
 
-use nalgebra::Matrix2;
+use nalgebra::Vector2;
 
 /// The oscillators start at this share of their amplitude (see [`Network::new`]):
 /// the first hip command is at most 5 % of the amplitude away from the posture.
@@ -241,16 +241,35 @@ impl fmt::Display for StepError {
 impl std::error::Error for StepError {}
 
 /// Values derived from parameters and inputs, kept between steps for speed.
-/// Not part of the state: it is rebuilt whenever it may be stale.
+/// Not part of the state: it is rebuilt whenever it may be stale, and each
+/// value is a pure function of what it is keyed on, so a controller with an
+/// empty cache (new, decoded, cloned) computes the same bits.
 #[derive(Clone, Debug)]
 struct Cache {
     /// (λ, h, e^{−λh}) per joint.
     decay: [(f64, f64, f64); JOINT_COUNT],
     /// (τ, h, 1 − e^{−h/τ}) of the pitch filter.
     pitch_gain: (f64, f64, f64),
+    /// (ω_swing, ω_stance, [`cpg::swing_floor`]).
+    swing_floor: (f64, f64, f64),
+    /// Eq. (8) per leg at the knee medium value it was computed for.
+    legs: [Option<LegAmplitude>; LEG_COUNT],
     /// What depends on the current state alone, computed once per internal
     /// step and shared by the next step and by [`Controller::outputs`].
     derived: Option<Derived>,
+    /// The constant parts of the coupling rotations; keyed on the phase
+    /// offsets and frequencies, so kept across parameter changes. Boxed: it is
+    /// large, and allocated once per controller, not per step.
+    table: Box<cpg::CouplingTable>,
+}
+
+/// L_cur and eq. (8) of one leg for one knee medium value (with the
+/// parameters of the cache: cleared when they change).
+#[derive(Clone, Copy, Debug)]
+struct LegAmplitude {
+    knee_rad: f64,
+    length_m: f64,
+    adjusted: kinematics::AdjustedAmplitude,
 }
 
 /// Quantities that follow from the state (and a few inputs) at one instant.
@@ -258,16 +277,39 @@ struct Cache {
 struct Derived {
     amplitude: [f64; LEG_COUNT],
     clamped: [bool; LEG_COUNT],
-    coupling: [[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+    coupling: cpg::Coupling,
+    /// The network's derivative at the state without contact feedback: k1 of
+    /// the next RK4 step and the rates of [`Controller::outputs`], computed once.
+    rate: [Vector2<f64>; LEG_COUNT],
 }
 
 impl Cache {
     fn invalid() -> Self {
-        Self {
+        let mut cache = Self {
             decay: [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT],
             pitch_gain: (f64::NAN, f64::NAN, f64::NAN),
+            swing_floor: (f64::NAN, f64::NAN, f64::NAN),
+            legs: [None; LEG_COUNT],
             derived: None,
-        }
+            // NaN keys match nothing: the first step fills it.
+            table: Box::new(cpg::CouplingTable::new(
+                [f64::NAN; LEG_COUNT],
+                f64::NAN,
+                f64::NAN,
+            )),
+        };
+        cache.invalidate();
+        cache
+    }
+
+    /// Forgets everything that depends on the parameters (the table, keyed
+    /// on what it depends on, does not need to).
+    fn invalidate(&mut self) {
+        self.decay = [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT];
+        self.pitch_gain = (f64::NAN, f64::NAN, f64::NAN);
+        self.swing_floor = (f64::NAN, f64::NAN, f64::NAN);
+        self.legs = [None; LEG_COUNT];
+        self.derived = None;
     }
 }
 
@@ -388,7 +430,7 @@ impl Controller {
         params.validate()?;
         params::check_stiffness(&params, &self.inputs)?;
         self.params = params;
-        self.cache = Cache::invalid();
+        self.cache.invalidate();
         Ok(())
     }
 
@@ -397,47 +439,20 @@ impl Controller {
     /// factor, limited to `amplitude_limit_rad`.
     #[must_use]
     pub fn amplitudes(&self) -> ([f64; LEG_COUNT], [bool; LEG_COUNT]) {
-        let p = &self.params;
-        let base = p.mu.sqrt();
-        let mut amplitude = [0.0; LEG_COUNT];
-        let mut clamped = [false; LEG_COUNT];
-        for leg in Leg::ALL {
-            let i = leg as usize;
-            let mut a = base;
-            if p.amplitude_adjustment {
-                let l_cur = self.leg_length(i);
-                let adj = kinematics::adjusted_amplitude(
-                    base,
-                    self.state.l_org_m[i],
-                    l_cur,
-                    p.amplitude_limit_rad,
-                );
-                a = adj.amplitude_rad;
-                clamped[i] = adj.clamped;
-            }
-            let steer = if leg.is_left() {
-                1.0 - self.inputs.steer
-            } else {
-                1.0 + self.inputs.steer
-            };
-            a *= steer;
-            if a > p.amplitude_limit_rad {
-                a = p.amplitude_limit_rad;
-                clamped[i] = true;
-            }
-            amplitude[i] = a;
-        }
-        (amplitude, clamped)
+        let mut legs = self.cache.legs;
+        amplitudes(&self.params, &self.inputs, &self.state, &mut legs)
     }
 
     /// L_cur of leg `leg` from its knee medium value, m.
     #[must_use]
     fn leg_length(&self, leg: usize) -> f64 {
-        kinematics::leg_length(
-            self.params.thigh_length_m,
-            self.params.shank_length_m,
-            self.state.medium[leg * 2 + Joint::Knee as usize].y,
-        )
+        let knee = self.state.medium[leg * 2 + Joint::Knee as usize].y;
+        match self.cache.legs[leg] {
+            Some(c) if c.knee_rad == knee => c.length_m,
+            _ => {
+                kinematics::leg_length(self.params.thigh_length_m, self.params.shank_length_m, knee)
+            }
+        }
     }
 
     /// Advances by `h` seconds with the current inputs held constant, in equal
@@ -485,18 +500,70 @@ impl Controller {
         Ok(report)
     }
 
-    fn derived(&self) -> Derived {
-        let (amplitude, clamped) = self.amplitudes();
-        let coupling = self.state.network.coupling_matrices(
-            &amplitude,
+    /// The network's constant inputs over a substep, with the amplitudes `amplitude`.
+    #[must_use]
+    fn network_inputs(&self, amplitude: [f64; LEG_COUNT]) -> cpg::NetworkInputs {
+        let (ws, wt) = (
             self.inputs.omega_swing_rad_s,
             self.inputs.omega_stance_rad_s,
         );
+        let f = self.cache.swing_floor;
+        cpg::NetworkInputs {
+            alpha: self.params.alpha,
+            b: self.params.b,
+            coupling_gain: self.params.coupling_gain,
+            omega_swing: ws,
+            omega_stance: wt,
+            amplitude,
+            swing_floor: if f.0 == ws && f.1 == wt {
+                f.2
+            } else {
+                cpg::swing_floor(ws, wt)
+            },
+        }
+    }
+
+    /// [`Derived`] for the current state, with the caches' help.
+    fn derived(&mut self) -> Derived {
+        let (ws, wt) = (
+            self.inputs.omega_swing_rad_s,
+            self.inputs.omega_stance_rad_s,
+        );
+        if self.cache.swing_floor.0 != ws || self.cache.swing_floor.1 != wt {
+            self.cache.swing_floor = (ws, wt, cpg::swing_floor(ws, wt));
+        }
+        let (amplitude, clamped) = amplitudes(
+            &self.params,
+            &self.inputs,
+            &self.state,
+            &mut self.cache.legs,
+        );
+        let net = &self.state.network;
+        // Outside gait transitions the offsets are constant: the table's case.
+        let table = if net.blend >= 1.0 {
+            let offsets = net.offsets();
+            if !self.cache.table.is_for(&offsets, ws, wt) {
+                *self.cache.table = cpg::CouplingTable::new(offsets, ws, wt);
+            }
+            Some(&mut *self.cache.table)
+        } else {
+            None
+        };
+        let coupling = net.coupling(&amplitude, ws, wt, table);
+        let rate = Network::derivative(&net.q, &coupling, &self.network_inputs(amplitude), None);
         Derived {
             amplitude,
             clamped,
             coupling,
+            rate,
         }
+    }
+
+    /// [`Controller::derived`] without writing the caches (for `&self`): the same bits.
+    #[must_use]
+    fn derived_uncached(&self) -> Derived {
+        let mut c = self.clone();
+        c.derived()
     }
 
     fn substep(&mut self, h: f64) {
@@ -504,6 +571,7 @@ impl Controller {
             amplitude,
             clamped,
             coupling,
+            rate,
         } = match self.cache.derived.take() {
             Some(d) => d,
             None => self.derived(),
@@ -511,21 +579,19 @@ impl Controller {
         self.state.amplitude_clamped = clamped;
         // The reflexes' states from the oscillators at the start of the substep.
         self.reflex_step(h);
-        let p = cpg::NetworkInputs {
-            alpha: self.params.alpha,
-            b: self.params.b,
-            coupling_gain: self.params.coupling_gain,
-            omega_swing: self.inputs.omega_swing_rad_s,
-            omega_stance: self.inputs.omega_stance_rad_s,
-            amplitude,
-        };
+        let p = self.network_inputs(amplitude);
         // θ_ij from the state at the start of the substep, held over its RK4 stages.
         if self.params.contact_feedback {
             self.network_step_with_feedback(h, &p, &coupling);
         } else {
-            self.state
-                .network
-                .step(h, &p, &coupling, self.params.gait_transition_time_s, None);
+            self.state.network.step(
+                h,
+                &p,
+                &coupling,
+                self.params.gait_transition_time_s,
+                None,
+                Some(&rate),
+            );
             for c in &mut self.state.contact {
                 c.held = false;
                 c.held_s = 0.0;
@@ -625,7 +691,7 @@ impl Controller {
         &mut self,
         h: f64,
         p: &cpg::NetworkInputs,
-        coupling: &[[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+        coupling: &cpg::Coupling,
     ) {
         let loaded = self.loaded();
         let max_hold = self.params.max_hold_time_s;
@@ -650,7 +716,9 @@ impl Controller {
         let gtt = self.params.gait_transition_time_s;
         // Each repetition holds one more leg: at most LEG_COUNT repetitions.
         loop {
-            self.state.network.step(h, p, coupling, gtt, Some(&gates));
+            self.state
+                .network
+                .step(h, p, coupling, gtt, Some(&gates), None);
             let mut again = false;
             for i in 0..LEG_COUNT {
                 let c = &self.state.contact[i];
@@ -710,24 +778,25 @@ impl Controller {
             amplitude,
             clamped,
             coupling,
+            rate,
         } = match &self.cache.derived {
             Some(d) => d,
             None => {
-                computed = self.derived();
+                computed = self.derived_uncached();
                 &computed
             }
         };
         let (amplitude, clamped) = (*amplitude, *clamped);
-        let net = cpg::NetworkInputs {
-            alpha: p.alpha,
-            b: p.b,
-            coupling_gain: p.coupling_gain,
-            omega_swing: self.inputs.omega_swing_rad_s,
-            omega_stance: self.inputs.omega_stance_rad_s,
-            amplitude,
+        // Without the feedback's gates the rates are the derivative the next
+        // step starts from, computed once.
+        let gated;
+        let dq = if p.contact_feedback {
+            let net = self.network_inputs(amplitude);
+            gated = Network::derivative(&self.state.network.q, coupling, &net, Some(&self.gates()));
+            &gated
+        } else {
+            rate
         };
-        let gates = p.contact_feedback.then(|| self.gates());
-        let dq = Network::derivative(&self.state.network.q, coupling, &net, gates.as_ref());
         let mut out = Outputs {
             amplitude_rad: amplitude,
             amplitude_clamped: clamped,
@@ -919,4 +988,58 @@ impl Controller {
             cache: Cache::invalid(),
         })
     }
+}
+
+/// Hip amplitude in effect per leg, rad, and whether eq. (8) was clamped (see
+/// [`Controller::amplitudes`]). `legs` keeps eq. (8) per leg for the knee
+/// medium value it was computed at: the leg length's cos and eq. (8)'s sin
+/// and arcsin are recomputed only when that value moves.
+fn amplitudes(
+    p: &Params,
+    inputs: &Inputs,
+    state: &State,
+    legs: &mut [Option<LegAmplitude>; LEG_COUNT],
+) -> ([f64; LEG_COUNT], [bool; LEG_COUNT]) {
+    let base = p.mu.sqrt();
+    let mut amplitude = [0.0; LEG_COUNT];
+    let mut clamped = [false; LEG_COUNT];
+    for leg in Leg::ALL {
+        let i = leg as usize;
+        let mut a = base;
+        if p.amplitude_adjustment {
+            let knee = state.medium[joint_index(leg, Joint::Knee)].y;
+            let adj = match legs[i] {
+                Some(c) if c.knee_rad == knee => c.adjusted,
+                _ => {
+                    let length_m = kinematics::leg_length(p.thigh_length_m, p.shank_length_m, knee);
+                    let adjusted = kinematics::adjusted_amplitude(
+                        base,
+                        state.l_org_m[i],
+                        length_m,
+                        p.amplitude_limit_rad,
+                    );
+                    legs[i] = Some(LegAmplitude {
+                        knee_rad: knee,
+                        length_m,
+                        adjusted,
+                    });
+                    adjusted
+                }
+            };
+            a = adj.amplitude_rad;
+            clamped[i] = adj.clamped;
+        }
+        let steer = if leg.is_left() {
+            1.0 - inputs.steer
+        } else {
+            1.0 + inputs.steer
+        };
+        a *= steer;
+        if a > p.amplitude_limit_rad {
+            a = p.amplitude_limit_rad;
+            clamped[i] = true;
+        }
+        amplitude[i] = a;
+    }
+    (amplitude, clamped)
 }
