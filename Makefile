@@ -57,6 +57,7 @@ model-description: setup
 
 bench: setup fmu
 	cargo bench --bench controller_step
+	benches/callgrind.sh results/controller_bench.json
 	$(PY) -m cosim bench --out results/bench.json
 
 clean:
