@@ -89,8 +89,8 @@ fn controller_state_decodes_to_the_same_state(file: &str, version: u16) {
 
 /// Tolerance between a state written by an earlier build and the same
 /// procedure run by this build, relative to max(1, |value|): the coupling
-/// rotations from cached (cos, sin) pairs (issue 11) changed results at the
-/// rounding level, about 1e-14 (tests/reference_trajectory.rs bounds it over 5 s).
+/// rotations from cached (cos, sin) pairs and the inlined atan2 (issue 11)
+/// changed results at the rounding level, about 1e-14 (tests/reference_trajectory.rs bounds it over 5 s).
 const REBUILT_TOLERANCE: f64 = 1e-9;
 
 fn close(a: f64, b: f64) -> bool {
@@ -337,8 +337,9 @@ fn paper_run_hash(params: Params, inputs: Inputs) -> u64 {
 /// The outputs of the paper's CPG, bit for bit (a hash in `tests/data`).
 ///
 /// The hash was last rewritten by the controller-speed work of issue 11: the
-/// coupling rotations from cached (cos, sin) pairs changed the outputs at the
-/// rounding level (about 1e-14 rad). That change is bounded against the
+/// coupling rotations from cached (cos, sin) pairs, and the oscillators'
+/// angles from an inlined atan2 (within an ulp of libm's), changed the
+/// outputs at the rounding level (about 1e-14 rad). That change is bounded against the
 /// outputs of the code before it by `tests/reference_trajectory.rs` (1e-9 rad);
 /// this hash guards every later change, bit for bit.
 #[test]

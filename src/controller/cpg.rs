@@ -21,6 +21,7 @@
 use nalgebra::Vector2;
 use std::f64::consts::{LN_2, PI, TAU};
 
+use super::atan;
 use super::feedback::Gate;
 use super::{Gait, LEG_COUNT};
 
@@ -323,6 +324,8 @@ pub struct CouplingTable {
     omega_swing: f64,
     omega_stance: f64,
     map: PhaseMap,
+    /// offset_i − offset_j per [i·4 + j].
+    shift: [f64; LEG_COUNT * LEG_COUNT],
     /// κ for leg j in stance (target in swing) and in swing (target in stance).
     kappa: [f64; 2],
     /// κ when it is an integer of at most [`MAX_POWER`].
@@ -350,6 +353,7 @@ impl CouplingTable {
             omega_swing,
             omega_stance,
             map,
+            shift: std::array::from_fn(|k| offsets[k / LEG_COUNT] - offsets[k % LEG_COUNT]),
             kappa,
             kappa_power,
             turns: [[[Turn::UNSET; M_COUNT]; 4]; LEG_COUNT * LEG_COUNT],
@@ -389,7 +393,7 @@ impl CouplingTable {
         target: Half,
         m: i32,
     ) -> Option<Turn> {
-        if m.abs() > M_RANGE {
+        if !(-M_RANGE..=M_RANGE).contains(&m) {
             return None;
         }
         let k = (m + M_RANGE) as usize;
@@ -514,12 +518,13 @@ impl Network {
         omega_stance: f64,
         table: Option<&mut CouplingTable>,
     ) -> Coupling {
-        let offsets = self.offsets();
-        let map = PhaseMap::new(omega_swing, omega_stance);
-        let angle: [f64; LEG_COUNT] = std::array::from_fn(|j| self.q[j].y.atan2(self.q[j].x));
-        let psi: [f64; LEG_COUNT] = std::array::from_fn(|j| map.time_phase(angle[j]));
+        let angle: [f64; LEG_COUNT] =
+            std::array::from_fn(|j| atan::atan2(self.q[j].y, self.q[j].x));
         let mut out = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
         let Some(table) = table else {
+            let offsets = self.offsets();
+            let map = PhaseMap::new(omega_swing, omega_stance);
+            let psi: [f64; LEG_COUNT] = std::array::from_fn(|j| map.time_phase(angle[j]));
             for (i, row) in out.iter_mut().enumerate() {
                 for (j, c) in row.iter_mut().enumerate() {
                     if i != j && amplitude[j] > 0.0 {
@@ -530,35 +535,40 @@ impl Network {
             }
             return out;
         };
+        let map = table.map;
         for j in 0..LEG_COUNT {
             if amplitude[j] <= 0.0 {
                 continue;
             }
             let phi_hat = wrap_positive(angle[j]);
-            let leg = if phi_hat <= PI {
-                Half::Stance
+            let (leg, psi) = if phi_hat <= PI {
+                (Half::Stance, phi_hat * map.stance_scale)
             } else {
-                Half::Swing
+                (
+                    Half::Swing,
+                    map.psi_at_pi + (phi_hat - PI) * map.swing_scale,
+                )
             };
             let unit = Turn::of_point(&self.q[j]);
+            let inverse_amplitude = 1.0 / amplitude[j];
             // R(κφ̂_j), computed once for all i that need it.
             let mut varying = None;
             for (i, row) in out.iter_mut().enumerate() {
                 if i == j {
                     continue;
                 }
-                let raw = psi[j] + offsets[i] - offsets[j];
-                let wrapped = wrap_positive(raw);
+                let s = amplitude[i] * inverse_amplitude;
+                let raw = psi + table.shift[i * LEG_COUNT + j];
+                // ψ* = raw − 2πm in [0, 2π) (to rounding: either end of the
+                // interval gives the same rotation); the truncating cast is a
+                // floor for the small positive argument.
+                let m = ((raw * (1.0 / TAU) + f64::from(M_RANGE + 1)) as i32) - (M_RANGE + 1);
+                let wrapped = raw - TAU * f64::from(m);
                 let target = if wrapped <= map.psi_at_pi {
                     Half::Stance
                 } else {
                     Half::Swing
                 };
-                // The number of turns wrap_positive took off (an integer, to
-                // rounding); a truncating cast, where `round` is a libm call.
-                let turns = (raw - wrapped) / TAU;
-                let m = (turns + 0.5f64.copysign(turns)) as i32;
-                let s = amplitude[i] / amplitude[j];
                 row[j] = match table.constant_turn(i, j, leg, target, m) {
                     Some(t) if leg == target => t.scaled(s),
                     Some(t) => {
@@ -566,7 +576,11 @@ impl Network {
                             *varying.get_or_insert_with(|| table.varying_turn(leg, unit, phi_hat));
                         t.then(v).scaled(s)
                     }
-                    None => Turn::of_angle(map.angle(wrapped) - angle[j]).scaled(s),
+                    None => {
+                        let offsets = self.offsets();
+                        let wrapped = wrap_positive(psi + offsets[i] - offsets[j]);
+                        Turn::of_angle(map.angle(wrapped) - angle[j]).scaled(s)
+                    }
                 };
             }
         }
@@ -582,18 +596,38 @@ impl Network {
         p: &NetworkInputs,
         gates: Option<&[Gate; LEG_COUNT]>,
     ) -> [Vector2<f64>; LEG_COUNT] {
-        std::array::from_fn(|i| {
+        // Two copies of the same code: without feedback the gates' tests fold away.
+        match gates {
+            None => Self::derivative_gated(q, coupling, p, |_| Gate::default()),
+            Some(g) => Self::derivative_gated(q, coupling, p, |i| g[i]),
+        }
+    }
+
+    /// [`Network::derivative`] with the gate of leg i from `gate(i)`.
+    #[must_use]
+    #[inline(always)]
+    fn derivative_gated(
+        q: &[Vector2<f64>; LEG_COUNT],
+        coupling: &Coupling,
+        p: &NetworkInputs,
+        gate: impl Fn(usize) -> Gate,
+    ) -> [Vector2<f64>; LEG_COUNT] {
+        // Eq. (3) for every leg first, so that its exp calls (which clobber
+        // every floating-point register) do not interrupt the rest.
+        let omega: [f64; LEG_COUNT] = std::array::from_fn(|i| frequency_saturated(q[i].y, p));
+        let mut out = [Vector2::zeros(); LEG_COUNT];
+        for (i, d_out) in out.iter_mut().enumerate() {
             let (x, z) = (q[i].x, q[i].y);
             let mu = p.amplitude[i] * p.amplitude[i];
             let radial = p.alpha * (mu - (x * x + z * z));
             // Contact feedback (super::feedback): a held oscillator keeps its
             // phase (radial term only); rule 3 pushes ż toward stance.
-            let gate = gates.map_or(Gate::default(), |g| g[i]);
+            let gate = gate(i);
             if gate.hold {
-                return Vector2::new(radial * x, radial * z);
+                *d_out = Vector2::new(radial * x, radial * z);
+                continue;
             }
-            let omega = frequency_saturated(z, p);
-            let mut d = Vector2::new(radial * x - omega * z, radial * z + omega * x);
+            let mut d = Vector2::new(radial * x - omega[i] * z, radial * z + omega[i] * x);
             if p.coupling_gain != 0.0 {
                 // Σ_{j≠i} (s_ij R(θ_ij) q_j − q_i), in the order of j.
                 let mut c = q[i] * -((LEG_COUNT - 1) as f64);
@@ -607,8 +641,9 @@ impl Network {
             if gate.push != 0.0 {
                 d.y += gate.push;
             }
-            d
-        })
+            *d_out = d;
+        }
+        out
     }
 
     /// One classical Runge–Kutta step of length `h` (s), and the gait blend's progress.

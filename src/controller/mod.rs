@@ -6,6 +6,7 @@
 //! [`Params::max_step_s`], so that the result does not depend on the caller's
 //! step; [`Controller::outputs`] computes the joint commands and PD torques.
 
+pub mod atan;
 pub mod codec;
 pub mod cpg;
 pub mod feedback;
