@@ -407,11 +407,11 @@ impl CouplingTable {
         Some(t)
     }
 
-    /// R(κφ̂) for a leg at `unit` = R(φ) in half `leg` (φ̂ = `phi_hat`).
+    /// R(κφ̂) for a leg at `q` (angle φ̂ = `phi_hat`) in half `leg`.
     #[must_use]
-    fn varying_turn(&self, leg: Half, unit: Turn, phi_hat: f64) -> Turn {
+    fn varying_turn(&self, leg: Half, q: &Vector2<f64>, phi_hat: f64) -> Turn {
         match self.kappa_power[leg as usize] {
-            Some(n) => unit.power(n),
+            Some(n) => Turn::of_point(q).power(n),
             None => Turn::of_angle(self.kappa[leg as usize] * phi_hat),
         }
     }
@@ -549,7 +549,6 @@ impl Network {
                     map.psi_at_pi + (phi_hat - PI) * map.swing_scale,
                 )
             };
-            let unit = Turn::of_point(&self.q[j]);
             let inverse_amplitude = 1.0 / amplitude[j];
             // R(κφ̂_j), computed once for all i that need it.
             let mut varying = None;
@@ -572,8 +571,8 @@ impl Network {
                 row[j] = match table.constant_turn(i, j, leg, target, m) {
                     Some(t) if leg == target => t.scaled(s),
                     Some(t) => {
-                        let v =
-                            *varying.get_or_insert_with(|| table.varying_turn(leg, unit, phi_hat));
+                        let v = *varying
+                            .get_or_insert_with(|| table.varying_turn(leg, &self.q[j], phi_hat));
                         t.then(v).scaled(s)
                     }
                     None => {

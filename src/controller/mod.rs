@@ -284,6 +284,18 @@ struct Derived {
     rate: [Vector2<f64>; LEG_COUNT],
 }
 
+impl Derived {
+    /// A slot before its first [`Controller::refresh_derived`].
+    fn empty() -> Self {
+        Self {
+            amplitude: [0.0; LEG_COUNT],
+            clamped: [false; LEG_COUNT],
+            coupling: [[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT],
+            rate: [Vector2::zeros(); LEG_COUNT],
+        }
+    }
+}
+
 impl Cache {
     fn invalid() -> Self {
         let mut cache = Self {
@@ -524,8 +536,9 @@ impl Controller {
         }
     }
 
-    /// [`Derived`] for the current state, with the caches' help.
-    fn derived(&mut self) -> Derived {
+    /// [`Derived`] for the current state, with the caches' help, written in
+    /// place (it is a few hundred bytes: no copy per substep).
+    fn refresh_derived(&mut self) {
         let (ws, wt) = (
             self.inputs.omega_swing_rad_s,
             self.inputs.omega_stance_rad_s,
@@ -539,6 +552,7 @@ impl Controller {
             &self.state,
             &mut self.cache.legs,
         );
+        let p = self.network_inputs(amplitude);
         let net = &self.state.network;
         // Outside gait transitions the offsets are constant: the table's case.
         let table = if net.blend >= 1.0 {
@@ -550,49 +564,57 @@ impl Controller {
         } else {
             None
         };
-        let coupling = net.coupling(&amplitude, ws, wt, table);
-        let rate = Network::derivative(&net.q, &coupling, &self.network_inputs(amplitude), None);
-        Derived {
-            amplitude,
-            clamped,
-            coupling,
-            rate,
-        }
+        let d = self.cache.derived.get_or_insert_with(Derived::empty);
+        d.coupling = net.coupling(&amplitude, ws, wt, table);
+        d.rate = Network::derivative(&net.q, &d.coupling, &p, None);
+        d.amplitude = amplitude;
+        d.clamped = clamped;
     }
 
-    /// [`Controller::derived`] without writing the caches (for `&self`): the same bits.
+    /// [`Derived`] for the current state without writing the caches (for
+    /// `&self`): the same bits as [`Controller::refresh_derived`].
     #[must_use]
     fn derived_uncached(&self) -> Derived {
         let mut c = self.clone();
-        c.derived()
+        c.refresh_derived();
+        c.cache.derived.take().unwrap_or_else(Derived::empty)
     }
 
     fn substep(&mut self, h: f64) {
-        let Derived {
-            amplitude,
-            clamped,
-            coupling,
-            rate,
-        } = match self.cache.derived.take() {
-            Some(d) => d,
-            None => self.derived(),
-        };
+        if self.cache.derived.is_none() {
+            self.refresh_derived();
+        }
+        let (amplitude, clamped) = self
+            .cache
+            .derived
+            .as_ref()
+            .map_or(([0.0; LEG_COUNT], [false; LEG_COUNT]), |d| {
+                (d.amplitude, d.clamped)
+            });
         self.state.amplitude_clamped = clamped;
         // The reflexes' states from the oscillators at the start of the substep.
         self.reflex_step(h);
         let p = self.network_inputs(amplitude);
         // θ_ij from the state at the start of the substep, held over its RK4 stages.
         if self.params.contact_feedback {
+            let coupling = self
+                .cache
+                .derived
+                .as_ref()
+                .map_or([[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT], |d| d.coupling);
             self.network_step_with_feedback(h, &p, &coupling);
         } else {
-            self.state.network.step(
-                h,
-                &p,
-                &coupling,
-                self.params.gait_transition_time_s,
-                None,
-                Some(&rate),
-            );
+            // The cache and the state are disjoint: the coupling and k1 are read in place.
+            if let Some(d) = &self.cache.derived {
+                self.state.network.step(
+                    h,
+                    &p,
+                    &d.coupling,
+                    self.params.gait_transition_time_s,
+                    None,
+                    Some(&d.rate),
+                );
+            }
             for c in &mut self.state.contact {
                 c.held = false;
                 c.held_s = 0.0;
@@ -622,7 +644,7 @@ impl Controller {
         } else {
             self.state.pitch_filter = [self.inputs.pitch_rad; 2];
         }
-        self.cache.derived = Some(self.derived());
+        self.refresh_derived();
     }
 
     /// Advances the levelling weights and the search reaches by `h`, with the
