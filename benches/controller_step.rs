@@ -1,5 +1,6 @@
 //! One 1 ms controller step (two 0.5 ms RK4 substeps) plus the outputs, as a
-//! 1 kHz co-simulation loop calls it. Goal: ≤ 1 µs on the 2-core CI machine.
+//! 1 kHz co-simulation loop calls it. Goal (issue 11): ≤ 0.5 µs on the 2-core
+//! CI machine; `benches/callgrind.sh` gives its instruction count, the stable figure.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use quadruped_cpg::{Controller, Inputs, Params};
