@@ -40,8 +40,27 @@ pub fn adjusted_amplitude(
     l_cur_m: f64,
     limit_rad: f64,
 ) -> AdjustedAmplitude {
-    let wanted = l_org_m * amplitude_rad.sin();
-    let reachable = l_cur_m * limit_rad.sin();
+    adjusted_amplitude_of_sines(
+        amplitude_rad.sin(),
+        l_org_m,
+        l_cur_m,
+        limit_rad,
+        limit_rad.sin(),
+    )
+}
+
+/// [`adjusted_amplitude`] from sin √μ and sin(limit), for a caller that
+/// evaluates eq. (8) every substep with the same √μ and limit: the same bits.
+#[must_use]
+pub fn adjusted_amplitude_of_sines(
+    sin_amplitude: f64,
+    l_org_m: f64,
+    l_cur_m: f64,
+    limit_rad: f64,
+    sin_limit: f64,
+) -> AdjustedAmplitude {
+    let wanted = l_org_m * sin_amplitude;
+    let reachable = l_cur_m * sin_limit;
     if wanted > reachable || l_cur_m <= 0.0 {
         AdjustedAmplitude {
             amplitude_rad: limit_rad,

@@ -255,6 +255,8 @@ struct Cache {
     swing_floor: (f64, f64, f64),
     /// Eq. (8) per leg at the knee medium value it was computed for.
     legs: [Option<LegAmplitude>; LEG_COUNT],
+    /// Eq. (8)'s sin √μ and sin amplitudeLimit.
+    sines: Eq8Sines,
     /// What depends on the current state alone, computed once per internal
     /// step and shared by the next step and by [`Controller::outputs`].
     derived: Option<Derived>,
@@ -271,6 +273,35 @@ struct LegAmplitude {
     knee_rad: f64,
     length_m: f64,
     adjusted: kinematics::AdjustedAmplitude,
+}
+
+/// sin √μ and sin(limit) of eq. (8), keyed on √μ and the limit (they change
+/// only with the parameters, while eq. (8) is evaluated every substep).
+#[derive(Clone, Copy, Debug, Default)]
+struct Eq8Sines {
+    key: Option<(f64, f64)>,
+    sines: (f64, f64),
+}
+
+impl Eq8Sines {
+    /// (sin `amplitude`, sin `limit`).
+    fn of(&mut self, amplitude: f64, limit: f64) -> (f64, f64) {
+        if self.key != Some((amplitude, limit)) {
+            *self = Self {
+                key: Some((amplitude, limit)),
+                sines: sines(amplitude, limit),
+            };
+        }
+        self.sines
+    }
+}
+
+/// Out of line, so that the compiler does not hoist the two sin calls out of
+/// the branch that needs them (it may: they are pure).
+#[inline(never)]
+#[cold]
+fn sines(a: f64, b: f64) -> (f64, f64) {
+    (a.sin(), b.sin())
 }
 
 /// Quantities that follow from the state (and a few inputs) at one instant.
@@ -303,6 +334,7 @@ impl Cache {
             pitch_gain: (f64::NAN, f64::NAN, f64::NAN),
             swing_floor: (f64::NAN, f64::NAN, f64::NAN),
             legs: [None; LEG_COUNT],
+            sines: Eq8Sines::default(),
             derived: None,
             // NaN keys match nothing: the first step fills it.
             table: Box::new(cpg::CouplingTable::new(
@@ -452,8 +484,14 @@ impl Controller {
     /// factor, limited to `amplitude_limit_rad`.
     #[must_use]
     pub fn amplitudes(&self) -> ([f64; LEG_COUNT], [bool; LEG_COUNT]) {
-        let mut legs = self.cache.legs;
-        amplitudes(&self.params, &self.inputs, &self.state, &mut legs)
+        let (mut legs, mut sines) = (self.cache.legs, self.cache.sines);
+        amplitudes(
+            &self.params,
+            &self.inputs,
+            &self.state,
+            &mut legs,
+            &mut sines,
+        )
     }
 
     /// L_cur of leg `leg` from its knee medium value, m.
@@ -551,6 +589,7 @@ impl Controller {
             &self.inputs,
             &self.state,
             &mut self.cache.legs,
+            &mut self.cache.sines,
         );
         let p = self.network_inputs(amplitude);
         let net = &self.state.network;
@@ -1022,6 +1061,7 @@ fn amplitudes(
     inputs: &Inputs,
     state: &State,
     legs: &mut [Option<LegAmplitude>; LEG_COUNT],
+    sines: &mut Eq8Sines,
 ) -> ([f64; LEG_COUNT], [bool; LEG_COUNT]) {
     let base = p.mu.sqrt();
     let mut amplitude = [0.0; LEG_COUNT];
@@ -1035,11 +1075,13 @@ fn amplitudes(
                 Some(c) if c.knee_rad == knee => c.adjusted,
                 _ => {
                     let length_m = kinematics::leg_length(p.thigh_length_m, p.shank_length_m, knee);
-                    let adjusted = kinematics::adjusted_amplitude(
-                        base,
+                    let (sin_base, sin_limit) = sines.of(base, p.amplitude_limit_rad);
+                    let adjusted = kinematics::adjusted_amplitude_of_sines(
+                        sin_base,
                         state.l_org_m[i],
                         length_m,
                         p.amplitude_limit_rad,
+                        sin_limit,
                     );
                     legs[i] = Some(LegAmplitude {
                         knee_rad: knee,
