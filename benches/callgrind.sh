@@ -68,8 +68,10 @@ figures = {
 }
 estimates = pathlib.Path("target/criterion/controller step 1 ms + outputs/new/estimates.json")
 if estimates.exists():
-    mean = json.loads(estimates.read_text())["mean"]["point_estimate"]
-    figures["criterion_mean_us"] = round(mean / 1000.0, 4)
+    # The figure criterion prints: the slope of its linear sampling, else the mean.
+    est = json.loads(estimates.read_text())
+    typical = (est.get("slope") or est["mean"])["point_estimate"]
+    figures["criterion_us"] = round(typical / 1000.0, 4)
     figures["goal_us"] = 0.5
 with open(out, "w") as f:
     json.dump(figures, f, indent=2)
