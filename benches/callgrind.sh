@@ -16,6 +16,10 @@ N1=1000
 N2=3000
 OUT=${1:-results/controller_bench.json}
 GOAL_RATIO=2.5
+# bindgen (through fmi-sys) needs libclang, as in the Makefile (the same values,
+# so that a run from make and one from the shell share one build).
+export LIBCLANG_PATH=${LIBCLANG_PATH:-$(ls -d "$PWD"/.venv/lib/python3*/site-packages/clang/native 2>/dev/null | head -n 1)}
+export BINDGEN_EXTRA_CLANG_ARGS=${BINDGEN_EXTRA_CLANG_ARGS:--I$(gcc -print-file-name=include)}
 command -v valgrind >/dev/null || { echo "valgrind is not installed (apt-get install valgrind)" >&2; exit 1; }
 work=target/callgrind
 mkdir -p "$work" "$(dirname "$OUT")"
