@@ -301,7 +301,7 @@ const M_COUNT: usize = (2 * M_RANGE + 1) as usize;
 /// substep needs no sin/cos per pair.
 ///
 /// With φ̂_j ∈ [0, 2π) the angle of leg j, ψ_j = Ψ(φ̂_j) its time phase and
-/// ψ* = ψ_j + ψ_i − ψ_j(offset) − 2πm the wrapped target phase, the two maps Ψ
+/// ψ* = ψ_j + Δ − 2πm the wrapped target phase (Δ below), the two maps Ψ
 /// and Φ are linear on each half cycle, so θ_ij = Φ(ψ*) − φ̂_j is, for the
 /// halves of leg j and of the target and for the wrap m,
 ///
