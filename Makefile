@@ -67,6 +67,7 @@ $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu:
 
 bench: setup fmu $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu
 	cargo bench --bench controller_step
+	benches/callgrind.sh results/controller_bench.json
 	$(PY) -m cosim bench --out results/bench.json
 
 clean:

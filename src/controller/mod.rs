@@ -6,6 +6,7 @@
 //! [`Params::max_step_s`], so that the result does not depend on the caller's
 //! step; [`Controller::outputs`] computes the joint commands and PD torques.
 
+pub mod atan;
 pub mod codec;
 pub mod cpg;
 pub mod feedback;
@@ -23,7 +24,7 @@ pub use cpg::Network;
 pub use params::{ConfigError, INPUTS, Inputs, InvalidValue, PARAMS, Params, Range, ranges};
 pub use transition::MediumValue;
 
-use nalgebra::Matrix2;
+use nalgebra::Vector2;
 
 /// The oscillators start at this share of their amplitude (see [`Network::new`]):
 /// the first hip command is at most 5 % of the amplitude away from the posture.
@@ -241,16 +242,66 @@ impl fmt::Display for StepError {
 impl std::error::Error for StepError {}
 
 /// Values derived from parameters and inputs, kept between steps for speed.
-/// Not part of the state: it is rebuilt whenever it may be stale.
+/// Not part of the state: it is rebuilt whenever it may be stale, and each
+/// value is a pure function of what it is keyed on, so a controller with an
+/// empty cache (new, decoded, cloned) computes the same bits.
 #[derive(Clone, Debug)]
 struct Cache {
     /// (λ, h, e^{−λh}) per joint.
     decay: [(f64, f64, f64); JOINT_COUNT],
     /// (τ, h, 1 − e^{−h/τ}) of the pitch filter.
     pitch_gain: (f64, f64, f64),
+    /// (ω_swing, ω_stance, [`cpg::swing_floor`]).
+    swing_floor: (f64, f64, f64),
+    /// Eq. (8) per leg at the knee medium value it was computed for.
+    legs: [Option<LegAmplitude>; LEG_COUNT],
+    /// Eq. (8)'s sin √μ and sin amplitudeLimit.
+    sines: Eq8Sines,
     /// What depends on the current state alone, computed once per internal
     /// step and shared by the next step and by [`Controller::outputs`].
     derived: Option<Derived>,
+    /// The constant parts of the coupling rotations; keyed on the phase
+    /// offsets and frequencies, so kept across parameter changes. Boxed: it is
+    /// large, and allocated once per controller, not per step.
+    table: Box<cpg::CouplingTable>,
+}
+
+/// L_cur and eq. (8) of one leg for one knee medium value (with the
+/// parameters of the cache: cleared when they change).
+#[derive(Clone, Copy, Debug)]
+struct LegAmplitude {
+    knee_rad: f64,
+    length_m: f64,
+    adjusted: kinematics::AdjustedAmplitude,
+}
+
+/// sin √μ and sin(limit) of eq. (8), keyed on √μ and the limit (they change
+/// only with the parameters, while eq. (8) is evaluated every substep).
+#[derive(Clone, Copy, Debug, Default)]
+struct Eq8Sines {
+    key: Option<(f64, f64)>,
+    sines: (f64, f64),
+}
+
+impl Eq8Sines {
+    /// (sin `amplitude`, sin `limit`).
+    fn of(&mut self, amplitude: f64, limit: f64) -> (f64, f64) {
+        if self.key != Some((amplitude, limit)) {
+            *self = Self {
+                key: Some((amplitude, limit)),
+                sines: sines(amplitude, limit),
+            };
+        }
+        self.sines
+    }
+}
+
+/// Out of line, so that the compiler does not hoist the two sin calls out of
+/// the branch that needs them (it may: they are pure).
+#[inline(never)]
+#[cold]
+fn sines(a: f64, b: f64) -> (f64, f64) {
+    (a.sin(), b.sin())
 }
 
 /// Quantities that follow from the state (and a few inputs) at one instant.
@@ -258,16 +309,52 @@ struct Cache {
 struct Derived {
     amplitude: [f64; LEG_COUNT],
     clamped: [bool; LEG_COUNT],
-    coupling: [[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+    coupling: cpg::Coupling,
+    /// The network's derivative at the state without contact feedback: k1 of
+    /// the next RK4 step and the rates of [`Controller::outputs`], computed once.
+    rate: [Vector2<f64>; LEG_COUNT],
+}
+
+impl Derived {
+    /// A slot before its first [`Controller::refresh_derived`].
+    fn empty() -> Self {
+        Self {
+            amplitude: [0.0; LEG_COUNT],
+            clamped: [false; LEG_COUNT],
+            coupling: [[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT],
+            rate: [Vector2::zeros(); LEG_COUNT],
+        }
+    }
 }
 
 impl Cache {
     fn invalid() -> Self {
-        Self {
+        let mut cache = Self {
             decay: [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT],
             pitch_gain: (f64::NAN, f64::NAN, f64::NAN),
+            swing_floor: (f64::NAN, f64::NAN, f64::NAN),
+            legs: [None; LEG_COUNT],
+            sines: Eq8Sines::default(),
             derived: None,
-        }
+            // NaN keys match nothing: the first step fills it.
+            table: Box::new(cpg::CouplingTable::new(
+                [f64::NAN; LEG_COUNT],
+                f64::NAN,
+                f64::NAN,
+            )),
+        };
+        cache.invalidate();
+        cache
+    }
+
+    /// Forgets everything that depends on the parameters (the table, keyed
+    /// on what it depends on, does not need to).
+    fn invalidate(&mut self) {
+        self.decay = [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT];
+        self.pitch_gain = (f64::NAN, f64::NAN, f64::NAN);
+        self.swing_floor = (f64::NAN, f64::NAN, f64::NAN);
+        self.legs = [None; LEG_COUNT];
+        self.derived = None;
     }
 }
 
@@ -388,7 +475,7 @@ impl Controller {
         params.validate()?;
         params::check_stiffness(&params, &self.inputs)?;
         self.params = params;
-        self.cache = Cache::invalid();
+        self.cache.invalidate();
         Ok(())
     }
 
@@ -397,47 +484,26 @@ impl Controller {
     /// factor, limited to `amplitude_limit_rad`.
     #[must_use]
     pub fn amplitudes(&self) -> ([f64; LEG_COUNT], [bool; LEG_COUNT]) {
-        let p = &self.params;
-        let base = p.mu.sqrt();
-        let mut amplitude = [0.0; LEG_COUNT];
-        let mut clamped = [false; LEG_COUNT];
-        for leg in Leg::ALL {
-            let i = leg as usize;
-            let mut a = base;
-            if p.amplitude_adjustment {
-                let l_cur = self.leg_length(i);
-                let adj = kinematics::adjusted_amplitude(
-                    base,
-                    self.state.l_org_m[i],
-                    l_cur,
-                    p.amplitude_limit_rad,
-                );
-                a = adj.amplitude_rad;
-                clamped[i] = adj.clamped;
-            }
-            let steer = if leg.is_left() {
-                1.0 - self.inputs.steer
-            } else {
-                1.0 + self.inputs.steer
-            };
-            a *= steer;
-            if a > p.amplitude_limit_rad {
-                a = p.amplitude_limit_rad;
-                clamped[i] = true;
-            }
-            amplitude[i] = a;
-        }
-        (amplitude, clamped)
+        let (mut legs, mut sines) = (self.cache.legs, self.cache.sines);
+        amplitudes(
+            &self.params,
+            &self.inputs,
+            &self.state,
+            &mut legs,
+            &mut sines,
+        )
     }
 
     /// L_cur of leg `leg` from its knee medium value, m.
     #[must_use]
     fn leg_length(&self, leg: usize) -> f64 {
-        kinematics::leg_length(
-            self.params.thigh_length_m,
-            self.params.shank_length_m,
-            self.state.medium[leg * 2 + Joint::Knee as usize].y,
-        )
+        let knee = self.state.medium[leg * 2 + Joint::Knee as usize].y;
+        match self.cache.legs[leg] {
+            Some(c) if c.knee_rad == knee => c.length_m,
+            _ => {
+                kinematics::leg_length(self.params.thigh_length_m, self.params.shank_length_m, knee)
+            }
+        }
     }
 
     /// Advances by `h` seconds with the current inputs held constant, in equal
@@ -485,47 +551,109 @@ impl Controller {
         Ok(report)
     }
 
-    fn derived(&self) -> Derived {
-        let (amplitude, clamped) = self.amplitudes();
-        let coupling = self.state.network.coupling_matrices(
-            &amplitude,
+    /// The network's constant inputs over a substep, with the amplitudes `amplitude`.
+    #[must_use]
+    fn network_inputs(&self, amplitude: [f64; LEG_COUNT]) -> cpg::NetworkInputs {
+        let (ws, wt) = (
             self.inputs.omega_swing_rad_s,
             self.inputs.omega_stance_rad_s,
         );
-        Derived {
-            amplitude,
-            clamped,
-            coupling,
-        }
-    }
-
-    fn substep(&mut self, h: f64) {
-        let Derived {
-            amplitude,
-            clamped,
-            coupling,
-        } = match self.cache.derived.take() {
-            Some(d) => d,
-            None => self.derived(),
-        };
-        self.state.amplitude_clamped = clamped;
-        // The reflexes' states from the oscillators at the start of the substep.
-        self.reflex_step(h);
-        let p = cpg::NetworkInputs {
+        let f = self.cache.swing_floor;
+        cpg::NetworkInputs {
             alpha: self.params.alpha,
             b: self.params.b,
             coupling_gain: self.params.coupling_gain,
-            omega_swing: self.inputs.omega_swing_rad_s,
-            omega_stance: self.inputs.omega_stance_rad_s,
+            omega_swing: ws,
+            omega_stance: wt,
             amplitude,
+            swing_floor: if f.0 == ws && f.1 == wt {
+                f.2
+            } else {
+                cpg::swing_floor(ws, wt)
+            },
+        }
+    }
+
+    /// [`Derived`] for the current state, with the caches' help, written in
+    /// place (it is a few hundred bytes: no copy per substep).
+    fn refresh_derived(&mut self) {
+        let (ws, wt) = (
+            self.inputs.omega_swing_rad_s,
+            self.inputs.omega_stance_rad_s,
+        );
+        if self.cache.swing_floor.0 != ws || self.cache.swing_floor.1 != wt {
+            self.cache.swing_floor = (ws, wt, cpg::swing_floor(ws, wt));
+        }
+        let (amplitude, clamped) = amplitudes(
+            &self.params,
+            &self.inputs,
+            &self.state,
+            &mut self.cache.legs,
+            &mut self.cache.sines,
+        );
+        let p = self.network_inputs(amplitude);
+        let net = &self.state.network;
+        // Outside gait transitions the offsets are constant: the table's case.
+        let table = if net.blend >= 1.0 {
+            let offsets = net.offsets();
+            if !self.cache.table.is_for(&offsets, ws, wt) {
+                *self.cache.table = cpg::CouplingTable::new(offsets, ws, wt);
+            }
+            Some(&mut *self.cache.table)
+        } else {
+            None
         };
+        let d = self.cache.derived.get_or_insert_with(Derived::empty);
+        d.coupling = net.coupling(&amplitude, ws, wt, table);
+        d.rate = Network::derivative(&net.q, &d.coupling, &p, None);
+        d.amplitude = amplitude;
+        d.clamped = clamped;
+    }
+
+    /// [`Derived`] for the current state without writing the caches (for
+    /// `&self`): the same bits as [`Controller::refresh_derived`].
+    #[must_use]
+    fn derived_uncached(&self) -> Derived {
+        let mut c = self.clone();
+        c.refresh_derived();
+        c.cache.derived.take().unwrap_or_else(Derived::empty)
+    }
+
+    fn substep(&mut self, h: f64) {
+        if self.cache.derived.is_none() {
+            self.refresh_derived();
+        }
+        let (amplitude, clamped) = self
+            .cache
+            .derived
+            .as_ref()
+            .map_or(([0.0; LEG_COUNT], [false; LEG_COUNT]), |d| {
+                (d.amplitude, d.clamped)
+            });
+        self.state.amplitude_clamped = clamped;
+        // The reflexes' states from the oscillators at the start of the substep.
+        self.reflex_step(h);
+        let p = self.network_inputs(amplitude);
         // θ_ij from the state at the start of the substep, held over its RK4 stages.
         if self.params.contact_feedback {
+            let coupling = self
+                .cache
+                .derived
+                .as_ref()
+                .map_or([[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT], |d| d.coupling);
             self.network_step_with_feedback(h, &p, &coupling);
         } else {
-            self.state
-                .network
-                .step(h, &p, &coupling, self.params.gait_transition_time_s, None);
+            // The cache and the state are disjoint: the coupling and k1 are read in place.
+            if let Some(d) = &self.cache.derived {
+                self.state.network.step(
+                    h,
+                    &p,
+                    &d.coupling,
+                    self.params.gait_transition_time_s,
+                    None,
+                    Some(&d.rate),
+                );
+            }
             for c in &mut self.state.contact {
                 c.held = false;
                 c.held_s = 0.0;
@@ -555,7 +683,7 @@ impl Controller {
         } else {
             self.state.pitch_filter = [self.inputs.pitch_rad; 2];
         }
-        self.cache.derived = Some(self.derived());
+        self.refresh_derived();
     }
 
     /// Advances the levelling weights and the search reaches by `h`, with the
@@ -625,7 +753,7 @@ impl Controller {
         &mut self,
         h: f64,
         p: &cpg::NetworkInputs,
-        coupling: &[[Matrix2<f64>; LEG_COUNT]; LEG_COUNT],
+        coupling: &cpg::Coupling,
     ) {
         let loaded = self.loaded();
         let max_hold = self.params.max_hold_time_s;
@@ -650,7 +778,9 @@ impl Controller {
         let gtt = self.params.gait_transition_time_s;
         // Each repetition holds one more leg: at most LEG_COUNT repetitions.
         loop {
-            self.state.network.step(h, p, coupling, gtt, Some(&gates));
+            self.state
+                .network
+                .step(h, p, coupling, gtt, Some(&gates), None);
             let mut again = false;
             for i in 0..LEG_COUNT {
                 let c = &self.state.contact[i];
@@ -710,24 +840,25 @@ impl Controller {
             amplitude,
             clamped,
             coupling,
+            rate,
         } = match &self.cache.derived {
             Some(d) => d,
             None => {
-                computed = self.derived();
+                computed = self.derived_uncached();
                 &computed
             }
         };
         let (amplitude, clamped) = (*amplitude, *clamped);
-        let net = cpg::NetworkInputs {
-            alpha: p.alpha,
-            b: p.b,
-            coupling_gain: p.coupling_gain,
-            omega_swing: self.inputs.omega_swing_rad_s,
-            omega_stance: self.inputs.omega_stance_rad_s,
-            amplitude,
+        // Without the feedback's gates the rates are the derivative the next
+        // step starts from, computed once.
+        let gated;
+        let dq = if p.contact_feedback {
+            let net = self.network_inputs(amplitude);
+            gated = Network::derivative(&self.state.network.q, coupling, &net, Some(&self.gates()));
+            &gated
+        } else {
+            rate
         };
-        let gates = p.contact_feedback.then(|| self.gates());
-        let dq = Network::derivative(&self.state.network.q, coupling, &net, gates.as_ref());
         let mut out = Outputs {
             amplitude_rad: amplitude,
             amplitude_clamped: clamped,
@@ -919,4 +1050,61 @@ impl Controller {
             cache: Cache::invalid(),
         })
     }
+}
+
+/// Hip amplitude in effect per leg, rad, and whether eq. (8) was clamped (see
+/// [`Controller::amplitudes`]). `legs` keeps eq. (8) per leg for the knee
+/// medium value it was computed at: the leg length's cos and eq. (8)'s sin
+/// and arcsin are recomputed only when that value moves.
+fn amplitudes(
+    p: &Params,
+    inputs: &Inputs,
+    state: &State,
+    legs: &mut [Option<LegAmplitude>; LEG_COUNT],
+    sines: &mut Eq8Sines,
+) -> ([f64; LEG_COUNT], [bool; LEG_COUNT]) {
+    let base = p.mu.sqrt();
+    let mut amplitude = [0.0; LEG_COUNT];
+    let mut clamped = [false; LEG_COUNT];
+    for leg in Leg::ALL {
+        let i = leg as usize;
+        let mut a = base;
+        if p.amplitude_adjustment {
+            let knee = state.medium[joint_index(leg, Joint::Knee)].y;
+            let adj = match legs[i] {
+                Some(c) if c.knee_rad == knee => c.adjusted,
+                _ => {
+                    let length_m = kinematics::leg_length(p.thigh_length_m, p.shank_length_m, knee);
+                    let (sin_base, sin_limit) = sines.of(base, p.amplitude_limit_rad);
+                    let adjusted = kinematics::adjusted_amplitude_of_sines(
+                        sin_base,
+                        state.l_org_m[i],
+                        length_m,
+                        p.amplitude_limit_rad,
+                        sin_limit,
+                    );
+                    legs[i] = Some(LegAmplitude {
+                        knee_rad: knee,
+                        length_m,
+                        adjusted,
+                    });
+                    adjusted
+                }
+            };
+            a = adj.amplitude_rad;
+            clamped[i] = adj.clamped;
+        }
+        let steer = if leg.is_left() {
+            1.0 - inputs.steer
+        } else {
+            1.0 + inputs.steer
+        };
+        a *= steer;
+        if a > p.amplitude_limit_rad {
+            a = p.amplitude_limit_rad;
+            clamped[i] = true;
+        }
+        amplitude[i] = a;
+    }
+    (amplitude, clamped)
 }
