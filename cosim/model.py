@@ -29,9 +29,10 @@ Contact
   (a zero gap made the first step fail four times).
 * Robot/wall (``wall_contact=True``): :class:`cosim.wall_contact.WallContact`,
   the trunk box and the legs (capsules of spheres) against the wall's boxes,
-  evaluated at every solver step start and applied through a force and a torque
-  load per body (markers at the trunk centre, the hips and the knees), held
-  over the step; while a body touches, solver steps are at most
+  evaluated at every solver step start and applied as the tree's generalized
+  forces (:func:`cosim.wall_contact.generalized_forces`, added to its joint
+  force vector only on steps with contact), held over the step; while a body
+  touches, solver steps are at most
   ``wall_contact_step`` (0.25 ms) long, which lets the contact be stiff
   (1e5 N/m per point) and stable.
 
@@ -106,7 +107,9 @@ Notes on Exudyn 1.13.6
 ----------------------
 * ``ObjectKinematicTree.linkForces`` did not act as documented (a force on the
   trunk link moved the robot the opposite way and rotated it); loads on a
-  ``MarkerKinematicTreeRigid`` behave correctly and are used instead.
+  ``MarkerKinematicTreeRigid`` behave correctly, but each costs its marker's
+  Jacobian at every Newton iteration, loaded or not: the wall contact uses the
+  joint force vector instead.
 * The linear contact damping (d = 2e3) gives tensile (pulling) normal forces
   while a foot separates quickly; ``foot_forces`` reports them as they are.
 """
@@ -147,7 +150,7 @@ from .robot import (  # noqa: E402
     rot_zyx,
     trunk_rotation,
 )
-from .wall_contact import BODIES, N_BODIES, WallContact  # noqa: E402
+from .wall_contact import BODIES, N_BODIES, WallContact, WallLoads, generalized_forces  # noqa: E402
 
 __all__ = [
     "TRUNK_LINK",
@@ -295,6 +298,8 @@ class QuadrupedModel:
         self._qd_cmd = self._offsets[1, N_BASE:]
         self._q_cmd[:] = JOINT_SIGN * self.initial_joint_angles()
         self._tau_hold = np.zeros(N_JOINTS)  # tree signs (torque mode)
+        self._held_forces = np.zeros(N_COORD)  # the joint force vector's held torques (tree signs)
+        self._wall_q = np.zeros(N_COORD)  # the wall contact's generalized forces of this step
         self._f = np.zeros(N_COORD)
         self._wall_applied = np.zeros(N_BODIES, dtype=bool)
         self.wall_force = np.zeros(3)  # N, total robot/wall contact force applied in the current step
@@ -392,20 +397,6 @@ class QuadrupedModel:
         self._wall_contacts: list[WallContact] = []
         for w in self.walls:
             self._add_wall(w)
-        self._wall_loads: list[tuple[int, int]] = []  # (force, torque) load per body, BODIES order
-        if self._wall_contacts:
-            # robot/wall contact: a force and a torque load per body on a marker at its joint (trunk
-            # centre, hip, knee; global frame); ObjectKinematicTree.linkForces did not act as
-            # documented in 1.13.6.
-            links = [TRUNK_LINK] + [f(i) for i in range(N_LEGS) for f in (thigh_link, shank_link)]
-            for link in links:
-                mk = self._link_marker(link, [0.0, 0.0, 0.0])
-                self._wall_loads.append(
-                    (
-                        mbs.AddLoad(eii.LoadForceVector(markerNumber=mk, loadVector=[0.0] * 3, bodyFixed=False)),
-                        mbs.AddLoad(eii.LoadTorqueVector(markerNumber=mk, loadVector=[0.0] * 3, bodyFixed=False)),
-                    )
-                )
         mbs.Assemble()
 
     def _link_marker(self, link: int, local_position) -> int:
@@ -574,7 +565,8 @@ class QuadrupedModel:
             self._tau_hold[:] = 0.0
             if builtin_pd:
                 self._set_builtin_gains(True)
-                self.mbs.SetObjectParameter(self.oKT, "jointForceVector", np.zeros(N_COORD))
+                self._held_forces[:] = 0.0
+                self._apply_joint_forces()
         if builtin_pd:
             mbs = self.mbs
             mbs.SetObjectParameter(self.oKT, "jointPositionOffsetVector", self._offsets[0])
@@ -604,9 +596,13 @@ class QuadrupedModel:
                 self.mbs.SetObjectParameter(self.oKT, "forceUserFunction", 0)
                 self._correcting = False
         if builtin_pd:
-            self.mbs.SetObjectParameter(
-                self.oKT, "jointForceVector", np.concatenate([np.zeros(N_BASE), self._tau_hold])
-            )
+            self._held_forces[N_BASE:] = self._tau_hold
+            self._apply_joint_forces()
+
+    def _apply_joint_forces(self) -> None:
+        """The tree's joint force vector: the held torques (torque mode, Exudyn's PD servos)
+        plus the wall contact's generalized forces of this step."""
+        self.mbs.SetObjectParameter(self.oKT, "jointForceVector", self._held_forces + self._wall_q)
 
     # ------------------------------------------------------------------ measurement
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
@@ -676,8 +672,9 @@ class QuadrupedModel:
         return trunk_clearance(w, q[:3], self.trunk_rotation(q), self.params)
 
     def _update_wall_contact(self) -> bool:
-        """Evaluate the robot/wall contact at the current state and apply it (a force and a
-        torque load per body) for the coming solver step; True if a body touches."""
+        """Evaluate the robot/wall contact at the current state and apply it (as generalized
+        forces in the tree's joint force vector) for the coming solver step; True if a body
+        touches."""
         q, qd = self.coordinates()
         loads = [wc.loads(q, qd) for wc in self._wall_contacts if wc.near(q[:3])]
         loads = [x for x in loads if x is not None]
@@ -689,11 +686,13 @@ class QuadrupedModel:
             force = torque = np.zeros((N_BODIES, 3))
             pen = np.zeros(N_BODIES)
         touching = pen > 0.0
-        mbs = self.mbs
-        for b in np.flatnonzero(touching | self._wall_applied):
-            lf, lt = self._wall_loads[b]
-            mbs.SetLoadParameter(lf, "loadVector", list(force[b]))
-            mbs.SetLoadParameter(lt, "loadVector", list(torque[b]))
+        if touching.any() or self._wall_applied.any():
+            self._wall_q = (
+                generalized_forces(WallLoads(force, torque, pen), q, self.params)
+                if touching.any()
+                else np.zeros(N_COORD)
+            )
+            self._apply_joint_forces()
         self._wall_applied = touching
         if touching.any():
             self.wall_contact_steps += 1

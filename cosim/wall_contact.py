@@ -26,7 +26,11 @@ push (300 N m at the hip, some 500 N at a foot) penetrates a few millimetres
 
 Loads are returned per body in the tree's link order (trunk, then per leg thigh
 and shank), as a force and a torque about the body's joint (trunk centre, hip,
-knee), world frame.
+knee), world frame; :func:`generalized_forces` turns them into the tree's
+generalized forces (J^T of the loads), which the model adds to the tree's
+joint force vector on the steps with contact: loads on tree markers would
+cost their Jacobians at every Newton iteration of every step, touching or not
+(the traversal ran at 1.1 instead of 0.33 s/s with 18 of them).
 """
 
 from __future__ import annotations
@@ -120,6 +124,37 @@ def _rot_y_rows(angle: np.ndarray) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     z, o = np.zeros_like(angle), np.ones_like(angle)
     return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+def generalized_forces(loads: WallLoads, q: np.ndarray, p: RobotParams) -> np.ndarray:
+    """The generalized forces (14, tree signs) of wall loads at coordinates q: per
+    coordinate, the loads' power per unit of its rate (J^T F). Prismatic base
+    coordinates take the force along their world axis; a revolute coordinate the
+    torque about its axis through its joint: yaw about world z, pitch about
+    Rz e_y and roll about Rz Ry e_x through the trunk centre, hip and knee about
+    the trunk's y axis through the hip and the knee."""
+    pos = q[:3]
+    R = rot_zyx(q[YAW], q[PITCH_DOWN], q[ROLL])
+    pts = leg_points(p, q[N_BASE:])
+    hips, knees = pos + pts.hips @ R.T, pos + pts.knees @ R.T
+    origins = np.vstack([pos[None, :], np.stack([hips, knees], axis=1).reshape(-1, 3)])  # BODIES order
+    F, T = loads.force, loads.torque
+    Q = np.zeros(N_BASE + 2 * N_LEGS)
+    Q[:3] = F.sum(0)
+    cy, sy = math.cos(q[PITCH_DOWN]), math.sin(q[PITCH_DOWN])
+    cz, sz = math.cos(q[YAW]), math.sin(q[YAW])
+    axes = np.array([[0.0, 0.0, 1.0], [-sz, cz, 0.0], [cz * cy, sz * cy, -sy]])  # yaw, pitch, roll
+    about_centre = (T + np.cross(origins - pos, F)).sum(0)
+    Q[YAW], Q[PITCH_DOWN], Q[ROLL] = axes @ about_centre
+    y_axis = R[:, 1]
+    for leg in range(N_LEGS):
+        thigh, shank = 1 + 2 * leg, 2 + 2 * leg
+        rows = [thigh, shank]
+        about_hip = (T[rows] + np.cross(origins[rows] - hips[leg], F[rows])).sum(0)
+        about_knee = T[shank] + np.cross(origins[shank] - knees[leg], F[shank])
+        Q[N_BASE + JOINTS_PER_LEG * leg + HIP] = y_axis @ about_hip
+        Q[N_BASE + JOINTS_PER_LEG * leg + KNEE] = y_axis @ about_knee
+    return Q
 
 
 class WallContact:

@@ -122,3 +122,38 @@ def test_trunk_stopped_by_the_wall():
     assert set(s["bodies"]) == {"trunk"}
     assert w.x_back - min(rear) < 0.005
     assert rear[-1] > w.x_back
+
+
+def test_generalized_forces_are_the_loads_power_per_rate():
+    """J^T of the wall loads: for any state and any rates, Q . qd equals the power of the
+    loads, sum over bodies of F . v(joint) + T . omega(body), with the velocities by finite
+    differences of the kinematics."""
+    from cosim.robot import omega_world
+    from cosim.wall_contact import WallLoads, generalized_forces
+
+    p = RobotParams()
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = equilibrium_coordinates(p) + rng.normal(scale=0.2, size=14)
+        qd = rng.normal(size=14)
+        F = rng.normal(scale=50.0, size=(len(BODIES), 3))
+        T = rng.normal(scale=5.0, size=(len(BODIES), 3))
+        Q = generalized_forces(WallLoads(F, T, np.ones(len(BODIES))), q, p)
+
+        def joints(q):
+            R = rot_zyx(q[3], q[4], q[5])
+            pts = leg_points(p, q[N_BASE:])
+            legs = np.stack([pts.hips, pts.knees], axis=1).reshape(-1, 3)
+            return np.vstack([q[:3], q[:3] + legs @ R.T])
+
+        eps = 1e-6
+        v = (joints(q + eps * qd) - joints(q - eps * qd)) / (2 * eps)
+        w_trunk = omega_world(q, qd)
+        R = rot_zyx(q[3], q[4], q[5])
+        a = qd[N_BASE::2]  # hip rates (tree signs, about the trunk's y)
+        k = qd[N_BASE + 1 :: 2]
+        omegas = [w_trunk]
+        for leg in range(4):
+            omegas += [w_trunk + a[leg] * R[:, 1], w_trunk + (a[leg] + k[leg]) * R[:, 1]]
+        power = float(np.sum(F * v) + np.sum(T * np.array(omegas)))
+        assert Q @ qd == pytest.approx(power, rel=1e-6, abs=1e-6)
