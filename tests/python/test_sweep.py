@@ -92,6 +92,9 @@ def test_the_example_studies_parse():
     assert len(cases) == 100 and {c.scenario for c in cases} == {"traverse"}
     assert min(c["hole_height_m"] for c in cases) >= 0.342 and max(c["trunk_mass_kg"] for c in cases) <= 43.2
     assert len(parse_spec(load_spec_file(root / "studies" / "walks.toml")).cases()) == 12
+    walking = parse_spec(load_spec_file(root / "studies" / "walking-envelope.toml")).cases()
+    assert len(walking) == 32 and {c["gait"] for c in walking} == {"walk", "trot"}
+    assert min(c["period_s"] for c in walking) >= 0.6 and max(c["amplitude_rad"] for c in walking) <= 0.2
 
 
 def test_case_key_is_of_the_normalised_inputs():
