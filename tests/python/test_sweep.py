@@ -199,8 +199,8 @@ def test_study_of_four_cases_table_map_rerun_and_a_case_that_raises(client, tmp_
 
 
 def test_a_case_past_its_time_limit_and_a_dead_worker_are_recorded_and_retried_once(client, tmp_path):
-    spec = parse_spec({"study": {"time_limit_s": 1.0}, "factors": {"scenario": "walk", "duration_s": 3.0}})
-    slow = spec.cases()[0]  # 3 s of walking takes more than 1 s of computing
+    spec = parse_spec({"study": {"time_limit_s": 1.0}, "factors": {"scenario": "walk", "duration_s": 20.0}})
+    slow = spec.cases()[0]  # 20 s of walking take 6 s of computing or more (0.32 s/s at best here), not 1 s
     dies = Case.of(slow.as_dict(), fault="exit")
     o = run_study(spec, tmp_path, DEFAULT_FMU, cases=[slow, dies], client=client, progress=False)
     rows = {r.key: r for r in o.rows}
