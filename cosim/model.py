@@ -301,7 +301,7 @@ class QuadrupedModel:
         self._held_forces = np.zeros(N_COORD)  # the joint force vector's held torques (tree signs)
         self._wall_q = np.zeros(N_COORD)  # the wall contact's generalized forces of this step
         self._f = np.zeros(N_COORD)
-        self._wall_applied = np.zeros(N_BODIES, dtype=bool)
+        self._wall_applied = False  # the joint force vector holds wall forces from the last step
         self.wall_force = np.zeros(3)  # N, total robot/wall contact force applied in the current step
         self.wall_penetration = 0.0  # m, largest robot/wall penetration in the current step
         self.wall_contact_steps = 0  # solver steps with any robot/wall contact
@@ -686,14 +686,14 @@ class QuadrupedModel:
             force = torque = np.zeros((N_BODIES, 3))
             pen = np.zeros(N_BODIES)
         touching = pen > 0.0
-        if touching.any() or self._wall_applied.any():
+        if touching.any() or self._wall_applied:
             self._wall_q = (
                 generalized_forces(WallLoads(force, torque, pen), q, self.params)
                 if touching.any()
                 else np.zeros(N_COORD)
             )
             self._apply_joint_forces()
-        self._wall_applied = touching
+        self._wall_applied = bool(touching.any())
         if touching.any():
             self.wall_contact_steps += 1
             self.max_wall_penetration = max(self.max_wall_penetration, float(pen.max()))

@@ -169,13 +169,18 @@ def trunk_rotation(q: np.ndarray) -> np.ndarray:
     return rot_zyx(q[YAW], q[PITCH_DOWN], q[ROLL])
 
 
-def omega_world(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """rad/s, trunk angular velocity in the world for base Rz(q3) Ry(q4) Rx(q5)."""
+def base_rotation_axes(q: np.ndarray) -> np.ndarray:
+    """The world axes (rows: yaw, pitch, roll) of the floating base's rotation joints
+    Rz(q3) Ry(q4) Rx(q5): world z, Rz e_y and Rz Ry e_x."""
     cz, sz = math.cos(q[YAW]), math.sin(q[YAW])
     cy, sy = math.cos(q[PITCH_DOWN]), math.sin(q[PITCH_DOWN])
-    ey = np.array([-sz, cz, 0.0])  # Rz e_y
-    ex = np.array([cz * cy, sz * cy, -sy])  # Rz Ry e_x
-    return qd[YAW] * np.array([0.0, 0.0, 1.0]) + qd[PITCH_DOWN] * ey + qd[ROLL] * ex
+    return np.array([[0.0, 0.0, 1.0], [-sz, cz, 0.0], [cz * cy, sz * cy, -sy]])
+
+
+def omega_world(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """rad/s, trunk angular velocity in the world for base Rz(q3) Ry(q4) Rx(q5)."""
+    ez, ey, ex = base_rotation_axes(q)
+    return qd[YAW] * ez + qd[PITCH_DOWN] * ey + qd[ROLL] * ex
 
 
 # ---------------------------------------------------------------------- legs

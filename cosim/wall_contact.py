@@ -52,6 +52,7 @@ from .robot import (
     ROLL,
     YAW,
     RobotParams,
+    base_rotation_axes,
     foot_centre_local,
     leg_points,
     omega_world,
@@ -141,11 +142,8 @@ def generalized_forces(loads: WallLoads, q: np.ndarray, p: RobotParams) -> np.nd
     F, T = loads.force, loads.torque
     Q = np.zeros(N_BASE + 2 * N_LEGS)
     Q[:3] = F.sum(0)
-    cy, sy = math.cos(q[PITCH_DOWN]), math.sin(q[PITCH_DOWN])
-    cz, sz = math.cos(q[YAW]), math.sin(q[YAW])
-    axes = np.array([[0.0, 0.0, 1.0], [-sz, cz, 0.0], [cz * cy, sz * cy, -sy]])  # yaw, pitch, roll
     about_centre = (T + np.cross(origins - pos, F)).sum(0)
-    Q[YAW], Q[PITCH_DOWN], Q[ROLL] = axes @ about_centre
+    Q[YAW], Q[PITCH_DOWN], Q[ROLL] = base_rotation_axes(q) @ about_centre
     y_axis = R[:, 1]
     for leg in range(N_LEGS):
         thigh, shank = 1 + 2 * leg, 2 + 2 * leg

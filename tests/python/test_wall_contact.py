@@ -126,9 +126,8 @@ def test_trunk_stopped_by_the_wall():
 
 def test_generalized_forces_are_the_loads_power_per_rate():
     """J^T of the wall loads: for any state and any rates, Q . qd equals the power of the
-    loads, sum over bodies of F . v(joint) + T . omega(body), with the velocities by finite
-    differences of the kinematics."""
-    from cosim.robot import omega_world
+    loads, sum over bodies of F . v(joint) + T . omega(body), with the velocities (and the
+    trunk's angular velocity) by finite differences of the kinematics."""
     from cosim.wall_contact import WallLoads, generalized_forces
 
     p = RobotParams()
@@ -148,8 +147,10 @@ def test_generalized_forces_are_the_loads_power_per_rate():
 
         eps = 1e-6
         v = (joints(q + eps * qd) - joints(q - eps * qd)) / (2 * eps)
-        w_trunk = omega_world(q, qd)
         R = rot_zyx(q[3], q[4], q[5])
+        dR = (rot_zyx(*(q + eps * qd)[3:6]) - rot_zyx(*(q - eps * qd)[3:6])) / (2 * eps)
+        W = dR @ R.T  # the skew matrix of the trunk's angular velocity
+        w_trunk = np.array([W[2, 1], W[0, 2], W[1, 0]])
         a = qd[N_BASE::2]  # hip rates (tree signs, about the trunk's y)
         k = qd[N_BASE + 1 :: 2]
         omegas = [w_trunk]
