@@ -686,15 +686,16 @@ class QuadrupedModel:
             force = torque = np.zeros((N_BODIES, 3))
             pen = np.zeros(N_BODIES)
         touching = pen > 0.0
-        if touching.any() or self._wall_applied:
+        any_touch = bool(touching.any())
+        if any_touch or self._wall_applied:
             self._wall_q = (
                 generalized_forces(WallLoads(force, torque, pen), q, self.params)
-                if touching.any()
+                if any_touch
                 else np.zeros(N_COORD)
             )
             self._apply_joint_forces()
-        self._wall_applied = bool(touching.any())
-        if touching.any():
+        self._wall_applied = any_touch
+        if any_touch:
             self.wall_contact_steps += 1
             self.max_wall_penetration = max(self.max_wall_penetration, float(pen.max()))
             for b in np.flatnonzero(touching):
@@ -703,7 +704,7 @@ class QuadrupedModel:
                 self.max_wall_body_penetration[name] = max(self.max_wall_body_penetration[name], float(pen[b]))
         self.wall_force = force.sum(0)
         self.wall_penetration = float(pen.max())
-        return bool(touching.any())
+        return any_touch
 
     def wall_contact_summary(self) -> dict:
         """The robot's wall contacts so far: steps with contact and largest penetration (m),
