@@ -123,6 +123,15 @@ def build_parser() -> argparse.ArgumentParser:
     cog.add_argument("--out", type=Path, default=Path("results/cog_study"), help="output folder")
     cog.add_argument("--fmu", type=Path, default=DEFAULT_FMU, help="the controller FMU")
     cog.add_argument("--mode", choices=("position", "torque"), default="position", help="actuation mode")
+    cog.add_argument(
+        "--param",
+        type=_parse_param,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an FMU parameter by its FMI name for every structure (the structure's own switches win; repeatable)",
+    )
+    _add_walking_options(cog)
     cog.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     tr = sub.add_parser(
@@ -366,16 +375,31 @@ def cmd_fig2(args) -> int:
 
 
 def cmd_cog_study(args) -> int:
+    from .description import check_values, read_variables
+    from .presets import REFLEXES, robot_with_contact
     from .scenarios import run_cog_study
 
     if not args.fmu.is_file():
         return _fail(f"FMU not found: {args.fmu} (build it with `make fmu`)")
-    r = run_cog_study(args.out, args.fmu, duration=args.duration, mode=args.mode, progress=not args.no_progress)
-    print(f"{'structure':<10} {'height RMS':>11} {'height max':>11} {'fwd RMS':>9} {'fwd max':>9}  (m)")
+    params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
+    try:
+        check_values(read_variables(args.fmu), params)
+    except FmuError as e:
+        return _fail(str(e))
+    r = run_cog_study(
+        args.out,
+        args.fmu,
+        duration=args.duration,
+        mode=args.mode,
+        progress=not args.no_progress,
+        robot=robot_with_contact(args.contact),
+        parameters=params,
+    )
+    print(f"{'structure':<24} {'height RMS':>11} {'height max':>11} {'fwd RMS':>9} {'fwd max':>9} {'setback':>8}  (m)")
     for name, m in r.items():
         print(
-            f"{name:<10} {m['height_rms_m']:11.4f} {m['height_max_m']:11.4f} "
-            f"{m['forward_rms_m']:9.4f} {m['forward_max_m']:9.4f}"
+            f"{name:<24} {m['height_rms_m']:11.4f} {m['height_max_m']:11.4f} "
+            f"{m['forward_rms_m']:9.4f} {m['forward_max_m']:9.4f} {m['setback_max_m']:8.4f}"
         )
     print(f"wrote {args.out}")
     return 0
@@ -414,8 +438,9 @@ def cmd_traverse(args) -> int:
 
 def cmd_report(args) -> int:
     from .planner import PlanError
+    from .presets import REFLEXES, robot_with_contact
     from .report import write_report
-    from .scenarios import run_cog_study, run_fig2, run_gait_walk, run_traversal
+    from .scenarios import PAPER_STRUCTURES, run_cog_study, run_fig2, run_gait_walk, run_traversal
 
     try:
         if not args.fmu.is_file():
@@ -430,11 +455,21 @@ def cmd_report(args) -> int:
     gait = run_gait_walk(out / "walk", args.fmu, progress=not args.no_progress)
     print("experiment 1: COG study, three control structures")
     cog = run_cog_study(out / "cog_study", args.fmu, duration=args.cog_duration, progress=not args.no_progress)
+    print("experiment 1 again: the paper's three structures, Hunt-Crossley contact with the reflexes")
+    cog_reflexes = run_cog_study(
+        out / "cog_study_reflexes",
+        args.fmu,
+        duration=args.cog_duration,
+        progress=not args.no_progress,
+        structures=tuple(PAPER_STRUCTURES),
+        robot=robot_with_contact("hunt-crossley"),
+        parameters=REFLEXES,
+    )
     print("experiment 2: traversal of the hole")
     tr = run_traversal(
         out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress, envelope=_envelope(args)
     )
-    path = write_report(out, fig2, cog, tr, gait)
+    path = write_report(out, fig2, cog, tr, gait, cog_reflexes=cog_reflexes)
     m = tr["metrics"]
     print(
         f"traversal: {'success' if m['success'] else 'NOT a success'}; min clearance top "
@@ -443,8 +478,10 @@ def cmd_report(args) -> int:
     g = gait["summary"]
     print(f"walk: stance loaded {g['stance_loaded_share'] * 100:.0f} %, slip {g['slip_per_stance_mean_m'] * 1e3:.1f} "
           f"mm per stance, speed {g['speed_ratio']:.2f} × expected")
-    for name, c in cog.items():
-        print(f"COG study {name}: height RMS {c['height_rms_m']:.4f} m, forward RMS {c['forward_rms_m']:.4f} m")
+    for label, study in (("", cog), (" (reflexes)", cog_reflexes)):
+        for name, c in study.items():
+            print(f"COG study{label} {name}: height RMS {c['height_rms_m']:.4f} m, forward RMS "
+                  f"{c['forward_rms_m']:.4f} m, setback {c['setback_max_m']:.4f} m")
     print(f"wrote {path}")
     return 0
 

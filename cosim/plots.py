@@ -193,6 +193,9 @@ def plot_footfall(record: Record, path: Path | str, t_range: Optional[tuple[floa
     sel = np.ones_like(t, dtype=bool)
     if t_range is not None:
         sel = (t >= t_range[0]) & (t <= t_range[1])
+        if not sel.any():
+            # A run that stopped (a fall) before the window: its whole record.
+            sel = np.ones_like(t, dtype=bool)
     ts = t[sel]
     w = sample_weights(ts)
     fig, ax = plt.subplots(figsize=(10, 3.2))

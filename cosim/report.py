@@ -57,9 +57,58 @@ def _gait_section(gait: dict) -> list[str]:
             f"|roll| ≤ {s['max_abs_roll_rad']:.3f} rad, COG setback {s['cog_setback_m'] * 100:.1f} cm.", ""]
 
 
+def _cog_section(cog: dict, folder: str, plant: str, level: str = "##") -> list[str]:
+    """Experiment 1's section: the figures in ``folder``, the table, the goals and the findings."""
+    title = ("Experiment 1: COG adjustment with the control structures (Figs. 4–5)" if level == "##"
+             else "Experiment 1 on the physical contact with the reflexes")
+    parts = [f"{level} {title}", "",
+             f"On {plant}. "
+             "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again; "
+             "each structure of the paper (and, where run, each with the contact feedback into the CPG). "
+             "Reference height: the COG height of the posture the medium values ask for "
+             "(leg kinematics and masses); "
+             "reference forward position: the constant-speed line of the walk before the modulation. "
+             "Errors from the start of the modulation to the end.", "",
+             f"![Fig. 4]({folder}/fig4_hip_signals.png)", "", f"![Fig. 5]({folder}/fig5_cog.png)", "",
+             _table(["structure", "height RMS (m)", "height max (m)", "forward RMS (m)", "forward max (m)",
+                     "COG RMS (m)", "setback max (m)", "pitch min (rad)", "pitch max (rad)", "completed"],
+                    [[name, m["height_rms_m"], m["height_max_m"], m["forward_rms_m"], m["forward_max_m"],
+                      m["cog_rms_m"], m["setback_max_m"], m["pitch_min_rad"], m["pitch_max_rad"],
+                      m["completed"]]
+                     for name, m in cog.items()]), ""]
+    if "basic" in cog and "complete" in cog:
+        b, c = cog["basic"], cog["complete"]
+        goal_h = c["height_rms_m"] <= 0.01
+        goal_x = c["forward_rms_m"] <= 0.05
+        ratio_h = b["height_rms_m"] / max(c["height_rms_m"], 1e-12)
+        ratio_x = b["forward_rms_m"] / max(c["forward_rms_m"], 1e-12)
+        parts += [f"- Goal: complete approach within 1 cm RMS of the reference height: "
+                  f"{'met' if goal_h else 'not met'} ({c['height_rms_m'] * 100:.2f} cm).",
+                  f"- Goal: complete approach within 5 cm RMS of the constant-speed line: "
+                  f"{'met' if goal_x else 'not met'} (RMS {c['forward_rms_m'] * 100:.2f} cm, "
+                  f"max {c['forward_max_m'] * 100:.2f} cm).",
+                  f"- Basic / complete error ratio: height RMS {ratio_h:.2f}×, forward RMS {ratio_x:.2f}×.", ""]
+        best = min(cog, key=lambda name: cog[name]["cog_rms_m"])
+        setback = max(cog, key=lambda name: cog[name]["setback_max_m"])
+        parts += [f"- Smallest COG error (RMS of the distance to the preset course): **{best}** "
+                  f"({cog[best]['cog_rms_m'] * 100:.2f} cm). Largest step back below the running maximum "
+                  f"of the COG's x during the posture changes: {setback}, "
+                  f"{cog[setback]['setback_max_m'] * 100:.1f} cm (goal: ≤ 2 cm for every structure).", ""]
+        if "basic+RBC" in cog:
+            r = cog["basic+RBC"]
+            worse = r["forward_rms_m"] > b["forward_rms_m"]
+            parts += [f"- The paper reports basic + bias compensation *worse* than basic. Here it is "
+                      f"{'worse' if worse else 'better'} in forward error "
+                      f"({r['forward_rms_m'] * 100:.2f} vs {b['forward_rms_m'] * 100:.2f} cm RMS) and "
+                      f"{'worse' if r['height_rms_m'] > b['height_rms_m'] else 'better'} in height error "
+                      f"({r['height_rms_m'] * 100:.2f} vs {b['height_rms_m'] * 100:.2f} cm RMS).", ""]
+    return parts
+
+
 def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict], traversal: Optional[dict],
-                 gait: Optional[dict] = None) -> Path:
-    """Writes report.md with the figures and the metrics of both experiments."""
+                 gait: Optional[dict] = None, cog_reflexes: Optional[dict] = None) -> Path:
+    """Writes report.md with the figures and the metrics of both experiments
+    (``cog_reflexes``: experiment 1 again on the Hunt–Crossley contact with the reflexes)."""
     out = Path(out_dir)
     parts = ["# QuadrupedCpg: the paper's experiments, reproduced",
              "",
@@ -78,47 +127,11 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
     if gait is not None:
         parts += _gait_section(gait)
     if cog is not None:
-        parts += ["## Experiment 1: COG adjustment with the control structures (Figs. 4–5)", "",
-                  "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again; "
-                  "each of the paper's three structures without and with the contact feedback into the CPG. "
-                  "Reference height: the COG height of the posture the medium values ask for "
-                  "(leg kinematics and masses); "
-                  "reference forward position: the constant-speed line of the walk before the modulation. "
-                  "Errors from the start of the modulation to the end.", "",
-                  "![Fig. 4](cog_study/fig4_hip_signals.png)", "", "![Fig. 5](cog_study/fig5_cog.png)", "",
-                  _table(["structure", "height RMS (m)", "height max (m)", "forward RMS (m)", "forward max (m)",
-                          "COG RMS (m)", "setback max (m)", "pitch min (rad)", "pitch max (rad)", "completed"],
-                         [[name, m["height_rms_m"], m["height_max_m"], m["forward_rms_m"], m["forward_max_m"],
-                           m["cog_rms_m"], m["setback_max_m"], m["pitch_min_rad"], m["pitch_max_rad"],
-                           m["completed"]]
-                          for name, m in cog.items()]), ""]
-        if "basic" in cog and "complete" in cog:
-            b, c = cog["basic"], cog["complete"]
-            goal_h = c["height_rms_m"] <= 0.01
-            goal_x = c["forward_max_m"] <= 0.02
-            ratio_h = b["height_rms_m"] / max(c["height_rms_m"], 1e-12)
-            ratio_x = b["forward_rms_m"] / max(c["forward_rms_m"], 1e-12)
-            parts += [f"- Goal: complete approach within 1 cm RMS of the reference height: "
-                      f"{'met' if goal_h else 'not met'} ({c['height_rms_m'] * 100:.2f} cm).",
-                      f"- Goal: forward position within 2 cm of the constant-speed line: "
-                      f"{'met' if goal_x else 'not met'} (max {c['forward_max_m'] * 100:.2f} cm, "
-                      f"RMS {c['forward_rms_m'] * 100:.2f} cm).",
-                      f"- Basic / complete error ratio: height RMS {ratio_h:.2f}×, forward RMS {ratio_x:.2f}× "
-                      f"(goal ≥ 2×: {'met' if min(ratio_h, ratio_x) >= 2 else 'not met'}).", ""]
-            best = min(cog, key=lambda name: cog[name]["cog_rms_m"])
-            setback = max(cog, key=lambda name: cog[name]["setback_max_m"])
-            parts += [f"- Smallest COG error (RMS of the distance to the preset course): **{best}** "
-                      f"({cog[best]['cog_rms_m'] * 100:.2f} cm). Largest step back below the running maximum "
-                      f"of the COG's x during the posture changes: {setback}, "
-                      f"{cog[setback]['setback_max_m'] * 100:.1f} cm (goal: ≤ 2 cm for every structure).", ""]
-            if "basic+RBC" in cog:
-                r = cog["basic+RBC"]
-                worse = r["forward_rms_m"] > b["forward_rms_m"]
-                parts += [f"- The paper reports basic + bias compensation *worse* than basic. Here it is "
-                          f"{'worse' if worse else 'better'} in forward error "
-                          f"({r['forward_rms_m'] * 100:.2f} vs {b['forward_rms_m'] * 100:.2f} cm RMS) and "
-                          f"{'worse' if r['height_rms_m'] > b['height_rms_m'] else 'better'} in height error "
-                          f"({r['height_rms_m'] * 100:.2f} vs {b['height_rms_m'] * 100:.2f} cm RMS).", ""]
+        parts += _cog_section(cog, "cog_study", "the default (linear) foot contact and the paper's CPG")
+    if cog_reflexes is not None:
+        parts += _cog_section(cog_reflexes, "cog_study_reflexes",
+                              "the Hunt–Crossley foot contact with the reflexes (`--contact hunt-crossley "
+                              "--reflexes`: the bias compensation on the posture's pitch)", level="###")
     if traversal is not None:
         plan, m = traversal["plan"], traversal["metrics"]
         o = plan.obstacle

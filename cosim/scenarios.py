@@ -136,9 +136,11 @@ def run_gait_walk(
     parameters: Optional[dict] = None,
     robot: Optional[RobotParams] = None,
     progress: bool = True,
+    heading_hold: bool = True,
 ) -> dict:
-    """A walk with the FMU's defaults (and ``parameters``) and the heading hold: its
-    summary with the gait figures (:func:`walk_summary`), the per-leg figures, the
+    """A walk with the FMU's defaults (and ``parameters``) and the heading hold
+    (unless ``heading_hold`` is false): its summary with the gait figures
+    (:func:`walk_summary`), the per-leg figures, the
     footfall diagram and the walk plot."""
     from .plots import plot_footfall, plot_walk
 
@@ -151,7 +153,7 @@ def run_gait_walk(
         fmu_path=Path(fmu_path),
         parameters=params,
         robot=robot or RobotParams(),
-        heading=HeadingHold(),
+        heading=HeadingHold() if heading_hold else None,
         progress=progress,
     )
     result = run_cosim(config)
@@ -246,20 +248,26 @@ def run_cog_study(
     progress: bool = True,
     structures=tuple(STRUCTURES),
     times=(4.0, 7.0, 10.0, 13.0),
+    robot: RobotParams | None = None,
+    parameters: dict | None = None,
 ) -> dict:
-    """Experiment 1 with each control structure: COG errors, Figs. 4 and 5."""
+    """Experiment 1 with each control structure: COG errors, Figs. 4 and 5.
+
+    ``robot`` (default: the model's defaults) and ``parameters`` (FMU
+    parameters for every structure, e.g. the reflexes; the structure's own
+    switches win) select the plant and the walking options."""
     from .plots import plot_cog_study
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    robot = RobotParams()
+    robot = robot or RobotParams()
     results, records = {}, {}
     for name in structures:
         config = CosimConfig(
             duration=duration,
             mode=mode,
             fmu_path=Path(fmu_path),
-            parameters=dict(STRUCTURES[name]),
+            parameters={**(parameters or {}), **STRUCTURES[name]},
             events=cog_study_events(robot, times=times),
             robot=robot,
             heading=HeadingHold(),

@@ -80,7 +80,11 @@ FACTORS: dict[str, Factor] = {
                None, 0.0, 1.0),
         Factor("period_s", "controller", "gait period, s, at the FMU's duty factor (default the FMU's 1 s)",
                None, 0.13, 60.0),
+        Factor("duty_factor", "controller", "stance share of the gait period (default the FMU's 0.75); sets "
+               "omegaStance and omegaSwing with period_s", None, 0.05, 0.95),
         Factor("gait", "controller", "the gait", "walk", choices=tuple(GAITS), kind="choice"),
+        Factor("heading_hold", "controller", "the master's heading and lateral hold (the FMU's steer input) on "
+               "(a traversal always holds the hole's centre)", True, kind="bool", scenarios=("walk",)),
         Factor("mode", "controller", "actuation: servo angle commands or the FMU's PD torques", "position",
                choices=("position", "torque"), kind="choice"),
         Factor("reflexes", "controller", "the reflex preset (cosim.presets.REFLEXES) on", False, kind="bool"),
@@ -334,8 +338,9 @@ def _check_value(name: str, value: Any, variables) -> Any:
 def _check_conflicts(factors: dict) -> None:
     if "amplitude_rad" in factors and "param.mu" in factors:
         raise SpecError("amplitude_rad and param.mu both set the FMU's mu (mu = amplitude_rad**2): give one")
-    if "period_s" in factors and ({"param.omegaStance", "param.omegaSwing"} & set(factors)):
-        raise SpecError("period_s and param.omegaStance/omegaSwing both set the gait's frequencies: give one")
+    if ({"period_s", "duty_factor"} & set(factors)) and ({"param.omegaStance", "param.omegaSwing"} & set(factors)):
+        raise SpecError("period_s/duty_factor and param.omegaStance/omegaSwing both set the gait's frequencies: "
+                        "give one")
 
 
 def _check_scenarios(factors: dict) -> None:

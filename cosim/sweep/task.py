@@ -162,11 +162,11 @@ def parameters_of(case: Case, fmu_path) -> dict:
     params["gait"] = GAITS[c["gait"]]
     if c.get("amplitude_rad") is not None:
         params["mu"] = float(c["amplitude_rad"]) ** 2
-    if c.get("period_s") is not None:
+    if c.get("period_s") is not None or c.get("duty_factor") is not None:
         v = read_variables(fmu_path)
         t_stance, t_swing = math.pi / start_value(v, "omegaStance"), math.pi / start_value(v, "omegaSwing")
-        duty = t_stance / (t_stance + t_swing)
-        period = float(c["period_s"])
+        duty = float(c["duty_factor"]) if c.get("duty_factor") is not None else t_stance / (t_stance + t_swing)
+        period = float(c["period_s"]) if c.get("period_s") is not None else t_stance + t_swing
         params["omegaStance"] = math.pi / (duty * period)
         params["omegaSwing"] = math.pi / ((1.0 - duty) * period)
     params.update({k[len("param."):]: v for k, v in c.items() if k.startswith("param.")})
@@ -195,7 +195,7 @@ def _walk(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> ResultR
     from ..scenarios import run_gait_walk
 
     r = run_gait_walk(out, fmu_path, duration=float(case["duration_s"]), mode=case["mode"], parameters=params,
-                      robot=robot, progress=False)
+                      robot=robot, progress=False, heading_hold=bool(case["heading_hold"]))
     s = r["summary"]
     rec = Record.from_csv(out / "record.csv")
     tail = rec.time >= rec.time[-1] - 1.0

@@ -61,6 +61,11 @@ impl Leg {
     pub const fn is_left(self) -> bool {
         matches!(self, Leg::LF | Leg::LH)
     }
+
+    #[must_use]
+    pub const fn is_front(self) -> bool {
+        matches!(self, Leg::LF | Leg::RF)
+    }
 }
 
 /// A driven joint of a leg.
@@ -888,6 +893,20 @@ impl Controller {
             (self.inputs.pitch_rad, 0.0)
         };
         out.compensation_pitch_rad = pitch;
+        // The levelling reflex's pitch error: the measured pitch against the
+        // pitch the posture implies on level ground (0 when the gain is 0).
+        let levelling_pitch_error = if p.levelling && p.levelling_pitch_gain > 0.0 {
+            self.inputs.pitch_rad
+                - reflex::posture_pitch(
+                    p.thigh_length_m,
+                    p.shank_length_m,
+                    &self.state.medium,
+                    p.hip_half_length_m,
+                )
+                .pitch_rad
+        } else {
+            0.0
+        };
         out.held = std::array::from_fn(|i| p.contact_feedback && self.state.contact[i].held);
         for leg in Leg::ALL {
             let i = leg as usize;
@@ -958,9 +977,16 @@ impl Controller {
             let stance_now = q.y > 0.0;
             let (e, e_rate) = if p.levelling {
                 let target = reflex::levelling_offset(
-                    self.inputs.roll_rad,
+                    reflex::Tilt {
+                        roll_rad: self.inputs.roll_rad,
+                        pitch_rad: levelling_pitch_error,
+                    },
                     reflex::hip_y(leg, p.hip_half_width_m),
-                    p.levelling_gain,
+                    reflex::hip_x(leg, p.hip_half_length_m),
+                    reflex::LevellingGains {
+                        roll: p.levelling_gain,
+                        pitch: p.levelling_pitch_gain,
+                    },
                     p.levelling_limit_m,
                 );
                 let w = self.state.levelling_weight[i];

@@ -233,6 +233,9 @@ pub struct Params {
     pub levelling: bool,
     /// k of the levelling reflex: 1 levels the hips fully, dimensionless.
     pub levelling_gain: f64,
+    /// k_pitch of the levelling reflex, on (pitch − posture pitch)·x: 0 = roll
+    /// only (the default), 1 levels the hips fully in pitch, dimensionless.
+    pub levelling_pitch_gain: f64,
     /// Largest leg-length change of the levelling reflex, either way, m.
     pub levelling_limit_m: f64,
     /// Time constant of the levelling weight w_i, which follows the commanded
@@ -297,6 +300,7 @@ impl Default for Params {
             constant_speed_sweep: false,
             levelling: false,
             levelling_gain: 1.0,
+            levelling_pitch_gain: 0.0,
             levelling_limit_m: 0.03,
             levelling_blend_time_s: 0.03,
             hip_half_width_m: 0.30,
@@ -619,7 +623,7 @@ pub const PARAMS: &[Row<Params>] = &[
     Row {
         name: "levelling",
         scope: Scope::One,
-        description: "roll-levelling reflex on/off (a vestibular leg-length reflex, not in the paper): each stance foot is lowered by w*clip(-levellingGain*roll*y, +-levellingLimit) (y = +-hipHalfWidth, left +), so the low side's legs lengthen; w follows the commanded stance over levellingBlendTime; off = no roll feedback",
+        description: "roll-levelling reflex on/off (a vestibular leg-length reflex, not in the paper): each stance foot is lowered by w*clip(-levellingGain*roll*y - levellingPitchGain*(pitch - posture pitch)*x, +-levellingLimit) (y = +-hipHalfWidth, left +; x = +-hipHalfLength, front +), so the low side's legs lengthen; w follows the commanded stance over levellingBlendTime; off = no roll feedback",
         live: true,
         value: switch!(levelling),
     },
@@ -689,6 +693,12 @@ pub const PARAMS: &[Row<Params>] = &[
         live: true,
         value: switch!(swing_lift_scaling),
     },
+    // Appended after the earlier parameters so that their value references stay.
+    fixed(
+        "levellingPitchGain",
+        "levelling reflex: gain on (pitch - posture pitch)*x (x = +-hipHalfLength, front +): the high end's legs shorten; 0 = roll only (the default)",
+        real!(levelling_pitch_gain, ranges::LEVELLING_GAIN),
+    ),
 ];
 
 /// An input of one value per joint or leg, or one.

@@ -51,11 +51,45 @@ pub fn hip_y(leg: Leg, hip_half_width_m: f64) -> f64 {
     }
 }
 
-/// The levelling reflex's offset before its weight: clip(−k·roll·y, ±limit),
-/// m, positive = foot lowered (leg lengthened).
+/// x_i: the longitudinal position of the hip of `leg`, m (+ front, − hind).
 #[must_use]
-pub fn levelling_offset(roll_rad: f64, hip_y_m: f64, gain: f64, limit_m: f64) -> f64 {
-    (-gain * roll_rad * hip_y_m).clamp(-limit_m, limit_m)
+pub fn hip_x(leg: Leg, hip_half_length_m: f64) -> f64 {
+    if leg.is_front() {
+        hip_half_length_m
+    } else {
+        -hip_half_length_m
+    }
+}
+
+/// The trunk's tilt the levelling reflex acts on, rad: the roll (left side up
+/// positive) and the pitch error (nose up positive, against the posture's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tilt {
+    pub roll_rad: f64,
+    pub pitch_rad: f64,
+}
+
+/// The levelling reflex's gains on roll·y and pitch·x, dimensionless (1 levels
+/// the hips fully).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevellingGains {
+    pub roll: f64,
+    pub pitch: f64,
+}
+
+/// The levelling reflex's offset before its weight:
+/// clip(−k_roll·roll·y − k_pitch·pitch·x, ±limit), m, positive = foot lowered
+/// (leg lengthened). The high side's legs shorten, the low side's lengthen.
+#[must_use]
+pub fn levelling_offset(
+    tilt: Tilt,
+    hip_y_m: f64,
+    hip_x_m: f64,
+    gains: LevellingGains,
+    limit_m: f64,
+) -> f64 {
+    (-gains.roll * tilt.roll_rad * hip_y_m - gains.pitch * tilt.pitch_rad * hip_x_m)
+        .clamp(-limit_m, limit_m)
 }
 
 /// What the touch-down search does now.
@@ -153,12 +187,39 @@ mod tests {
     #[test]
     fn levelling_lengthens_the_low_side_and_is_limited() {
         // Left side up: the left legs shorten (foot raised), the right ones lengthen.
-        let y = hip_y(Leg::LF, 0.3);
-        assert!(levelling_offset(0.05, y, 1.0, 0.03) < 0.0);
-        assert!(levelling_offset(0.05, hip_y(Leg::RH, 0.3), 1.0, 0.03) > 0.0);
-        assert!((levelling_offset(0.05, y, 1.0, 0.03) + 0.015).abs() < 1e-15);
-        assert_eq!(levelling_offset(0.5, y, 1.0, 0.03), -0.03);
-        assert_eq!(levelling_offset(-0.5, y, 1.0, 0.03), 0.03);
+        let roll = |r: f64| Tilt {
+            roll_rad: r,
+            pitch_rad: 0.0,
+        };
+        let k = LevellingGains {
+            roll: 1.0,
+            pitch: 1.0,
+        };
+        let (y, x) = (hip_y(Leg::LF, 0.3), hip_x(Leg::LF, 0.45));
+        assert!(levelling_offset(roll(0.05), y, x, k, 0.03) < 0.0);
+        assert!(levelling_offset(roll(0.05), hip_y(Leg::RH, 0.3), hip_x(Leg::RH, 0.45), k, 0.03) > 0.0);
+        assert!((levelling_offset(roll(0.05), y, x, k, 0.03) + 0.015).abs() < 1e-15);
+        assert_eq!(levelling_offset(roll(0.5), y, x, k, 0.03), -0.03);
+        assert_eq!(levelling_offset(roll(-0.5), y, x, k, 0.03), 0.03);
+    }
+
+    #[test]
+    fn pitch_levelling_shortens_the_high_end_and_is_off_at_zero_gain() {
+        // Nose up: the front legs shorten, the hind ones lengthen, by k·pitch·x.
+        let nose_up = Tilt {
+            roll_rad: 0.0,
+            pitch_rad: 0.02,
+        };
+        let k = LevellingGains {
+            roll: 1.0,
+            pitch: 0.5,
+        };
+        let front = levelling_offset(nose_up, 0.3, hip_x(Leg::LF, 0.45), k, 0.03);
+        let hind = levelling_offset(nose_up, -0.3, hip_x(Leg::RH, 0.45), k, 0.03);
+        assert!((front + 0.5 * 0.02 * 0.45).abs() < 1e-15, "{front}");
+        assert!((hind - 0.5 * 0.02 * 0.45).abs() < 1e-15, "{hind}");
+        let roll_only = LevellingGains { pitch: 0.0, ..k };
+        assert_eq!(levelling_offset(nose_up, 0.3, 0.45, roll_only, 0.03), 0.0);
     }
 
     #[test]

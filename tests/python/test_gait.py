@@ -159,6 +159,12 @@ def test_footfall_diagram_is_written(tmp_path):
     assert p.is_file() and p.stat().st_size > 5000
 
 
+def test_footfall_diagram_of_a_run_that_stopped_before_its_window(tmp_path):
+    # A walk that fell at 4 s, asked for the diagram of its last 6 s of 20: the whole record is drawn.
+    p = plot_footfall(synthetic_record(td_delay=0.1), tmp_path / "footfall.png", t_range=(14.0, 20.0))
+    assert p.is_file() and p.stat().st_size > 5000
+
+
 def test_short_real_walk_has_the_gait_columns_and_finite_figures(tmp_path):
     from cosim.fmu import DEFAULT_FMU
     from cosim.master import CosimConfig, HeadingHold, run_cosim
