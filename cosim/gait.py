@@ -46,6 +46,7 @@ import numpy as np
 from .contract import LEGS
 from .records import LOAD_THRESHOLD, Record
 from .robot import RobotParams
+from .support import DEFAULT_WEIGHT, static_support
 
 #: m, the model's foot-sphere radius
 FOOT_RADIUS = RobotParams().foot_radius
@@ -225,6 +226,8 @@ class LegGait:
     duty_commanded: float  #: share of the window in commanded stance
     duty_measured: float  #: share of the window loaded
     slips: list = field(default_factory=list, repr=False)  #: m, travel per stance
+    #: share of commanded stance time with a quasi-static load above the threshold (:mod:`cosim.support`)
+    static_loaded_share: float = math.nan
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -268,24 +271,29 @@ def leg_gait(t: np.ndarray, stance: np.ndarray, force: np.ndarray, contact: np.n
 
 def gait_metrics(record: Record, foot_radius: float = FOOT_RADIUS, threshold: float = LOAD_THRESHOLD,
                  settle: float = 2.0, t_end: Optional[float] = None,
-                 clearance_window: tuple[float, float] = (0.25, 0.75)) -> dict:
+                 clearance_window: tuple[float, float] = (0.25, 0.75), weight: float = DEFAULT_WEIGHT) -> dict:
     """Per-leg gait figures of a record over ``settle ≤ t ≤ t_end``, and their means.
 
     Returns ``{"legs": {leg: LegGait.as_dict()}, "loaded_stance_share", "slip_mean_m",
     "slip_max_m", "clearance_min_m", "touchdown_delay_s", "liftoff_delay_s",
     "duty_commanded", "duty_measured", "dragged_swings", "swing_loaded_share"}`` (means over the legs,
-    min/max where named so).
+    min/max where named so), and the quasi-static support of :mod:`cosim.support` for a robot of
+    ``weight`` (N): ``static_loaded_share`` (and per leg), ``support_margin_min_m``, ``support_margin_mean_m``.
     """
     t = record.time
     sel = t >= min(settle, t[-1] * 0.5)
     if t_end is not None:
         sel &= t <= t_end
-    legs = {}
+    legs, contacts = {}, {}
     for leg in LEGS:
+        contacts[leg] = contact_point(record, leg, foot_radius)
         g = leg_gait(t[sel], record[f"{leg}.stance"][sel], record[f"{leg}.footForce"][sel],
-                     contact_point(record, leg, foot_radius)[sel], leg, threshold, clearance_window)
+                     contacts[leg][sel], leg, threshold, clearance_window)
         legs[leg] = g
     vals = list(legs.values())
+    support = static_support(record, contacts, sel, sample_weights(t[sel]), weight, threshold)
+    for leg, share in support.pop("static_loaded_share_per_leg").items():
+        legs[leg].static_loaded_share = share
 
     def mean(attr):
         v = [getattr(g, attr) for g in vals if not math.isnan(getattr(g, attr))]
@@ -305,6 +313,7 @@ def gait_metrics(record: Record, foot_radius: float = FOOT_RADIUS, threshold: fl
         "duty_commanded": mean("duty_commanded"),
         "duty_measured": mean("duty_measured"),
         "dragged_swings": int(sum(g.dragged_swings for g in vals)),
+        **support,
     }
 
 

@@ -70,6 +70,9 @@ def walk_summary(record: Record, settle: float = 2.0, expected: Optional[float] 
         "duty_commanded": g["duty_commanded"],
         "duty_measured": g["duty_measured"],
         "dragged_swings": g["dragged_swings"],
+        "static_loaded_share": g["static_loaded_share"],
+        "support_margin_min_m": g["support_margin_min_m"],
+        "support_margin_mean_m": g["support_margin_mean_m"],
     }
     if expected is not None:
         summary["expected_speed_m_s"] = expected

@@ -47,12 +47,18 @@ def _gait_section(gait: dict) -> list[str]:
             "Commanded stance (the CPG's z > 0) beside measured contact (ground normal force > 5 N); "
             "slip is the travel of the foot sphere's contact point while loaded (rolling excluded).", "",
             "![footfall diagram](walk/footfall.png)", "",
-            _table(["leg", "stance loaded", "slip/stance (mm)", "swing clearance min (mm)", "touch-down delay (s)",
-                    "lift-off delay (s)", "duty commanded", "duty measured"],
-                   [[leg, g["loaded_stance_share"], g["slip_mean"] * 1e3, g["clearance_min"] * 1e3,
-                     g["touchdown_delay"], g["liftoff_delay"], g["duty_commanded"], g["duty_measured"]]
+            _table(["leg", "stance loaded", "statically loadable", "slip/stance (mm)", "swing clearance min (mm)",
+                    "touch-down delay (s)", "lift-off delay (s)", "duty commanded", "duty measured"],
+                   [[leg, g["loaded_stance_share"], g["static_loaded_share"], g["slip_mean"] * 1e3,
+                     g["clearance_min"] * 1e3, g["touchdown_delay"], g["liftoff_delay"], g["duty_commanded"],
+                     g["duty_measured"]]
                     for leg, g in legs.items()]), "",
             *[f"- Goal: {name}: {'met' if ok else 'not met'} ({value})." for name, ok, value in goals],
+            f"- Statics (`cosim/support.py`): with the feet where they stood and the COG where it was, a rigid "
+            f"trunk could load the commanded stance {s['static_loaded_share'] * 100:.0f} % of the time (a foot whose "
+            f"static load is below 5 N is unloaded by geometry, not by the controller); support margin (the COG's "
+            f"distance inside the support polygon) mean {s['support_margin_mean_m'] * 100:.1f} cm, "
+            f"min {s['support_margin_min_m'] * 100:.1f} cm.",
             f"- Lateral drift {s['lateral_drift_m']:.3f} m, |pitch| ≤ {s['max_abs_pitch_rad']:.3f} rad, "
             f"|roll| ≤ {s['max_abs_roll_rad']:.3f} rad, COG setback {s['cog_setback_m'] * 100:.1f} cm.", ""]
 

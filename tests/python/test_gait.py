@@ -182,8 +182,12 @@ def test_short_real_walk_has_the_gait_columns_and_finite_figures(tmp_path):
     q = walk_summary(rec, settle=2.5, expected=expected_speed(0.0225, 4 * math.pi / 3))
     print({k: round(v, 4) if isinstance(v, float) else v for k, v in q.items()})
     for k in ("stance_loaded_share", "slip_per_stance_mean_m", "swing_clearance_min_m", "duty_measured",
-              "speed_ratio"):
+              "speed_ratio", "static_loaded_share", "support_margin_min_m", "support_margin_mean_m"):
         assert math.isfinite(q[k]), k
+    # the paper's posture walks with the COG about 4 cm ahead of the feet's centroid: inside the support
+    # polygon on average, but close to the diagonals
+    assert 0.0 < q["support_margin_mean_m"] < 0.1
+    assert 0.5 < q["static_loaded_share"] <= 1.0
     assert 0.0 < q["stance_loaded_share"] <= 1.0
     assert q["speed_ratio"] > 0.0  # it walks forward
     plot_footfall(rec, tmp_path / "footfall.png", t_range=(2.5, 5.0))
