@@ -142,6 +142,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_obstacle_args(tr)
     tr.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
+    tr.add_argument(
+        "--transition-timing",
+        choices=("progress", "clock"),
+        default="progress",
+        help="time each posture change by the measured progress (over the distance the plan gives it, at the "
+        "trunk's measured speed; default) or by the plan's clock (its transition time)",
+    )
     _add_walking_options(tr)
     _add_common(tr, "results/traversal")
 
@@ -427,6 +434,7 @@ def cmd_traverse(args) -> int:
         parameters=params,
         robot=robot_with_contact(args.contact),
         envelope=_envelope(args),
+        transition_timing=args.transition_timing,
     )
     m = r["metrics"]
     from .metrics import format_summary

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import math
 import time as _time
+from collections import deque
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Optional
@@ -40,12 +41,53 @@ MODES = ("position", "torque")
 class Event:
     """FMU inputs (or tunable parameters) to set at the first communication
     point at or after ``time`` (s) at which, if ``at_x`` is given, the trunk
-    centre has also reached the world position x ≥ ``at_x`` (m)."""
+    centre has also reached the world position x ≥ ``at_x`` (m).
+
+    With ``distance`` (m), the transition is timed by the measured progress:
+    when the event fires, every ``*.transitionTime`` among ``values`` becomes
+    ``distance`` / the trunk's forward speed over the last ``speed_window`` s
+    (the master's :class:`ForwardSpeed`), within ``time_range`` (s), so that the
+    posture change covers the distance the plan gave it however fast the robot
+    actually walks."""
 
     time: float
     values: Mapping[str, object]
     at_x: Optional[float] = None
     label: str = ""
+    distance: Optional[float] = None
+    time_range: tuple[float, float] = (0.5, 10.0)
+
+    def values_at(self, speed: float) -> dict:
+        """``values``, with the transition times of ``distance`` at ``speed`` (m/s)."""
+        out = dict(self.values)
+        if self.distance is None:
+            return out
+        lo, hi = self.time_range
+        duration = hi if speed <= self.distance / hi else max(lo, self.distance / speed)
+        for name in out:
+            if name.endswith(".transitionTime"):
+                out[name] = duration
+        return out
+
+
+class ForwardSpeed:
+    """m/s, the trunk's mean forward (world x) speed over the last ``window`` s,
+    from its positions at the communication points (the stride's rocking averages
+    out over a window of a gait period); 0 until the first point."""
+
+    def __init__(self, window: float, step: float):
+        self.window = window
+        self.samples: deque[tuple[float, float]] = deque(maxlen=max(2, int(round(window / step)) + 1))
+
+    def add(self, t: float, x: float) -> None:
+        self.samples.append((t, x))
+
+    @property
+    def speed(self) -> float:
+        if len(self.samples) < 2:
+            return 0.0
+        (t0, x0), (t1, x1) = self.samples[0], self.samples[-1]
+        return (x1 - x0) / (t1 - t0) if t1 > t0 else 0.0
 
 
 @dataclass
@@ -113,6 +155,8 @@ class CosimConfig:
     end_after_last_event: Optional[float] = None
     stop_on_fall: bool = True
     progress: bool = True
+    #: s, the window of the forward speed that times the events with a ``distance`` (a gait period)
+    speed_window: float = 1.0
 
     def validate(self) -> None:
         """Refuses impossible settings before anything is built (ValueError/FmuError)."""
@@ -124,6 +168,12 @@ class CosimConfig:
             raise ValueError(f"mode {self.mode!r} is not one of {', '.join(MODES)}")
         if self.record_every < 1:
             raise ValueError("record_every must be >= 1")
+        if not self.speed_window > 0:
+            raise ValueError(f"speed_window must be > 0 s, got {self.speed_window}")
+        for e in self.events:
+            if e.distance is not None and not (e.distance > 0 and 0 < e.time_range[0] <= e.time_range[1]):
+                raise ValueError(f"event {e.label!r}: distance must be > 0 m and time_range (lo, hi) with "
+                                 f"0 < lo <= hi s, got {e.distance}, {e.time_range}")
         if not Path(self.fmu_path).is_file():
             raise FmuError(f"FMU not found: {self.fmu_path} (build it with `make fmu`)")
         variables = read_variables(self.fmu_path)
@@ -165,7 +215,8 @@ class CosimResult:
             "fmu": str(c.fmu_path),
             "fmu_parameters": c.parameters,
             "events": [
-                {"time_s": e.time, "at_x_m": e.at_x, "label": e.label, "values": dict(e.values)} for e in c.events
+                {"time_s": e.time, "at_x_m": e.at_x, "label": e.label, "values": dict(e.values),
+                 "distance_m": e.distance, "time_range_s": list(e.time_range)} for e in c.events
             ],
             "events_fired": [{"time_s": t, "label": label} for t, label in self.fired],
             "robot": asdict(c.robot),
@@ -335,6 +386,7 @@ class ClosedLoop:
         self.ended_after_last_event = False  #: stopped by config.end_after_last_event
         self.min_clearance = MinClearance()
         self.steer = fmu.real_input("steer") if config.heading is not None else None
+        self.forward_speed = ForwardSpeed(config.speed_window, config.step)
 
     @property
     def completed(self) -> bool:
@@ -358,12 +410,13 @@ class ClosedLoop:
         if config.stop_on_fall and has_fallen(m):
             self.fell_at = t
             return False
+        self.forward_speed.add(t, float(m.trunk_position[0]))
         t0 = _time.perf_counter()
         while self.next_event < len(self.events):
             e = self.events[self.next_event]
             if e.time > t + 1e-9 or (e.at_x is not None and m.trunk_position[0] < e.at_x):
                 break
-            fmu.set(e.values)
+            fmu.set(e.values_at(self.forward_speed.speed))
             self.fired.append((t, e.label))
             self.next_event += 1
         if config.heading is not None:

@@ -65,7 +65,12 @@ Servo and actuation
   (clipped to the torque limit) are held constant (zero-order hold) until the
   next call; no internal PD. A PD computed outside (e.g. by the FMU) at a 1 ms
   communication step is explicit: keep kd well below I/h (swing-leg knee
-  inertia about 0.06 kg m^2, so kd < ~50 N m s/rad at 1 ms).
+  inertia about 0.06 kg m^2, so kd < ~50 N m s/rad at 1 ms). The joints' own
+  viscous damping ``joint_damping`` (80 N m s/rad, the part of the drive's
+  damping that the position servo's kd contains and a held PD cannot give) acts
+  implicitly, inside the solver: without it the FMU's PD (kp 5000, kd 40) at
+  a hip amplitude of 0.128 rad hopped on 1-5 kN foot impacts and walked
+  backwards at 2-3.5x its speed (any FMU kd of 80-100 did too; README).
 * Standing in the equilibrium start (:func:`cosim.robot.equilibrium_coordinates`),
   the COG moves by 0.012 mm in 5 s, from t = 0 (no settling period excluded).
 
@@ -498,7 +503,7 @@ class QuadrupedModel:
             tau = p.kp * (self._q_cmd - q[N_BASE:]) + p.kd * (self._qd_cmd - q_t[N_BASE:])
             np.clip(tau, -p.torque_limit, p.torque_limit, out=f[N_BASE:])
         else:
-            f[N_BASE:] = self._tau_hold
+            f[N_BASE:] = self._tau_hold - self.params.joint_damping * q_t[N_BASE:]
         return f
 
     def _limit_correction(self, mbs, t, itemNumber, q, q_t):
@@ -579,6 +584,9 @@ class QuadrupedModel:
         if on:
             pv[N_BASE:] = p.kp
             dv[N_BASE:] = p.kd
+        else:  # torque mode: the joints' own viscous damping (velocity offsets 0: toward rest)
+            dv[N_BASE:] = p.joint_damping
+            self.mbs.SetObjectParameter(self.oKT, "jointVelocityOffsetVector", np.zeros(N_COORD))
         self.mbs.SetObjectParameter(self.oKT, "jointPControlVector", pv)
         self.mbs.SetObjectParameter(self.oKT, "jointDControlVector", dv)
 

@@ -291,10 +291,32 @@ def run_cog_study(
 
 
 # --------------------------------------------------------------------------- experiment 2
-def traversal_events(plan) -> list[Event]:
-    return [
-        Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}") for p in plan.phases if p.targets
-    ]
+#: how the traversal's posture changes are timed: ``progress``, each over the distance the plan gives
+#: it at the robot's measured speed (Event.distance); ``clock``, over the plan's transition time
+TRANSITION_TIMINGS = ("progress", "clock")
+#: the longest a progress-timed transition may take, as a multiple of the plan's time
+PROGRESS_TIME_LIMIT = 2.0
+
+
+def traversal_events(
+    plan, timing: str = "progress", min_time: float = PlannerSettings().min_crouch_time
+) -> list[Event]:
+    """The plan's phases as events on the measured trunk position; with ``timing`` "progress" each
+    transition covers the plan's distance (speed × transition time) at the measured speed, within
+    [``min_time``, PROGRESS_TIME_LIMIT × the plan's time]."""
+    if timing not in TRANSITION_TIMINGS:
+        raise ValueError(f"unknown transition timing {timing!r}: one of {', '.join(TRANSITION_TIMINGS)}")
+    events = []
+    for p in plan.phases:
+        if not p.targets:
+            continue
+        progress = timing == "progress"
+        events.append(Event(
+            0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}",
+            distance=plan.speed * p.transition_time if progress else None,
+            time_range=(min(min_time, p.transition_time), PROGRESS_TIME_LIMIT * p.transition_time),
+        ))
+    return events
 
 
 def run_traversal(
@@ -310,12 +332,14 @@ def run_traversal(
     robot: Optional[RobotParams] = None,
     envelope: Optional[TraversalEnvelope] = ENVELOPE,
     heading: Optional[HeadingHold] = None,
+    transition_timing: str = "progress",
 ) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 
     Raises PlanError before any simulation when the geometry cannot be passed or is
     outside ``envelope`` (None: no envelope). ``heading``: the heading and lateral
     hold (default HeadingHold(); its y_ref is set to the hole's centre).
+    ``transition_timing``: see :data:`TRANSITION_TIMINGS`.
     """
     from .drawing import animation_gif, snapshot_strip
     from .plots import plot_traversal
@@ -339,13 +363,14 @@ def run_traversal(
     wall = obstacle.wall(robot, plan.x_front0)
     # The phases fire on the measured position: run until the last one is
     # ``settle_time`` beyond its transition, within twice the predicted time.
-    last_T = plan.phases[-1].transition_time
+    events = traversal_events(plan, transition_timing, settings.min_crouch_time)
+    last_T = max(e.time_range[1] if e.distance is not None else plan.phases[-1].transition_time for e in events[-1:])
     config = CosimConfig(
         duration=2.0 * plan.duration,
         mode=mode,
         fmu_path=Path(fmu_path),
         parameters={**STRUCTURES["complete"], **params},
-        events=traversal_events(plan),
+        events=events,
         robot=robot,
         wall=wall,
         heading=replace(heading or HeadingHold(), y_ref=wall.hole_center_y),

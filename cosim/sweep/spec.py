@@ -88,6 +88,9 @@ FACTORS: dict[str, Factor] = {
         Factor("mode", "controller", "actuation: servo angle commands or the FMU's PD torques", "position",
                choices=("position", "torque"), kind="choice"),
         Factor("reflexes", "controller", "the reflex preset (cosim.presets.REFLEXES) on", False, kind="bool"),
+        Factor("transition_timing", "scenario", "how the traversal's posture changes are timed "
+               "(cosim.scenarios.TRANSITION_TIMINGS)", "progress", choices=("progress", "clock"), kind="choice",
+               scenarios=("traverse",)),
     )
 }
 

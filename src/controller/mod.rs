@@ -208,6 +208,9 @@ pub struct Outputs {
     /// e_i of the levelling reflex: how far the foot is lowered (negative:
     /// raised) for the roll, m; 0 with `levelling` off.
     pub levelling_offset_m: [f64; LEG_COUNT],
+    /// The sway's roll reference the levelling reflex rolls the trunk to
+    /// ([`reflex::sway_roll`]), rad; 0 with `swayRoll` 0 or `levelling` off.
+    pub sway_roll_rad: f64,
     /// s_i of the touch-down search: how far the foot reaches below its
     /// commanded height, m; 0 with `touchdownSearch` off.
     pub search_depth_m: [f64; LEG_COUNT],
@@ -895,6 +898,18 @@ impl Controller {
         out.compensation_pitch_rad = pitch;
         // The levelling reflex's pitch error: the measured pitch against the
         // pitch the posture implies on level ground (0 when the gain is 0).
+        // The sway's roll reference: the levelling reflex rolls the trunk to it.
+        let roll_reference = if p.levelling && p.sway_roll_rad != 0.0 {
+            let q = &self.state.network.q;
+            reflex::sway_roll(
+                p.sway_roll_rad,
+                p.sway_lead_rad.sin_cos(),
+                &std::array::from_fn(|i| (q[i].x, q[i].y)),
+            )
+        } else {
+            0.0
+        };
+        out.sway_roll_rad = roll_reference;
         let levelling_pitch_error = if p.levelling && p.levelling_pitch_gain > 0.0 {
             self.inputs.pitch_rad
                 - reflex::posture_pitch(
@@ -979,6 +994,7 @@ impl Controller {
                 let target = reflex::levelling_offset(
                     reflex::Tilt {
                         roll_rad: self.inputs.roll_rad,
+                        roll_reference_rad: roll_reference,
                         pitch_rad: levelling_pitch_error,
                     },
                     reflex::hip_y(leg, p.hip_half_width_m),

@@ -140,6 +140,8 @@ pub mod ranges {
     pub const MAX_HOLD_TIME: Range = Range::new(0.0, 10.0, "s");
     pub const TOUCHDOWN_RATE: Range = Range::new(0.0, 100.0, "rad/s");
     pub const LEVELLING_GAIN: Range = Range::new(0.0, 10.0, "");
+    pub const SWAY_ROLL: Range = Range::new(-0.2, 0.2, "rad");
+    pub const SWAY_LEAD: Range = Range::new(-3.2, 3.2, "rad");
     pub const LEVELLING_LIMIT: Range = Range::new(0.0, 0.2, "m");
     pub const BLEND_TIME: Range = Range::new(1e-3, 1.0, "s");
     pub const HIP_HALF_WIDTH: Range = Range::new(0.01, 2.0, "m");
@@ -236,6 +238,12 @@ pub struct Params {
     /// k_pitch of the levelling reflex, on (pitch − posture pitch)·x: 0 = roll
     /// only (the default), 1 levels the hips fully in pitch, dimensionless.
     pub levelling_pitch_gain: f64,
+    /// θ of the sway ([`super::reflex::sway_roll`]): the trunk's roll lean away
+    /// from the swinging legs, through the levelling reflex; 0 = off (the
+    /// default), rad.
+    pub sway_roll_rad: f64,
+    /// δ of the sway: how far its window leads the swing, in oscillator angle, rad.
+    pub sway_lead_rad: f64,
     /// Largest leg-length change of the levelling reflex, either way, m.
     pub levelling_limit_m: f64,
     /// Time constant of the levelling weight w_i, which follows the commanded
@@ -301,6 +309,8 @@ impl Default for Params {
             levelling: false,
             levelling_gain: 1.0,
             levelling_pitch_gain: 0.0,
+            sway_roll_rad: 0.0,
+            sway_lead_rad: 0.0,
             levelling_limit_m: 0.03,
             levelling_blend_time_s: 0.03,
             hip_half_width_m: 0.30,
@@ -698,6 +708,16 @@ pub const PARAMS: &[Row<Params>] = &[
         "levellingPitchGain",
         "levelling reflex: gain on (pitch - posture pitch)*x (x = +-hipHalfLength, front +): the high end's legs shorten; 0 = roll only (the default)",
         real!(levelling_pitch_gain, ranges::LEVELLING_GAIN),
+    ),
+    fixed(
+        "swayRoll",
+        "sway (with levelling on): the levelling reflex rolls the trunk to swayRoll*clip(sum of +-(1 - z/r)/2, +-1) over the legs (+ left, - right), a lean away from the swinging legs that starts in the late stance and moves the COG toward the support triangle (a sagittal leg tilts with the trunk: about 0.6 m * swayRoll sideways); cancels in a trot; 0 = off (the default)",
+        real!(sway_roll_rad, ranges::SWAY_ROLL),
+    ),
+    fixed(
+        "swayLead",
+        "sway: how far its window leads the swing, as an oscillator angle delta: g = (1 - sin(phi + delta))/2 with (x, z) = r (cos phi, sin phi); 0 = the lean largest at mid-swing, pi/2 = at the lift-off and none at the touch-down",
+        real!(sway_lead_rad, ranges::SWAY_LEAD),
     ),
 ];
 

@@ -66,6 +66,8 @@ pub fn hip_x(leg: Leg, hip_half_length_m: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tilt {
     pub roll_rad: f64,
+    /// The roll the reflex holds the trunk at: 0, or the sway's lean.
+    pub roll_reference_rad: f64,
     pub pitch_rad: f64,
 }
 
@@ -77,9 +79,44 @@ pub struct LevellingGains {
     pub pitch: f64,
 }
 
+/// The sway's roll reference ([`super::params::Params::sway_roll_rad`]): the trunk
+/// leans away from the swinging legs, so that the COG moves toward the support
+/// triangle's side before and while a leg swings. A leg sagittal in the trunk's
+/// frame tilts with it: rolling the trunk by θ (left side up positive) over
+/// feet that stay put shifts it by about H·θ toward the low side, H the hip
+/// height (0.6 m: 0.03 rad ≈ 2 cm).
+///
+/// Per leg, g_i = (1 − z_i/r_i)/2, r_i = |(x_i, z_i)|: 0 at mid-stance, ½ at
+/// the lift-off and the touch-down, 1 at mid-swing, so the lean starts in the
+/// late stance, before the leg lifts. roll_ref = θ·clip(Σ ℓ_i·g_i, ±1) with
+/// ℓ_i = +1 for the left legs (a left leg swinging rolls the left side up, the
+/// trunk to the right) and −1 for the right. In a trot the diagonal legs cancel:
+/// no lean. rad.
+///
+/// `lead` = (sin δ, cos δ) advances the window by the oscillator angle δ:
+/// g_i = (1 − sin(φ_i + δ))/2 with (x, z) = r·(cos φ, sin φ); δ = π/2 puts the
+/// largest lean at the lift-off and none at the touch-down, so that a landing
+/// leg does not meet a raised side.
+#[must_use]
+pub fn sway_roll(sway_rad: f64, lead: (f64, f64), oscillators: &[(f64, f64); LEG_COUNT]) -> f64 {
+    let (sin_d, cos_d) = lead;
+    let mut sum = 0.0;
+    for (leg, &(x, z)) in Leg::ALL.iter().zip(oscillators) {
+        let r = x.hypot(z);
+        let g = if r > 1e-12 {
+            0.5 * (1.0 - (z * cos_d + x * sin_d) / r)
+        } else {
+            0.5
+        };
+        sum += if leg.is_left() { g } else { -g };
+    }
+    sway_rad * sum.clamp(-1.0, 1.0)
+}
+
 /// The levelling reflex's offset before its weight:
-/// clip(−k_roll·roll·y − k_pitch·pitch·x, ±limit), m, positive = foot lowered
-/// (leg lengthened). The high side's legs shorten, the low side's lengthen.
+/// clip(ref·y − k_roll·(roll − ref)·y − k_pitch·pitch·x, ±limit), m, positive =
+/// foot lowered (leg lengthened), ref the roll reference (0 without the sway).
+/// The high side's legs shorten, the low side's lengthen.
 #[must_use]
 pub fn levelling_offset(
     tilt: Tilt,
@@ -88,7 +125,12 @@ pub fn levelling_offset(
     gains: LevellingGains,
     limit_m: f64,
 ) -> f64 {
-    (-gains.roll * tilt.roll_rad * hip_y_m - gains.pitch * tilt.pitch_rad * hip_x_m)
+    // The lean itself (roll_ref·y: the left legs longer for a left side up)
+    // and the feedback on the roll's error against it.
+    let roll_error = tilt.roll_rad - tilt.roll_reference_rad;
+    (tilt.roll_reference_rad * hip_y_m
+        - gains.roll * roll_error * hip_y_m
+        - gains.pitch * tilt.pitch_rad * hip_x_m)
         .clamp(-limit_m, limit_m)
 }
 
@@ -189,6 +231,7 @@ mod tests {
         // Left side up: the left legs shorten (foot raised), the right ones lengthen.
         let roll = |r: f64| Tilt {
             roll_rad: r,
+            roll_reference_rad: 0.0,
             pitch_rad: 0.0,
         };
         let k = LevellingGains {
@@ -204,10 +247,35 @@ mod tests {
     }
 
     #[test]
+    fn the_sway_leans_away_from_a_swinging_leg_and_not_in_a_trot() {
+        let stance = (0.0, 0.15); // mid-stance: g = 0
+        let swing = (0.0, -0.15); // mid-swing: g = 1
+        let lift_off = (-0.15, 0.0); // g = 1/2
+        // LF swings, the others at mid-stance: left side up (roll > 0), by the full sway.
+        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[swing, stance, stance, stance]), 0.03);
+        // RF swings: the right side up.
+        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[stance, swing, stance, stance]), -0.03);
+        // RF about to lift off: half the lean already.
+        assert!((sway_roll(0.03, (0.0, 1.0), &[stance, lift_off, stance, stance]) + 0.015).abs() < 1e-15);
+        // A trot's diagonal pair (LF + RH) cancels.
+        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[swing, stance, stance, swing]), 0.0);
+        // Clipped to the sway's amplitude; 0 when off.
+        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[swing, stance, swing, stance]), 0.03);
+        assert_eq!(sway_roll(0.0, (0.0, 1.0), &[swing, stance, stance, stance]), 0.0);
+        // Led by a quarter turn: the full lean at the lift-off, none at the touch-down.
+        let touch_down = (0.15, 0.0);
+        // (The others at mid-stance weigh 1/2 each then, and cancel but for one half.)
+        let led = |lf| sway_roll(0.03, (1.0, 0.0), &[lf, stance, stance, stance]);
+        assert!((led(lift_off) - 0.015).abs() < 1e-15);
+        assert!((led(touch_down) + 0.015).abs() < 1e-15);
+    }
+
+    #[test]
     fn pitch_levelling_shortens_the_high_end_and_is_off_at_zero_gain() {
         // Nose up: the front legs shorten, the hind ones lengthen, by k·pitch·x.
         let nose_up = Tilt {
             roll_rad: 0.0,
+            roll_reference_rad: 0.0,
             pitch_rad: 0.02,
         };
         let k = LevellingGains {
@@ -220,6 +288,25 @@ mod tests {
         assert!((hind - 0.5 * 0.02 * 0.45).abs() < 1e-15, "{hind}");
         let roll_only = LevellingGains { pitch: 0.0, ..k };
         assert_eq!(levelling_offset(nose_up, 0.3, 0.45, roll_only, 0.03), 0.0);
+    }
+
+    #[test]
+    fn a_roll_reference_is_held_by_its_lean_and_corrected_by_the_feedback() {
+        let k = LevellingGains {
+            roll: 1.0,
+            pitch: 0.0,
+        };
+        let at = |roll: f64| Tilt {
+            roll_rad: roll,
+            roll_reference_rad: 0.02,
+            pitch_rad: 0.0,
+        };
+        let (left, right) = (hip_y(Leg::LF, 0.3), hip_y(Leg::RF, 0.3));
+        // At the reference: the lean only, left legs 6 mm longer, right 6 mm shorter.
+        assert!((levelling_offset(at(0.02), left, 0.45, k, 0.03) - 0.006).abs() < 1e-15);
+        assert!((levelling_offset(at(0.02), right, 0.45, k, 0.03) + 0.006).abs() < 1e-15);
+        // Still level: the feedback doubles the lean.
+        assert!((levelling_offset(at(0.0), left, 0.45, k, 0.03) - 0.012).abs() < 1e-15);
     }
 
     #[test]

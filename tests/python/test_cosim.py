@@ -72,6 +72,21 @@ def test_walk_in_torque_mode(fmu_path):
     assert np.max(np.abs(tau)) <= 300.0 + 1e-9 and np.max(np.abs(tau)) > 10.0
 
 
+def test_torque_mode_walks_at_a_small_amplitude_on_the_joints_damping(fmu_path):
+    # Without the joints' own viscous damping (RobotParams.joint_damping) the FMU's held PD at a hip
+    # amplitude of 0.128 rad hopped on foot impacts of 2-5 kN and walked backwards (README, "Torque mode").
+    mu = 0.128**2
+    r = run_cosim(CosimConfig(duration=8.0, mode="torque", fmu_path=fmu_path, parameters={"mu": mu},
+                              heading=HeadingHold(), progress=False))
+    assert r.completed, f"fell at {r.fell_at} s"
+    s = walk_summary(r.record, expected=expected_speed(mu, 4 * np.pi / 3))
+    force = r.record.stack([f"{leg}.footForce" for leg in ("LF", "RF", "LH", "RH")])
+    print(f"torque mode, A 0.128 rad: {s['speed_ratio']:.2f} of the kinematic speed, largest foot force "
+          f"{force.max():.0f} N")
+    assert 0.8 < s["speed_ratio"] < 1.2
+    assert force.max() < 1500.0  # about 3 body weights: no hopping
+
+
 def test_communication_is_on_the_grid_and_records_are_complete(walk_20s):
     t = walk_20s.record.time
     assert np.allclose(np.diff(t), 5e-3, atol=1e-9)  # every 5th 1 ms point

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -130,3 +131,34 @@ def test_complete_approach_beats_the_basic_structure_on_cog_error(tmp_path):
     assert c["cog_rms_m"] < b["cog_rms_m"]
     for name in ("fig4_hip_signals.png", "fig5_cog.png", "cog_study.json"):
         assert (tmp_path / name).stat().st_size > 100
+
+
+def test_progress_timed_phases_cover_the_planned_distance_at_the_measured_speed():
+    from cosim.master import ForwardSpeed
+    from cosim.scenarios import PROGRESS_TIME_LIMIT, traversal_events
+
+    plan = plan_traversal()
+    clock = traversal_events(plan, "clock")
+    progress = traversal_events(plan, "progress")
+    assert [e.distance for e in clock] == [None] * 4
+    p1 = plan.phases[0]
+    e = progress[0]
+    assert e.distance == pytest.approx(plan.speed * p1.transition_time)
+    def times(values):  # the one transition time of the event's joints
+        (t,) = {round(v, 12) for k, v in values.items() if k.endswith(".transitionTime")}
+        return t
+
+    # at the planned speed the plan's own time; 20 % slower, 1/0.8 of it; stalled, the limit
+    assert times(e.values_at(plan.speed)) == pytest.approx(p1.transition_time)
+    assert times(e.values_at(0.8 * plan.speed)) == pytest.approx(p1.transition_time / 0.8)
+    assert times(e.values_at(0.0)) == pytest.approx(PROGRESS_TIME_LIMIT * p1.transition_time)
+    assert times(e.values_at(10.0)) == pytest.approx(e.time_range[0])
+    assert times(clock[0].values_at(0.1)) == pytest.approx(p1.transition_time)  # clock timing ignores the speed
+    with pytest.raises(ValueError, match="unknown transition timing"):
+        traversal_events(plan, "sundial")
+    # the speed over the window: 0.2 m/s with a stride's rocking averaged out
+    s = ForwardSpeed(window=1.0, step=1e-3)
+    for k in range(3001):
+        t = k * 1e-3
+        s.add(t, 0.2 * t + 0.01 * np.sin(2 * np.pi * t))
+    assert s.speed == pytest.approx(0.2, abs=1e-6)
