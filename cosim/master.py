@@ -461,7 +461,12 @@ def run_cosim(
     # In torque mode the FMU's PD (kp, kd, torqueLimit) is the robot's servo. Its
     # defaults suit a PD held over 1 ms; the robot's own servo gains (position
     # mode) are higher because Exudyn evaluates them implicitly.
-    fmu = ControllerFmu(config.fmu_path, parameters=dict(config.parameters))
+    # In torque mode the FMU compensates the joints' own damping (frictionCompensation =
+    # joint_damping, unless the caller sets it): its PD then acts as the position servo does.
+    parameters = dict(config.parameters)
+    if config.mode == "torque":
+        parameters.setdefault("frictionCompensation", config.robot.joint_damping)
+    fmu = ControllerFmu(config.fmu_path, parameters=parameters)
     h = config.step
     n_steps = int(round(config.duration / h))
     recorder = Recorder(capacity=n_steps // config.record_every + 2, fmu=fmu, walls=model.walls)

@@ -1064,7 +1064,8 @@ impl Controller {
         }
         for j in 0..JOINT_COUNT {
             let tau = p.kp * (out.command_rad[j] - self.inputs.joint_angle_rad[j])
-                + p.kd * (out.command_rate_rad_s[j] - self.inputs.joint_velocity_rad_s[j]);
+                + p.kd * (out.command_rate_rad_s[j] - self.inputs.joint_velocity_rad_s[j])
+                + p.friction_compensation_nm_s * out.command_rate_rad_s[j];
             out.torque_nm[j] = tau.clamp(-p.torque_limit_nm, p.torque_limit_nm);
         }
         out

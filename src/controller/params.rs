@@ -192,6 +192,10 @@ pub struct Params {
     pub kd: f64,
     /// Saturation of the PD torque, N·m.
     pub torque_limit_nm: f64,
+    /// b of the torque outputs' friction compensation, N·m·s/rad: the PD
+    /// torque gets b·q̇_cmd on top, for a plant whose joints have a viscous
+    /// damping b (the PD then acts as if the damping were its own); 0 = none.
+    pub friction_compensation_nm_s: f64,
     /// Largest internal integration step, s; caller steps are split into equal substeps.
     pub max_step_s: f64,
     /// Duration of the smooth blend of phase lags after a gait change, s (0 = at once).
@@ -293,6 +297,7 @@ impl Default for Params {
             kp: 5000.0,
             kd: 40.0,
             torque_limit_nm: 300.0,
+            friction_compensation_nm_s: 0.0,
             max_step_s: 5e-4,
             gait_transition_time_s: 1.0,
             amplitude_limit_rad: FRAC_PI_3,
@@ -704,6 +709,11 @@ pub const PARAMS: &[Row<Params>] = &[
         value: switch!(swing_lift_scaling),
     },
     // Appended after the earlier parameters so that their value references stay.
+    fixed(
+        "frictionCompensation",
+        "friction compensation of the PD torque outputs: torque = clamp(kp*(cmd - q) + kd*(rate - qd) + frictionCompensation*rate, +-torqueLimit), for a robot whose joints have this viscous damping; 0 = the plain PD (the default)",
+        real!(friction_compensation_nm_s, ranges::KD),
+    ),
     fixed(
         "levellingPitchGain",
         "levelling reflex: gain on (pitch - posture pitch)*x (x = +-hipHalfLength, front +): the high end's legs shorten; 0 = roll only (the default)",
