@@ -336,12 +336,17 @@ fn paper_run_hash(params: Params, inputs: Inputs) -> u64 {
 
 /// The outputs of the paper's CPG, bit for bit (a hash in `tests/data`).
 ///
-/// The hash was last rewritten by the controller-speed work of issue 11: the
-/// coupling rotations from cached (cos, sin) pairs, and the oscillators'
-/// angles from an inlined atan2 (within an ulp of libm's), changed the
-/// outputs at the rounding level (about 1e-14 rad). That change is bounded against the
-/// outputs of the code before it by `tests/reference_trajectory.rs` (1e-9 rad);
-/// this hash guards every later change, bit for bit.
+/// The hash was last rewritten by the controller-speed work of issue 11 (item
+/// 3): the coupling table finds the constant part of each rotation by the side
+/// of a boundary angle a leg is on (a cross product) instead of from its atan2,
+/// which decides differently only within rounding of a boundary, where both
+/// sides give the same rotation to rounding. The oscillators start exactly on
+/// such boundaries (at the gait's phases), so the outputs changed at the
+/// rounding level. Before that, the coupling rotations from cached (cos, sin)
+/// pairs and the oscillators' angles from an inlined atan2 had done the same.
+/// Each change is bounded against the outputs of the code before it by
+/// `tests/reference_trajectory.rs` (1e-9 rad); this hash guards every later
+/// change, bit for bit.
 #[test]
 fn the_paper_cpg_gives_the_outputs_it_always_gave() {
     let hash = fixture("paper_cpg_outputs.hex", || {

@@ -204,11 +204,6 @@ impl Turn {
     pub const ZERO: Turn = Turn { re: 0.0, im: 0.0 };
     /// R(0).
     pub const IDENTITY: Turn = Turn { re: 1.0, im: 0.0 };
-    /// A table slot not yet computed.
-    const UNSET: Turn = Turn {
-        re: f64::NAN,
-        im: f64::NAN,
-    };
 
     /// R(θ), one sin/cos.
     #[must_use]
@@ -280,6 +275,76 @@ impl Turn {
 /// The coupling terms s_ij·R(θ_ij) of all pairs (zero on the diagonal).
 pub type Coupling = [[Turn; LEG_COUNT]; LEG_COUNT];
 
+/// The four oscillators' states (or their rates) as lanes, x and z apart, so
+/// that eqs. (1)–(5) are evaluated for several legs per vector instruction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Lanes {
+    pub x: [f64; LEG_COUNT],
+    pub z: [f64; LEG_COUNT],
+}
+
+impl Lanes {
+    #[must_use]
+    #[inline]
+    pub fn of(q: &[Vector2<f64>; LEG_COUNT]) -> Self {
+        Self {
+            x: q.map(|q| q.x),
+            z: q.map(|q| q.y),
+        }
+    }
+
+    /// The same states as points (x, z).
+    #[must_use]
+    #[inline]
+    pub fn points(&self) -> [Vector2<f64>; LEG_COUNT] {
+        std::array::from_fn(|i| Vector2::new(self.x[i], self.z[i]))
+    }
+
+    /// self + k·s, per component (an RK4 stage's state).
+    #[must_use]
+    #[inline]
+    fn plus_scaled(&self, k: &Self, s: f64) -> Self {
+        Self {
+            x: std::array::from_fn(|i| self.x[i] + k.x[i] * s),
+            z: std::array::from_fn(|i| self.z[i] + k.z[i] * s),
+        }
+    }
+}
+
+/// A [`Coupling`] by columns, as lanes: `re[j][i]`, `im[j][i]` are C_ij's, so
+/// that leg j's contribution to every leg is one vector operation. The
+/// diagonal is zero.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CouplingLanes {
+    pub re: [[f64; LEG_COUNT]; LEG_COUNT],
+    pub im: [[f64; LEG_COUNT]; LEG_COUNT],
+}
+
+impl CouplingLanes {
+    #[must_use]
+    #[inline]
+    pub fn of(c: &Coupling) -> Self {
+        let column = |j: usize, part: fn(&Turn) -> f64| {
+            std::array::from_fn(|i| if i == j { 0.0 } else { part(&c[i][j]) })
+        };
+        Self {
+            re: std::array::from_fn(|j| column(j, |t| t.re)),
+            im: std::array::from_fn(|j| column(j, |t| t.im)),
+        }
+    }
+
+    /// The same coupling by pairs.
+    #[must_use]
+    pub fn turns(&self) -> Coupling {
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| Turn {
+                re: self.re[j][i],
+                im: self.im[j][i],
+            })
+        })
+    }
+}
+
 /// Largest |n| for which R(κφ) with an integer κ = n is taken as a power of
 /// R(φ) rather than with a sin/cos.
 const MAX_POWER: i32 = 8;
@@ -294,7 +359,6 @@ enum Half {
 /// Wraps by −2πm, m in −M_RANGE..=M_RANGE, that the table holds; others are
 /// computed directly (offsets far outside one turn, after many transitions).
 const M_RANGE: i32 = 2;
-const M_COUNT: usize = (2 * M_RANGE + 1) as usize;
 
 /// The parts of the coupling angles θ_ij of [`Network::coupling`] that are
 /// constant while the phase offsets and the frequencies are, so that a
@@ -315,7 +379,14 @@ const M_COUNT: usize = (2 * M_RANGE + 1) as usize;
 /// with Δ = offset_i − offset_j, s_st, s_sw the slopes of Ψ ([`PhaseMap`]) and
 /// ψ_π = Ψ(π). R(θ) is then R(constant), from this table, times R(κφ̂_j), one
 /// per leg and substep (a power of R(φ̂_j) when κ is an integer: κ = 2 in
-/// stance with the default duty factor 0.75). The table is filled lazily and
+/// stance with the default duty factor 0.75).
+///
+/// Which constant applies (the halves and m) changes only where ψ_j + Δ
+/// crosses 2πk or 2πk + ψ_π: at most two angles φ̂_j in each half of leg j's
+/// cycle ([`Segments`]). The table keeps them as unit vectors, so that a
+/// substep finds the constant by the signs of cross products with q_j, with
+/// no angle: the atan2 of φ̂_j is left to the cases that need φ̂_j itself (a
+/// non-integer κ, a wrap outside the table). The table is filled lazily and
 /// is a pure function of its key, so a decoded controller (which starts with
 /// an empty table) goes on bit for bit.
 #[derive(Clone, Debug)]
@@ -330,8 +401,50 @@ pub struct CouplingTable {
     kappa: [f64; 2],
     /// κ when it is an integer of at most [`MAX_POWER`].
     kappa_power: [Option<i32>; 2],
-    /// R(constant) per [i][j][2·half_j + half_target][m + M_RANGE]; NaN: not yet computed.
-    turns: [[[Turn; M_COUNT]; 4]; LEG_COUNT * LEG_COUNT],
+    /// The segments per [i·4 + j][half of leg j] (see [`Segments::UNSET`]).
+    segments: [[Segments; 2]; LEG_COUNT * LEG_COUNT],
+}
+
+/// The pieces of one half of leg j's cycle (φ̂_j in [0, π] or (π, 2π)) on which
+/// pair (i, j) has one constant of [`CouplingTable`].
+#[derive(Clone, Copy, Debug)]
+struct Segments {
+    /// How many boundaries there are (at most 2); [`Segments::UNSET`]: not yet computed.
+    count: usize,
+    /// R(φ̂) at each boundary, ascending: φ̂_j is past boundary b when
+    /// b.re·z_j − b.im·x_j = r·sin(φ̂_j − φ̂_b) > 0 (both in the same half).
+    /// The slots beyond `count` are zero, which no point is past.
+    bounds: [Turn; 2],
+    /// The rotation on each segment, from the first.
+    parts: [Part; 3],
+}
+
+impl Segments {
+    /// A table slot not yet computed.
+    const UNSET: Self = Self {
+        count: usize::MAX,
+        bounds: [Turn::ZERO; 2],
+        parts: [Part::Direct; 3],
+    };
+
+    /// The part in which the point `q` of this half lies.
+    #[must_use]
+    #[inline]
+    fn part(&self, q: &Vector2<f64>) -> Part {
+        let past = |b: &Turn| usize::from(b.re * q.y - b.im * q.x > 0.0);
+        self.parts[past(&self.bounds[0]) + past(&self.bounds[1])]
+    }
+}
+
+/// The rotation R(θ_ij) on one segment.
+#[derive(Clone, Copy, Debug)]
+enum Part {
+    /// Leg j and its target in the same half: R(constant).
+    Constant(Turn),
+    /// In different halves: R(constant)·R(κφ̂_j).
+    Varying(Turn),
+    /// A wrap outside the table's range: computed from the angles.
+    Direct,
 }
 
 impl CouplingTable {
@@ -356,7 +469,7 @@ impl CouplingTable {
             shift: std::array::from_fn(|k| offsets[k / LEG_COUNT] - offsets[k % LEG_COUNT]),
             kappa,
             kappa_power,
-            turns: [[[Turn::UNSET; M_COUNT]; 4]; LEG_COUNT * LEG_COUNT],
+            segments: [[Segments::UNSET; 2]; LEG_COUNT * LEG_COUNT],
         }
     }
 
@@ -383,36 +496,88 @@ impl CouplingTable {
         }
     }
 
-    /// R(constant) of pair (i, j), from the table or computed into it; None
-    /// for a wrap outside the table's range.
-    fn constant_turn(
-        &mut self,
-        i: usize,
-        j: usize,
-        leg: Half,
-        target: Half,
-        m: i32,
-    ) -> Option<Turn> {
-        if !(-M_RANGE..=M_RANGE).contains(&m) {
-            return None;
-        }
-        let k = (m + M_RANGE) as usize;
-        let case = 2 * leg as usize + target as usize;
-        let slot = self.turns[i * LEG_COUNT + j][case][k];
-        if !slot.re.is_nan() {
-            return Some(slot);
-        }
-        let t = Turn::of_angle(self.constant_angle(i, j, leg, target, m));
-        self.turns[i * LEG_COUNT + j][case][k] = t;
-        Some(t)
+    /// The wrap m and the target's half for ψ* = ψ_j + Δ_ij = `raw` − 2πm
+    /// (ψ* in [0, 2π) to rounding: either end of the interval gives the same
+    /// rotation); the truncating cast is a floor for the small positive
+    /// argument, and any m it gets wrong is outside the table's range.
+    #[must_use]
+    fn wrap(&self, raw: f64) -> (i32, Half) {
+        let m = ((raw * (1.0 / TAU) + f64::from(M_RANGE + 1)) as i32) - (M_RANGE + 1);
+        let wrapped = raw - TAU * f64::from(m);
+        let target = if wrapped <= self.map.psi_at_pi {
+            Half::Stance
+        } else {
+            Half::Swing
+        };
+        (m, target)
     }
 
-    /// R(κφ̂) for a leg at `q` (angle φ̂ = `phi_hat`) in half `leg`.
+    /// The segments of pair (i, j) in half `leg` of leg j, from the table or
+    /// computed into it (by reference: they are a hundred bytes).
+    #[inline]
+    fn segments(&mut self, i: usize, j: usize, leg: Half) -> &Segments {
+        let k = i * LEG_COUNT + j;
+        if self.segments[k][leg as usize].count == usize::MAX {
+            self.segments[k][leg as usize] = self.new_segments(i, j, leg);
+        }
+        &self.segments[k][leg as usize]
+    }
+
+    /// The segments of pair (i, j) in half `leg`: the time phases ψ in the
+    /// half at which ψ + Δ_ij is 2πk or 2πk + ψ_π (an open interval shorter
+    /// than 2π holds at most one of each), and on each segment the constant
+    /// of its halves and wrap, found at its middle.
     #[must_use]
-    fn varying_turn(&self, leg: Half, q: &Vector2<f64>, phi_hat: f64) -> Turn {
+    fn new_segments(&self, i: usize, j: usize, leg: Half) -> Segments {
+        let map = self.map;
+        let shift = self.shift[i * LEG_COUNT + j];
+        let (lo, hi) = match leg {
+            Half::Stance => (0.0, map.psi_at_pi),
+            Half::Swing => (map.psi_at_pi, TAU),
+        };
+        let mut edges = [lo, hi, hi, hi];
+        let mut count = 0;
+        let k0 = ((lo + shift) * (1.0 / TAU)).floor() - 1.0;
+        for k in 0..4_u8 {
+            let turn = TAU * (k0 + f64::from(k));
+            for raw in [turn, turn + map.psi_at_pi] {
+                let psi = raw - shift;
+                if psi > lo && psi < hi && count < 2 {
+                    count += 1;
+                    edges[count] = psi;
+                }
+            }
+        }
+        edges[count + 1] = hi;
+        let mut bounds = [Turn::ZERO; 2];
+        for (b, &psi) in bounds.iter_mut().zip(&edges[1..=count]) {
+            *b = Turn::of_angle(map.angle(psi));
+        }
+        let mut parts = [Part::Direct; 3];
+        for (k, part) in parts.iter_mut().enumerate().take(count + 1) {
+            let (m, target) = self.wrap(0.5 * (edges[k] + edges[k + 1]) + shift);
+            if (-M_RANGE..=M_RANGE).contains(&m) {
+                let t = Turn::of_angle(self.constant_angle(i, j, leg, target, m));
+                *part = if leg == target {
+                    Part::Constant(t)
+                } else {
+                    Part::Varying(t)
+                };
+            }
+        }
+        Segments {
+            count,
+            bounds,
+            parts,
+        }
+    }
+
+    /// R(κφ̂) for a leg at `q` in half `leg`.
+    #[must_use]
+    fn varying_turn(&self, leg: Half, q: &Vector2<f64>) -> Turn {
         match self.kappa_power[leg as usize] {
             Some(n) => Turn::of_point(q).power(n),
-            None => Turn::of_angle(self.kappa[leg as usize] * phi_hat),
+            None => Turn::of_angle(self.kappa[leg as usize] * wrap_positive(atan::atan2(q.y, q.x))),
         }
     }
 }
@@ -518,10 +683,23 @@ impl Network {
         omega_stance: f64,
         table: Option<&mut CouplingTable>,
     ) -> Coupling {
-        let angle: [f64; LEG_COUNT] =
-            std::array::from_fn(|j| atan::atan2(self.q[j].y, self.q[j].x));
-        let mut out = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
+        self.coupling_lanes(amplitude, omega_swing, omega_stance, table)
+            .turns()
+    }
+
+    /// [`Network::coupling`] as lanes, for [`Network::derivative_lanes`].
+    #[must_use]
+    pub fn coupling_lanes(
+        &self,
+        amplitude: &[f64; LEG_COUNT],
+        omega_swing: f64,
+        omega_stance: f64,
+        table: Option<&mut CouplingTable>,
+    ) -> CouplingLanes {
         let Some(table) = table else {
+            let mut out = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
+            let angle: [f64; LEG_COUNT] =
+                std::array::from_fn(|j| atan::atan2(self.q[j].y, self.q[j].x));
             let offsets = self.offsets();
             let map = PhaseMap::new(omega_swing, omega_stance);
             let psi: [f64; LEG_COUNT] = std::array::from_fn(|j| map.time_phase(angle[j]));
@@ -533,54 +711,40 @@ impl Network {
                     }
                 }
             }
-            return out;
+            return CouplingLanes::of(&out);
         };
-        let map = table.map;
-        for j in 0..LEG_COUNT {
+        let mut out = CouplingLanes::default();
+        for (j, q) in self.q.iter().enumerate() {
             if amplitude[j] <= 0.0 {
                 continue;
             }
-            let phi_hat = wrap_positive(angle[j]);
-            let (leg, psi) = if phi_hat <= PI {
-                (Half::Stance, phi_hat * map.stance_scale)
-            } else {
-                (
-                    Half::Swing,
-                    map.psi_at_pi + (phi_hat - PI) * map.swing_scale,
-                )
-            };
+            // φ̂_j ≤ π (stance) exactly when z_j ≥ 0, to rounding.
+            let leg = if q.y < 0.0 { Half::Swing } else { Half::Stance };
             let inverse_amplitude = 1.0 / amplitude[j];
             // R(κφ̂_j), computed once for all i that need it.
             let mut varying = None;
-            for (i, row) in out.iter_mut().enumerate() {
+            for i in 0..LEG_COUNT {
                 if i == j {
                     continue;
                 }
                 let s = amplitude[i] * inverse_amplitude;
-                let raw = psi + table.shift[i * LEG_COUNT + j];
-                // ψ* = raw − 2πm in [0, 2π) (to rounding: either end of the
-                // interval gives the same rotation); the truncating cast is a
-                // floor for the small positive argument.
-                let m = ((raw * (1.0 / TAU) + f64::from(M_RANGE + 1)) as i32) - (M_RANGE + 1);
-                let wrapped = raw - TAU * f64::from(m);
-                let target = if wrapped <= map.psi_at_pi {
-                    Half::Stance
-                } else {
-                    Half::Swing
-                };
-                row[j] = match table.constant_turn(i, j, leg, target, m) {
-                    Some(t) if leg == target => t.scaled(s),
-                    Some(t) => {
-                        let v = *varying
-                            .get_or_insert_with(|| table.varying_turn(leg, &self.q[j], phi_hat));
+                let t = match table.segments(i, j, leg).part(q) {
+                    Part::Constant(t) => t.scaled(s),
+                    Part::Varying(t) => {
+                        let v = *varying.get_or_insert_with(|| table.varying_turn(leg, q));
                         t.then(v).scaled(s)
                     }
-                    None => {
+                    Part::Direct => {
+                        let map = table.map;
+                        let angle = atan::atan2(q.y, q.x);
                         let offsets = self.offsets();
-                        let wrapped = wrap_positive(psi + offsets[i] - offsets[j]);
-                        Turn::of_angle(map.angle(wrapped) - angle[j]).scaled(s)
+                        let wrapped =
+                            wrap_positive(map.time_phase(angle) + offsets[i] - offsets[j]);
+                        Turn::of_angle(map.angle(wrapped) - angle).scaled(s)
                     }
                 };
+                out.re[j][i] = t.re;
+                out.im[j][i] = t.im;
             }
         }
         out
@@ -595,54 +759,62 @@ impl Network {
         p: &NetworkInputs,
         gates: Option<&[Gate; LEG_COUNT]>,
     ) -> [Vector2<f64>; LEG_COUNT] {
-        // Two copies of the same code: without feedback the gates' tests fold away.
-        match gates {
-            None => Self::derivative_gated(q, coupling, p, |_| Gate::default()),
-            Some(g) => Self::derivative_gated(q, coupling, p, |i| g[i]),
-        }
+        Self::derivative_lanes(&Lanes::of(q), &CouplingLanes::of(coupling), p, gates).points()
     }
 
-    /// [`Network::derivative`] with the gate of leg i from `gate(i)`.
+    /// [`Network::derivative`] on lanes: the same operations in the same
+    /// order per leg, so the same bits, with the legs side by side.
     #[must_use]
-    #[inline(always)]
-    fn derivative_gated(
-        q: &[Vector2<f64>; LEG_COUNT],
-        coupling: &Coupling,
+    pub fn derivative_lanes(
+        q: &Lanes,
+        coupling: &CouplingLanes,
         p: &NetworkInputs,
-        gate: impl Fn(usize) -> Gate,
-    ) -> [Vector2<f64>; LEG_COUNT] {
+        gates: Option<&[Gate; LEG_COUNT]>,
+    ) -> Lanes {
         // Eq. (3) for every leg first, so that its exp calls (which clobber
         // every floating-point register) do not interrupt the rest.
-        let omega: [f64; LEG_COUNT] = std::array::from_fn(|i| frequency_saturated(q[i].y, p));
-        let mut out = [Vector2::zeros(); LEG_COUNT];
-        for (i, d_out) in out.iter_mut().enumerate() {
-            let (x, z) = (q[i].x, q[i].y);
+        let omega: [f64; LEG_COUNT] = std::array::from_fn(|i| frequency_saturated(q.z[i], p));
+        let radial: [f64; LEG_COUNT] = std::array::from_fn(|i| {
             let mu = p.amplitude[i] * p.amplitude[i];
-            let radial = p.alpha * (mu - (x * x + z * z));
-            // Contact feedback (super::feedback): a held oscillator keeps its
-            // phase (radial term only); rule 3 pushes ż toward stance.
-            let gate = gate(i);
-            if gate.hold {
-                *d_out = Vector2::new(radial * x, radial * z);
-                continue;
-            }
-            let mut d = Vector2::new(radial * x - omega[i] * z, radial * z + omega[i] * x);
-            if p.coupling_gain != 0.0 {
-                // Σ_{j≠i} (s_ij R(θ_ij) q_j − q_i), in the order of j.
-                let mut c = q[i] * -((LEG_COUNT - 1) as f64);
-                for (j, (t, qj)) in coupling[i].iter().zip(q).enumerate() {
-                    if j != i {
-                        c += t.apply(qj);
-                    }
+            p.alpha * (mu - (q.x[i] * q.x[i] + q.z[i] * q.z[i]))
+        });
+        let mut d = Lanes {
+            x: std::array::from_fn(|i| radial[i] * q.x[i] - omega[i] * q.z[i]),
+            z: std::array::from_fn(|i| radial[i] * q.z[i] + omega[i] * q.x[i]),
+        };
+        if p.coupling_gain != 0.0 {
+            // Σ_{j≠i} (s_ij R(θ_ij) q_j − q_i), in the order of j: the diagonal
+            // of `coupling` is zero, and adding its ±0 leaves the sum as it is.
+            let n = -((LEG_COUNT - 1) as f64);
+            let mut c = Lanes {
+                x: q.x.map(|x| x * n),
+                z: q.z.map(|z| z * n),
+            };
+            for j in 0..LEG_COUNT {
+                let (re, im, xj, zj) = (&coupling.re[j], &coupling.im[j], q.x[j], q.z[j]);
+                for i in 0..LEG_COUNT {
+                    c.x[i] += re[i] * xj - im[i] * zj;
+                    c.z[i] += im[i] * xj + re[i] * zj;
                 }
-                d += c * p.coupling_gain;
             }
-            if gate.push != 0.0 {
-                d.y += gate.push;
+            for i in 0..LEG_COUNT {
+                d.x[i] += c.x[i] * p.coupling_gain;
+                d.z[i] += c.z[i] * p.coupling_gain;
             }
-            *d_out = d;
         }
-        out
+        // Contact feedback (super::feedback): a held oscillator keeps its
+        // phase (radial term only); rule 3 pushes ż toward stance.
+        if let Some(gates) = gates {
+            for (i, gate) in gates.iter().enumerate() {
+                if gate.hold {
+                    d.x[i] = radial[i] * q.x[i];
+                    d.z[i] = radial[i] * q.z[i];
+                } else if gate.push != 0.0 {
+                    d.z[i] += gate.push;
+                }
+            }
+        }
+        d
     }
 
     /// One classical Runge–Kutta step of length `h` (s), and the gait blend's progress.
@@ -652,32 +824,26 @@ impl Network {
         &mut self,
         h: f64,
         p: &NetworkInputs,
-        rot: &Coupling,
+        coupling: &CouplingLanes,
         gait_transition_time: f64,
         gates: Option<&[Gate; LEG_COUNT]>,
-        k1: Option<&[Vector2<f64>; LEG_COUNT]>,
+        k1: Option<&Lanes>,
     ) {
-        let q0 = self.q;
+        let q0 = Lanes::of(&self.q);
         let g = gates;
         let k1 = match k1 {
             Some(k) => *k,
-            None => Self::derivative(&q0, rot, p, g),
+            None => Self::derivative_lanes(&q0, coupling, p, g),
         };
-        let k2 = Self::derivative(
-            &std::array::from_fn(|i| q0[i] + k1[i] * (0.5 * h)),
-            rot,
-            p,
-            g,
-        );
-        let k3 = Self::derivative(
-            &std::array::from_fn(|i| q0[i] + k2[i] * (0.5 * h)),
-            rot,
-            p,
-            g,
-        );
-        let k4 = Self::derivative(&std::array::from_fn(|i| q0[i] + k3[i] * h), rot, p, g);
+        let k2 = Self::derivative_lanes(&q0.plus_scaled(&k1, 0.5 * h), coupling, p, g);
+        let k3 = Self::derivative_lanes(&q0.plus_scaled(&k2, 0.5 * h), coupling, p, g);
+        let k4 = Self::derivative_lanes(&q0.plus_scaled(&k3, h), coupling, p, g);
+        let rk4 = |q: f64, a: f64, b: f64, c: f64, d: f64| q + (a + (b + c) * 2.0 + d) * (h / 6.0);
         for i in 0..LEG_COUNT {
-            self.q[i] = q0[i] + (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
+            self.q[i] = Vector2::new(
+                rk4(q0.x[i], k1.x[i], k2.x[i], k3.x[i], k4.x[i]),
+                rk4(q0.z[i], k1.z[i], k2.z[i], k3.z[i], k4.z[i]),
+            );
         }
         if self.blend < 1.0 {
             self.blend = if gait_transition_time > 0.0 {

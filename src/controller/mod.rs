@@ -24,8 +24,6 @@ pub use cpg::Network;
 pub use params::{ConfigError, INPUTS, Inputs, InvalidValue, PARAMS, Params, Range, ranges};
 pub use transition::MediumValue;
 
-use nalgebra::Vector2;
-
 /// The oscillators start at this share of their amplitude (see [`Network::new`]):
 /// the first hip command is at most 5 % of the amplitude away from the posture.
 pub const START_RADIUS_SHARE: f64 = 0.05;
@@ -314,10 +312,10 @@ fn sines(a: f64, b: f64) -> (f64, f64) {
 struct Derived {
     amplitude: [f64; LEG_COUNT],
     clamped: [bool; LEG_COUNT],
-    coupling: cpg::Coupling,
+    coupling: cpg::CouplingLanes,
     /// The network's derivative at the state without contact feedback: k1 of
     /// the next RK4 step and the rates of [`Controller::outputs`], computed once.
-    rate: [Vector2<f64>; LEG_COUNT],
+    rate: cpg::Lanes,
 }
 
 impl Derived {
@@ -326,8 +324,8 @@ impl Derived {
         Self {
             amplitude: [0.0; LEG_COUNT],
             clamped: [false; LEG_COUNT],
-            coupling: [[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT],
-            rate: [Vector2::zeros(); LEG_COUNT],
+            coupling: cpg::CouplingLanes::default(),
+            rate: cpg::Lanes::default(),
         }
     }
 }
@@ -609,8 +607,8 @@ impl Controller {
             None
         };
         let d = self.cache.derived.get_or_insert_with(Derived::empty);
-        d.coupling = net.coupling(&amplitude, ws, wt, table);
-        d.rate = Network::derivative(&net.q, &d.coupling, &p, None);
+        d.coupling = net.coupling_lanes(&amplitude, ws, wt, table);
+        d.rate = Network::derivative_lanes(&cpg::Lanes::of(&net.q), &d.coupling, &p, None);
         d.amplitude = amplitude;
         d.clamped = clamped;
     }
@@ -645,7 +643,7 @@ impl Controller {
                 .cache
                 .derived
                 .as_ref()
-                .map_or([[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT], |d| d.coupling);
+                .map_or_else(cpg::CouplingLanes::default, |d| d.coupling);
             self.network_step_with_feedback(h, &p, &coupling);
         } else {
             // The cache and the state are disjoint: the coupling and k1 are read in place.
@@ -758,7 +756,7 @@ impl Controller {
         &mut self,
         h: f64,
         p: &cpg::NetworkInputs,
-        coupling: &cpg::Coupling,
+        coupling: &cpg::CouplingLanes,
     ) {
         let loaded = self.loaded();
         let max_hold = self.params.max_hold_time_s;
@@ -859,7 +857,12 @@ impl Controller {
         let gated;
         let dq = if p.contact_feedback {
             let net = self.network_inputs(amplitude);
-            gated = Network::derivative(&self.state.network.q, coupling, &net, Some(&self.gates()));
+            gated = Network::derivative_lanes(
+                &cpg::Lanes::of(&self.state.network.q),
+                coupling,
+                &net,
+                Some(&self.gates()),
+            );
             &gated
         } else {
             rate
@@ -923,14 +926,14 @@ impl Controller {
                 let s = stance::constant_speed_sweep(
                     q.x,
                     q.y,
-                    dq[i].x,
-                    dq[i].y,
+                    dq.x[i],
+                    dq.z[i],
                     self.inputs.omega_stance_rad_s,
                     self.inputs.omega_swing_rad_s,
                 );
                 (s.angle_rad, s.rate_rad_s)
             } else {
-                (q.x, dq[i].x)
+                (q.x, dq.x[i])
             };
             out.command_rad[hip] = self.state.medium[hip].y + sweep - pitch;
             out.command_rate_rad_s[hip] = self.state.medium[hip].v + sweep_rate - pitch_rate;
@@ -942,7 +945,7 @@ impl Controller {
                 // s^(n−1), with the default n = 2 spared a powf.
                 let s_n1 = if n == 2.0 { s } else { s.powf(n - 1.0) };
                 if s < 1.0 {
-                    (s * s_n1, -n * s_n1 * dq[i].y / amplitude[i])
+                    (s * s_n1, -n * s_n1 * dq.z[i] / amplitude[i])
                 } else {
                     (1.0, 0.0)
                 }

@@ -197,7 +197,15 @@ mod tests {
         };
         let (y, x) = (hip_y(Leg::LF, 0.3), hip_x(Leg::LF, 0.45));
         assert!(levelling_offset(roll(0.05), y, x, k, 0.03) < 0.0);
-        assert!(levelling_offset(roll(0.05), hip_y(Leg::RH, 0.3), hip_x(Leg::RH, 0.45), k, 0.03) > 0.0);
+        assert!(
+            levelling_offset(
+                roll(0.05),
+                hip_y(Leg::RH, 0.3),
+                hip_x(Leg::RH, 0.45),
+                k,
+                0.03
+            ) > 0.0
+        );
         assert!((levelling_offset(roll(0.05), y, x, k, 0.03) + 0.015).abs() < 1e-15);
         assert_eq!(levelling_offset(roll(0.5), y, x, k, 0.03), -0.03);
         assert_eq!(levelling_offset(roll(-0.5), y, x, k, 0.03), 0.03);
