@@ -260,7 +260,15 @@ impl Turn {
         } else {
             self
         };
-        (0..n.unsigned_abs()).fold(Self::IDENTITY, |acc, _| acc.then(base))
+        // R(θ)·R(θ)… from R(θ) itself, not from R(0)·R(θ): the same bits (up
+        // to the sign of a zero), one multiplication fewer; n = 2 (κ in
+        // stance with the default duty factor) without a loop.
+        match n.unsigned_abs() {
+            0 => Self::IDENTITY,
+            1 => base,
+            2 => base.then(base),
+            k => (1..k).fold(base, |acc, _| acc.then(base)),
+        }
     }
 
     /// s·R(θ)·q. The same operations, in the same order, as the matrix
@@ -696,14 +704,29 @@ impl Network {
         omega_stance: f64,
         table: Option<&mut CouplingTable>,
     ) -> CouplingLanes {
+        let mut out = CouplingLanes::default();
+        self.coupling_into(amplitude, omega_swing, omega_stance, table, &mut out);
+        out
+    }
+
+    /// [`Network::coupling_lanes`] written into `out` (every entry), for a
+    /// caller that keeps it: no copy of its 256 bytes per substep.
+    pub fn coupling_into(
+        &self,
+        amplitude: &[f64; LEG_COUNT],
+        omega_swing: f64,
+        omega_stance: f64,
+        table: Option<&mut CouplingTable>,
+        out: &mut CouplingLanes,
+    ) {
         let Some(table) = table else {
-            let mut out = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
+            let mut out_pairs = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
             let angle: [f64; LEG_COUNT] =
                 std::array::from_fn(|j| atan::atan2(self.q[j].y, self.q[j].x));
             let offsets = self.offsets();
             let map = PhaseMap::new(omega_swing, omega_stance);
             let psi: [f64; LEG_COUNT] = std::array::from_fn(|j| map.time_phase(angle[j]));
-            for (i, row) in out.iter_mut().enumerate() {
+            for (i, row) in out_pairs.iter_mut().enumerate() {
                 for (j, c) in row.iter_mut().enumerate() {
                     if i != j && amplitude[j] > 0.0 {
                         let target = map.angle(psi[j] + offsets[i] - offsets[j]);
@@ -711,11 +734,15 @@ impl Network {
                     }
                 }
             }
-            return CouplingLanes::of(&out);
+            *out = CouplingLanes::of(&out_pairs);
+            return;
         };
-        let mut out = CouplingLanes::default();
         for (j, q) in self.q.iter().enumerate() {
+            out.re[j][j] = 0.0;
+            out.im[j][j] = 0.0;
             if amplitude[j] <= 0.0 {
+                out.re[j] = [0.0; LEG_COUNT];
+                out.im[j] = [0.0; LEG_COUNT];
                 continue;
             }
             // φ̂_j ≤ π (stance) exactly when z_j ≥ 0, to rounding.
@@ -747,7 +774,6 @@ impl Network {
                 out.im[j][i] = t.im;
             }
         }
-        out
     }
 
     /// Time derivative of the network state, eqs. (1)–(5) with the amplitude

@@ -250,8 +250,8 @@ impl std::error::Error for StepError {}
 /// empty cache (new, decoded, cloned) computes the same bits.
 #[derive(Clone, Debug)]
 struct Cache {
-    /// (λ, h, e^{−λh}) per joint.
-    decay: [(f64, f64, f64); JOINT_COUNT],
+    /// λ and e^{−λh} of eq. (6) per joint.
+    decay: Decay,
     /// (τ, h, 1 − e^{−h/τ}) of the pitch filter.
     pitch_gain: (f64, f64, f64),
     /// (ω_swing, ω_stance, [`cpg::swing_floor`]).
@@ -267,6 +267,38 @@ struct Cache {
     /// offsets and frequencies, so kept across parameter changes. Boxed: it is
     /// large, and allocated once per controller, not per step.
     table: Box<cpg::CouplingTable>,
+}
+
+/// λ = T_c/T and e^{−λh} of eq. (6) for every joint, keyed on T_c, h and
+/// the transition times together: one comparison per substep, and the
+/// joints' updates are then plain arithmetic.
+#[derive(Clone, Copy, Debug)]
+struct Decay {
+    key: (f64, f64, [f64; JOINT_COUNT]),
+    lambda: [f64; JOINT_COUNT],
+    decay: [f64; JOINT_COUNT],
+}
+
+impl Decay {
+    /// NaN keys match nothing.
+    const INVALID: Self = Self {
+        key: (f64::NAN, f64::NAN, [f64::NAN; JOINT_COUNT]),
+        lambda: [f64::NAN; JOINT_COUNT],
+        decay: [f64::NAN; JOINT_COUNT],
+    };
+
+    /// The values for `tc`, `h` and `transition_time_s`, recomputed if they changed.
+    fn of(&mut self, tc: f64, h: f64, transition_time_s: &[f64; JOINT_COUNT]) -> &Self {
+        if self.key != (tc, h, *transition_time_s) {
+            let lambda = transition_time_s.map(|t| transition::rate(tc, t));
+            *self = Self {
+                key: (tc, h, *transition_time_s),
+                lambda,
+                decay: lambda.map(|l| transition::decay(l, h)),
+            };
+        }
+        self
+    }
 }
 
 /// L_cur and eq. (8) of one leg for one knee medium value (with the
@@ -333,7 +365,7 @@ impl Derived {
 impl Cache {
     fn invalid() -> Self {
         let mut cache = Self {
-            decay: [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT],
+            decay: Decay::INVALID,
             pitch_gain: (f64::NAN, f64::NAN, f64::NAN),
             swing_floor: (f64::NAN, f64::NAN, f64::NAN),
             legs: [None; LEG_COUNT],
@@ -353,7 +385,7 @@ impl Cache {
     /// Forgets everything that depends on the parameters (the table, keyed
     /// on what it depends on, does not need to).
     fn invalidate(&mut self) {
-        self.decay = [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT];
+        self.decay = Decay::INVALID;
         self.pitch_gain = (f64::NAN, f64::NAN, f64::NAN);
         self.swing_floor = (f64::NAN, f64::NAN, f64::NAN);
         self.legs = [None; LEG_COUNT];
@@ -534,17 +566,14 @@ impl Controller {
             }
         }
         self.state.time_s = before.time_s + h;
-        let finite = self
-            .state
-            .network
-            .q
-            .iter()
-            .all(|q| q.x.is_finite() && q.y.is_finite())
-            && self
-                .state
-                .medium
-                .iter()
-                .all(|m| m.y.is_finite() && m.v.is_finite());
+        // v·0 is 0 for a finite v and NaN otherwise: the sum is 0 exactly
+        // when every value is finite, without a branch per value.
+        let zero = |sum: f64, v: f64| sum + v * 0.0;
+        let finite = (self.state.network.q.iter())
+            .flat_map(|q| [q.x, q.y])
+            .chain(self.state.medium.iter().flat_map(|m| [m.y, m.v]))
+            .fold(0.0, zero)
+            == 0.0;
         if !finite {
             self.state = before;
             return Err(StepError::NonFinite {
@@ -607,7 +636,7 @@ impl Controller {
             None
         };
         let d = self.cache.derived.get_or_insert_with(Derived::empty);
-        d.coupling = net.coupling_lanes(&amplitude, ws, wt, table);
+        net.coupling_into(&amplitude, ws, wt, table, &mut d.coupling);
         d.rate = Network::derivative_lanes(&cpg::Lanes::of(&net.q), &d.coupling, &p, None);
         d.amplitude = amplitude;
         d.clamped = clamped;
@@ -662,14 +691,12 @@ impl Controller {
                 c.held_s = 0.0;
             }
         }
-        for j in 0..JOINT_COUNT {
-            let lambda = transition::rate(self.params.tc, self.inputs.transition_time_s[j]);
-            let cached = &mut self.cache.decay[j];
-            if cached.0 != lambda || cached.1 != h {
-                *cached = (lambda, h, transition::decay(lambda, h));
-            }
-            self.state.medium[j] =
-                self.state.medium[j].advanced(self.inputs.target_rad[j], lambda, h, cached.2);
+        let d = self
+            .cache
+            .decay
+            .of(self.params.tc, h, &self.inputs.transition_time_s);
+        for (j, m) in self.state.medium.iter_mut().enumerate() {
+            *m = m.advanced(self.inputs.target_rad[j], d.lambda[j], h, d.decay[j]);
         }
         // The pitch filter: two cascaded first-order stages, each exact for a
         // pitch held over the substep.
