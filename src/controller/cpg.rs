@@ -391,10 +391,12 @@ const M_RANGE: i32 = 2;
 ///
 /// Which constant applies (the halves and m) changes only where ψ_j + Δ
 /// crosses 2πk or 2πk + ψ_π: at most two angles φ̂_j in each half of leg j's
-/// cycle ([`Segments`]). The table keeps them as unit vectors, so that a
-/// substep finds the constant by the signs of cross products with q_j, with
-/// no angle: the atan2 of φ̂_j is left to the cases that need φ̂_j itself (a
-/// non-integer κ, a wrap outside the table). The table is filled lazily and
+/// cycle ([`Segments`]). The table keeps them as unit vectors, with the
+/// rotations of every pair (·, j) on each interval between them ([`Column`]),
+/// so that a substep finds leg j's three rotations by the signs of cross
+/// products with q_j, with no angle and no decision per pair: the atan2 of φ̂_j
+/// is left to the cases that need φ̂_j itself (a non-integer κ, a wrap outside
+/// the table). The table is filled lazily, a column (j, half) at a time, and
 /// is a pure function of its key, so a decoded controller (which starts with
 /// an empty table) goes on bit for bit.
 #[derive(Clone, Debug)]
@@ -409,39 +411,80 @@ pub struct CouplingTable {
     kappa: [f64; 2],
     /// κ when it is an integer of at most [`MAX_POWER`].
     kappa_power: [Option<i32>; 2],
-    /// The segments per [i·4 + j][half of leg j] (see [`Segments::UNSET`]).
-    segments: [[Segments; 2]; LEG_COUNT * LEG_COUNT],
+    /// The segments of every pair (·, j) per [j][half of leg j].
+    columns: [[Column; 2]; LEG_COUNT],
+}
+
+/// Most boundaries of one half of leg j's cycle: two per pair (see [`Segments`]).
+const COLUMN_BOUNDS: usize = 2 * (LEG_COUNT - 1);
+
+/// The [`Segments`] of the pairs (i, j) of every i at once, per half of leg
+/// j: the boundaries of all three pairs, sorted, cut the half into intervals
+/// on each of which every pair's rotation is one part, found in advance. A
+/// substep then finds leg j's interval (the number of boundaries it is past)
+/// and has the three rotations with no decision per pair.
+#[derive(Clone, Copy, Debug)]
+struct Column {
+    /// Whether the column was computed.
+    set: bool,
+    /// The boundaries' R(φ̂), ascending, as [`Segments::bounds`]; the slots
+    /// beyond the last are zero, which no point is past.
+    bound_re: [f64; COLUMN_BOUNDS],
+    bound_im: [f64; COLUMN_BOUNDS],
+    /// R(constant) per [interval][i], as lanes (zero for i = j and for the
+    /// parts computed from the angles).
+    turn_re: [[f64; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    turn_im: [[f64; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    /// 1 where the part is [`Part::Varying`], else 0, per [interval][i]: a
+    /// number, so that every lane's rotation is one formula (see
+    /// [`Network::coupling_into`]).
+    varying_lanes: [[f64; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    /// Where the part is [`Part::Direct`], per [interval][i].
+    direct_lanes: [[bool; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    /// Whether any part of an interval is [`Part::Varying`] or [`Part::Direct`].
+    varying: [bool; COLUMN_BOUNDS + 1],
+    direct: [bool; COLUMN_BOUNDS + 1],
+}
+
+impl Column {
+    /// A table slot not yet computed.
+    const UNSET: Self = Self {
+        set: false,
+        bound_re: [0.0; COLUMN_BOUNDS],
+        bound_im: [0.0; COLUMN_BOUNDS],
+        turn_re: [[0.0; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        turn_im: [[0.0; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        varying_lanes: [[0.0; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        direct_lanes: [[false; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        varying: [false; COLUMN_BOUNDS + 1],
+        direct: [false; COLUMN_BOUNDS + 1],
+    };
+
+    /// The interval leg j's point `q` (of this half) is in: how many
+    /// boundaries it is past.
+    #[must_use]
+    #[inline]
+    fn interval(&self, q: &Vector2<f64>) -> usize {
+        (0..COLUMN_BOUNDS)
+            .map(|b| usize::from(self.bound_re[b] * q.y - self.bound_im[b] * q.x > 0.0))
+            .sum()
+    }
 }
 
 /// The pieces of one half of leg j's cycle (φ̂_j in [0, π] or (π, 2π)) on which
 /// pair (i, j) has one constant of [`CouplingTable`].
 #[derive(Clone, Copy, Debug)]
 struct Segments {
-    /// How many boundaries there are (at most 2); [`Segments::UNSET`]: not yet computed.
+    /// How many boundaries there are (at most 2).
     count: usize,
     /// R(φ̂) at each boundary, ascending: φ̂_j is past boundary b when
     /// b.re·z_j − b.im·x_j = r·sin(φ̂_j − φ̂_b) > 0 (both in the same half).
     /// The slots beyond `count` are zero, which no point is past.
     bounds: [Turn; 2],
+    /// The time phase ψ_j of each boundary (to sort them).
+    bound_psi: [f64; 2],
     /// The rotation on each segment, from the first.
     parts: [Part; 3],
-}
-
-impl Segments {
-    /// A table slot not yet computed.
-    const UNSET: Self = Self {
-        count: usize::MAX,
-        bounds: [Turn::ZERO; 2],
-        parts: [Part::Direct; 3],
-    };
-
-    /// The part in which the point `q` of this half lies.
-    #[must_use]
-    #[inline]
-    fn part(&self, q: &Vector2<f64>) -> Part {
-        let past = |b: &Turn| usize::from(b.re * q.y - b.im * q.x > 0.0);
-        self.parts[past(&self.bounds[0]) + past(&self.bounds[1])]
-    }
 }
 
 /// The rotation R(θ_ij) on one segment.
@@ -477,7 +520,7 @@ impl CouplingTable {
             shift: std::array::from_fn(|k| offsets[k / LEG_COUNT] - offsets[k % LEG_COUNT]),
             kappa,
             kappa_power,
-            segments: [[Segments::UNSET; 2]; LEG_COUNT * LEG_COUNT],
+            columns: [[Column::UNSET; 2]; LEG_COUNT],
         }
     }
 
@@ -520,15 +563,62 @@ impl CouplingTable {
         (m, target)
     }
 
-    /// The segments of pair (i, j) in half `leg` of leg j, from the table or
-    /// computed into it (by reference: they are a hundred bytes).
+    /// The segments of pairs (·, j) in half `leg` of leg j, from the table or
+    /// computed into it (by reference: they are some 300 bytes).
     #[inline]
-    fn segments(&mut self, i: usize, j: usize, leg: Half) -> &Segments {
-        let k = i * LEG_COUNT + j;
-        if self.segments[k][leg as usize].count == usize::MAX {
-            self.segments[k][leg as usize] = self.new_segments(i, j, leg);
+    fn column(&mut self, j: usize, leg: Half) -> &Column {
+        if !self.columns[j][leg as usize].set {
+            self.columns[j][leg as usize] = self.new_column(j, leg);
         }
-        &self.segments[k][leg as usize]
+        &self.columns[j][leg as usize]
+    }
+
+    /// [`CouplingTable::column`] computed.
+    #[must_use]
+    fn new_column(&self, j: usize, leg: Half) -> Column {
+        let pairs: [Option<Segments>; LEG_COUNT] =
+            std::array::from_fn(|i| (i != j).then(|| self.new_segments(i, j, leg)));
+        // Every boundary as (ψ, R(φ̂), pair), sorted by ψ (φ̂ grows with ψ).
+        let mut bounds = [(f64::INFINITY, Turn::ZERO, 0); COLUMN_BOUNDS];
+        let mut n = 0;
+        for (i, s) in pairs.iter().enumerate() {
+            if let Some(s) = s {
+                for b in 0..s.count {
+                    bounds[n] = (s.bound_psi[b], s.bounds[b], i);
+                    n += 1;
+                }
+            }
+        }
+        bounds[..n].sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut c = Column::UNSET;
+        c.set = true;
+        for (b, &(_, t, _)) in bounds[..n].iter().enumerate() {
+            c.bound_re[b] = t.re;
+            c.bound_im[b] = t.im;
+        }
+        // Interval k is past the first k boundaries: each pair is past those of them that are its own.
+        let mut past = [0; LEG_COUNT];
+        for k in 0..=n {
+            if k > 0 {
+                past[bounds[k - 1].2] += 1;
+            }
+            for (i, s) in pairs.iter().enumerate() {
+                if let Some(s) = s {
+                    let (t, varying, direct) = match s.parts[past[i]] {
+                        Part::Constant(t) => (t, false, false),
+                        Part::Varying(t) => (t, true, false),
+                        Part::Direct => (Turn::ZERO, false, true),
+                    };
+                    c.turn_re[k][i] = t.re;
+                    c.turn_im[k][i] = t.im;
+                    c.varying_lanes[k][i] = f64::from(u8::from(varying));
+                    c.direct_lanes[k][i] = direct;
+                    c.varying[k] |= varying;
+                    c.direct[k] |= direct;
+                }
+            }
+        }
+        c
     }
 
     /// The segments of pair (i, j) in half `leg`: the time phases ψ in the
@@ -576,6 +666,7 @@ impl CouplingTable {
         Segments {
             count,
             bounds,
+            bound_psi: [edges[1], edges[2]],
             parts,
         }
     }
@@ -738,8 +829,6 @@ impl Network {
             return;
         };
         for (j, q) in self.q.iter().enumerate() {
-            out.re[j][j] = 0.0;
-            out.im[j][j] = 0.0;
             if amplitude[j] <= 0.0 {
                 out.re[j] = [0.0; LEG_COUNT];
                 out.im[j] = [0.0; LEG_COUNT];
@@ -748,30 +837,46 @@ impl Network {
             // φ̂_j ≤ π (stance) exactly when z_j ≥ 0, to rounding.
             let leg = if q.y < 0.0 { Half::Swing } else { Half::Stance };
             let inverse_amplitude = 1.0 / amplitude[j];
-            // R(κφ̂_j), computed once for all i that need it.
-            let mut varying = None;
-            for i in 0..LEG_COUNT {
-                if i == j {
-                    continue;
+            let column = table.column(j, leg);
+            let k = column.interval(q);
+            let (mut re, mut im) = (column.turn_re[k], column.turn_im[k]);
+            if column.varying[k] {
+                // R(constant)·w with w = R(κφ̂_j) where the halves differ (b = 1)
+                // and w = R(0) where they do not (b = 0): 1 − b + b·v and b·v
+                // are v or (1, 0) exactly, and R·R(0) is R (to the sign of a zero).
+                let b = column.varying_lanes[k];
+                let v = table.varying_turn(leg, q);
+                for i in 0..LEG_COUNT {
+                    let w = Turn {
+                        re: (1.0 - b[i]) + b[i] * v.re,
+                        im: b[i] * v.im,
+                    };
+                    let t = Turn {
+                        re: re[i],
+                        im: im[i],
+                    }
+                    .then(w);
+                    (re[i], im[i]) = (t.re, t.im);
                 }
+            }
+            let column = &table.columns[j][leg as usize];
+            for i in 0..LEG_COUNT {
                 let s = amplitude[i] * inverse_amplitude;
-                let t = match table.segments(i, j, leg).part(q) {
-                    Part::Constant(t) => t.scaled(s),
-                    Part::Varying(t) => {
-                        let v = *varying.get_or_insert_with(|| table.varying_turn(leg, q));
-                        t.then(v).scaled(s)
-                    }
-                    Part::Direct => {
-                        let map = table.map;
-                        let angle = atan::atan2(q.y, q.x);
-                        let offsets = self.offsets();
-                        let wrapped =
-                            wrap_positive(map.time_phase(angle) + offsets[i] - offsets[j]);
-                        Turn::of_angle(map.angle(wrapped) - angle).scaled(s)
-                    }
-                };
-                out.re[j][i] = t.re;
-                out.im[j][i] = t.im;
+                out.re[j][i] = re[i] * s;
+                out.im[j][i] = im[i] * s;
+            }
+            if column.direct[k] {
+                let direct = column.direct_lanes[k];
+                for i in (0..LEG_COUNT).filter(|&i| direct[i]) {
+                    let map = table.map;
+                    let angle = atan::atan2(q.y, q.x);
+                    let offsets = self.offsets();
+                    let wrapped = wrap_positive(map.time_phase(angle) + offsets[i] - offsets[j]);
+                    let t = Turn::of_angle(map.angle(wrapped) - angle)
+                        .scaled(amplitude[i] * inverse_amplitude);
+                    out.re[j][i] = t.re;
+                    out.im[j][i] = t.im;
+                }
             }
         }
     }
