@@ -802,6 +802,7 @@ impl Network {
 
     /// [`Network::coupling_lanes`] written into `out` (every entry), for a
     /// caller that keeps it: no copy of its 256 bytes per substep.
+    #[inline(always)]
     pub fn coupling_into(
         &self,
         amplitude: &[f64; LEG_COUNT],
@@ -896,6 +897,7 @@ impl Network {
     /// [`Network::derivative`] on lanes: the same operations in the same
     /// order per leg, so the same bits, with the legs side by side.
     #[must_use]
+    #[inline(always)]
     pub fn derivative_lanes(
         q: &Lanes,
         coupling: &CouplingLanes,
@@ -951,6 +953,7 @@ impl Network {
     /// One classical Runge–Kutta step of length `h` (s), and the gait blend's progress.
     /// `coupling` is [`Network::coupling`] at the start of the step, `k1` the
     /// derivative there when the caller has it already (the same value, computed once).
+    #[inline(always)]
     pub fn step(
         &mut self,
         h: f64,

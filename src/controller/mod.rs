@@ -288,16 +288,23 @@ impl Decay {
     };
 
     /// The values for `tc`, `h` and `transition_time_s`, recomputed if they changed.
+    #[inline(always)]
     fn of(&mut self, tc: f64, h: f64, transition_time_s: &[f64; JOINT_COUNT]) -> &Self {
         if self.key != (tc, h, *transition_time_s) {
-            let lambda = transition_time_s.map(|t| transition::rate(tc, t));
-            *self = Self {
-                key: (tc, h, *transition_time_s),
-                lambda,
-                decay: lambda.map(|l| transition::decay(l, h)),
-            };
+            *self = Self::new(tc, h, transition_time_s);
         }
         self
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn new(tc: f64, h: f64, transition_time_s: &[f64; JOINT_COUNT]) -> Self {
+        let lambda = transition_time_s.map(|t| transition::rate(tc, t));
+        Self {
+            key: (tc, h, *transition_time_s),
+            lambda,
+            decay: lambda.map(|l| transition::decay(l, h)),
+        }
     }
 }
 
@@ -320,6 +327,7 @@ struct Eq8Sines {
 
 impl Eq8Sines {
     /// (sin `amplitude`, sin `limit`).
+    #[inline(always)]
     fn of(&mut self, amplitude: f64, limit: f64) -> (f64, f64) {
         if self.key != Some((amplitude, limit)) {
             *self = Self {
@@ -543,7 +551,36 @@ impl Controller {
 
     /// Advances by `h` seconds with the current inputs held constant, in equal
     /// substeps of at most `max_step_s`. On error the state is unchanged.
+    ///
+    /// On an x86-64 CPU with AVX2 the same code runs compiled for it
+    /// ([`Controller::step_avx2`]), else for the baseline: the same bits.
     pub fn step(&mut self, h: f64) -> Result<StepReport, StepError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: `step_avx2` needs no more than AVX2, which this CPU has
+            // (checked just above; the check is a load of a cached flag).
+            return unsafe { self.step_avx2(h) };
+        }
+        self.step_baseline(h)
+    }
+
+    /// [`Controller::step`] compiled for AVX2, to which everything a step
+    /// runs is inlined ([`Controller::substep`] and below): the four legs'
+    /// lanes of eqs. (1)–(5) then fill one 256-bit register rather than two
+    /// 128-bit ones, which takes a quarter fewer instructions per step
+    /// (`benches/callgrind.sh`). The operations, and so the results, are those
+    /// of the baseline code, bit for bit (tested): no fused multiply-add, which
+    /// AVX2 does not include and Rust would not contract to anyway.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_avx2(&mut self, h: f64) -> Result<StepReport, StepError> {
+        self.step_baseline(h)
+    }
+
+    /// [`Controller::step`] for the baseline instruction set (and, inlined,
+    /// the body of [`Controller::step_avx2`]).
+    #[inline(always)]
+    fn step_baseline(&mut self, h: f64) -> Result<StepReport, StepError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(StepError::BadStepSize(h));
         }
@@ -568,12 +605,14 @@ impl Controller {
         self.state.time_s = before.time_s + h;
         // v·0 is 0 for a finite v and NaN otherwise: the sum is 0 exactly
         // when every value is finite, without a branch per value.
-        let zero = |sum: f64, v: f64| sum + v * 0.0;
-        let finite = (self.state.network.q.iter())
-            .flat_map(|q| [q.x, q.y])
-            .chain(self.state.medium.iter().flat_map(|m| [m.y, m.v]))
-            .fold(0.0, zero)
-            == 0.0;
+        let mut zero = 0.0;
+        for q in &self.state.network.q {
+            zero += q.x * 0.0 + q.y * 0.0;
+        }
+        for m in &self.state.medium {
+            zero += m.y * 0.0 + m.v * 0.0;
+        }
+        let finite = zero == 0.0;
         if !finite {
             self.state = before;
             return Err(StepError::NonFinite {
@@ -585,6 +624,7 @@ impl Controller {
 
     /// The network's constant inputs over a substep, with the amplitudes `amplitude`.
     #[must_use]
+    #[inline(always)]
     fn network_inputs(&self, amplitude: [f64; LEG_COUNT]) -> cpg::NetworkInputs {
         let (ws, wt) = (
             self.inputs.omega_swing_rad_s,
@@ -608,6 +648,7 @@ impl Controller {
 
     /// [`Derived`] for the current state, with the caches' help, written in
     /// place (it is a few hundred bytes: no copy per substep).
+    #[inline(always)]
     fn refresh_derived(&mut self) {
         let (ws, wt) = (
             self.inputs.omega_swing_rad_s,
@@ -651,6 +692,7 @@ impl Controller {
         c.cache.derived.take().unwrap_or_else(Derived::empty)
     }
 
+    #[inline(always)]
     fn substep(&mut self, h: f64) {
         if self.cache.derived.is_none() {
             self.refresh_derived();
@@ -720,6 +762,7 @@ impl Controller {
     /// commanded stance, sweep and foot forces held over it (both exact then:
     /// the weight's exponential, the reach's capped linear growth or
     /// exponential release). A reflex switched off is held at 0.
+    #[inline(always)]
     fn reflex_step(&mut self, h: f64) {
         let p = &self.params;
         let q = &self.state.network.q;
@@ -862,8 +905,29 @@ impl Controller {
     /// lower the foot by e_i + s_i ([`reflex`], [`stance::offset_correction`]),
     /// in stance and swing alike (the swing flexion rides on top). The rates
     /// hold the measured pitch and roll constant.
+    ///
+    /// As [`Controller::step`], compiled for AVX2 where the CPU has it.
     #[must_use]
     pub fn outputs(&self) -> Outputs {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: `outputs_avx2` needs no more than AVX2, which this CPU
+            // has (checked just above).
+            return unsafe { self.outputs_avx2() };
+        }
+        self.outputs_baseline()
+    }
+
+    /// [`Controller::outputs`] compiled for AVX2 (see [`Controller::step_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn outputs_avx2(&self) -> Outputs {
+        self.outputs_baseline()
+    }
+
+    /// [`Controller::outputs`] for the baseline instruction set.
+    #[inline(always)]
+    fn outputs_baseline(&self) -> Outputs {
         let p = &self.params;
         let computed;
         let Derived {
@@ -1112,6 +1176,7 @@ impl Controller {
 /// [`Controller::amplitudes`]). `legs` keeps eq. (8) per leg for the knee
 /// medium value it was computed at: the leg length's cos and eq. (8)'s sin
 /// and arcsin are recomputed only when that value moves.
+#[inline(always)]
 fn amplitudes(
     p: &Params,
     inputs: &Inputs,
@@ -1163,4 +1228,54 @@ fn amplitudes(
         amplitude[i] = a;
     }
     (amplitude, clamped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2 build of a step and of the outputs ([`Controller::step_avx2`])
+    /// gives the baseline's bits (on a CPU without AVX2 both are the baseline):
+    /// a walk with a knee transition, a gait blend to trot, and the contact
+    /// feedback and every reflex on.
+    #[test]
+    fn the_avx2_build_gives_the_baselines_bits() {
+        let params = Params {
+            contact_feedback: true,
+            levelling: true,
+            touchdown_search: true,
+            stance_height_compensation: true,
+            ..Params::default()
+        };
+        let mut inputs = Inputs::default();
+        inputs.target_rad[1] = 1.2;
+        let mut fast = Controller::new(params, inputs).expect("valid");
+        let mut base = fast.clone();
+        for k in 0..3000 {
+            if k == 1000 {
+                let mut i = fast.inputs().clone();
+                i.gait = Gait::Trot;
+                i.foot_force_n = [40.0, 0.0, 0.0, 40.0];
+                i.roll_rad = 0.03;
+                fast.set_inputs(i.clone()).expect("valid");
+                base.set_inputs(i).expect("valid");
+            }
+            fast.step(1e-3).expect("step");
+            base.step_baseline(1e-3).expect("step");
+            let bits = |o: Outputs| {
+                (o.command_rad
+                    .iter()
+                    .chain(&o.command_rate_rad_s)
+                    .chain(&o.torque_nm))
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+            };
+            assert_eq!(
+                bits(fast.outputs()),
+                bits(base.outputs_baseline()),
+                "step {k}"
+            );
+        }
+        assert_eq!(fast.encode(), base.encode());
+    }
 }
