@@ -391,14 +391,16 @@ const M_RANGE: i32 = 2;
 ///
 /// Which constant applies (the halves and m) changes only where ψ_j + Δ
 /// crosses 2πk or 2πk + ψ_π: at most two angles φ̂_j in each half of leg j's
-/// cycle ([`Segments`]). The table keeps them as unit vectors, with the
-/// rotations of every pair (·, j) on each interval between them ([`Column`]),
+/// cycle (`Segments`). The table keeps them as unit vectors, with the
+/// rotations of every pair (·, j) on each interval between them (`Column`),
 /// so that a substep finds leg j's three rotations by the signs of cross
 /// products with q_j, with no angle and no decision per pair: the atan2 of φ̂_j
 /// is left to the cases that need φ̂_j itself (a non-integer κ, a wrap outside
-/// the table). The table is filled lazily, a column (j, half) at a time, and
-/// is a pure function of its key, so a decoded controller (which starts with
-/// an empty table) goes on bit for bit.
+/// the table). The table is filled lazily, a column (j, half) at a time, up
+/// to 15 sin/cos each: up to 60 in the substep after the frequencies or the
+/// offsets change, cheap for occasional changes but not for frequencies
+/// changed at every step. It is a pure function of its key, so a decoded
+/// controller (which starts with an empty table) goes on bit for bit.
 #[derive(Clone, Debug)]
 pub struct CouplingTable {
     offsets: [f64; LEG_COUNT],
@@ -564,7 +566,7 @@ impl CouplingTable {
     }
 
     /// The segments of pairs (·, j) in half `leg` of leg j, from the table or
-    /// computed into it (by reference: they are some 300 bytes).
+    /// computed into it (by reference: they are some 800 bytes).
     #[inline]
     fn column(&mut self, j: usize, leg: Half) -> &Column {
         if !self.columns[j][leg as usize].set {

@@ -553,7 +553,7 @@ impl Controller {
     /// substeps of at most `max_step_s`. On error the state is unchanged.
     ///
     /// On an x86-64 CPU with AVX2 the same code runs compiled for it
-    /// ([`Controller::step_avx2`]), else for the baseline: the same bits.
+    /// (`step_avx2`), else for the baseline: the same bits.
     pub fn step(&mut self, h: f64) -> Result<StepReport, StepError> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
