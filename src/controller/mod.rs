@@ -1014,15 +1014,7 @@ impl Controller {
             out.medium_rad[knee] = self.state.medium[knee].y;
             // The hip sweep: the paper's x, or the constant-speed sweep.
             let (sweep, sweep_rate) = if p.constant_speed_sweep {
-                let s = stance::constant_speed_sweep(
-                    q.x,
-                    q.y,
-                    dq.x[i],
-                    dq.z[i],
-                    self.inputs.omega_stance_rad_s,
-                    self.inputs.omega_swing_rad_s,
-                );
-                (s.angle_rad, s.rate_rad_s)
+                self.constant_speed_sweep((q.x, q.y), (dq.x[i], dq.z[i]))
             } else {
                 (q.x, dq.x[i])
             };
@@ -1046,98 +1038,28 @@ impl Controller {
             // The swing's flexion: the paper's fixed kneeSwing, or scaled to the
             // initial posture's foot lift for the current knee medium value.
             let (swing, swing_rate) = if p.swing_lift_scaling {
-                let knee0 = kinematics::knee_for_length(
-                    p.thigh_length_m,
-                    p.shank_length_m,
-                    self.state.l_org_m[i],
-                )
-                .unwrap_or(0.0);
-                let (g, dg) = stance::swing_lift_gain(
-                    p.thigh_length_m,
-                    p.shank_length_m,
-                    knee0,
-                    self.state.medium[knee].y,
-                );
-                (
-                    p.knee_swing_rad * g * flex,
-                    p.knee_swing_rad * (g * flex_rate + dg * self.state.medium[knee].v * flex),
-                )
+                self.scaled_swing(leg, flex, flex_rate)
             } else {
                 (p.knee_swing_rad * flex, p.knee_swing_rad * flex_rate)
             };
             out.command_rad[knee] = self.state.medium[knee].y + swing;
             out.command_rate_rad_s[knee] = self.state.medium[knee].v + swing_rate;
-            // The leg-length reflexes ([`reflex`]): the foot lowered by e_i + s_i.
-            let stance_now = q.y > 0.0;
-            let (e, e_rate) = if p.levelling {
-                let target = reflex::levelling_offset(
-                    reflex::Tilt {
-                        roll_rad: self.inputs.roll_rad,
-                        pitch_rad: levelling_pitch_error,
-                    },
-                    reflex::hip_y(leg, p.hip_half_width_m),
-                    reflex::hip_x(leg, p.hip_half_length_m),
-                    reflex::LevellingGains {
-                        roll: p.levelling_gain,
-                        pitch: p.levelling_pitch_gain,
-                    },
-                    p.levelling_limit_m,
+            // The leg-length reflexes and the stance-height compensation.
+            if p.levelling || p.touchdown_search || p.stance_height_compensation {
+                let (e, s, c) = self.leg_corrections(
+                    leg,
+                    (q.x, q.y),
+                    (sweep, sweep_rate),
+                    levelling_pitch_error,
                 );
-                let w = self.state.levelling_weight[i];
-                let w_rate = (f64::from(u8::from(stance_now)) - w) / p.levelling_blend_time_s;
-                (w * target, w_rate * target)
-            } else {
-                (0.0, 0.0)
-            };
-            let (s, s_rate) = if p.touchdown_search {
-                let s = self.state.search_m[i];
-                let search = reflex::Search::of(
-                    stance_now,
-                    q.x > 0.0,
-                    self.inputs.foot_force_n[i],
-                    p.search_force_n,
-                );
-                (
-                    s,
-                    search.rate(
-                        s,
-                        p.search_speed_m_s,
-                        p.search_depth_m,
-                        p.search_release_time_s,
-                    ),
-                )
-            } else {
-                (0.0, 0.0)
-            };
-            out.levelling_offset_m[i] = e;
-            out.search_depth_m[i] = s;
-            let reflexes = p.levelling || p.touchdown_search;
-            if p.stance_height_compensation || reflexes {
-                // In stance and swing alike, so that the commands stay continuous.
-                let sweep = stance::Sweep {
-                    hip_medium_rad: self.state.medium[hip].y,
-                    hip_medium_rate_rad_s: self.state.medium[hip].v,
-                    knee_medium_rad: self.state.medium[knee].y,
-                    knee_medium_rate_rad_s: self.state.medium[knee].v,
-                    oscillation_rad: sweep,
-                    oscillation_rate_rad_s: sweep_rate,
-                };
-                let c = if reflexes {
-                    stance::offset_correction(
-                        p.thigh_length_m,
-                        p.shank_length_m,
-                        &sweep,
-                        p.stance_height_compensation,
-                        e + s,
-                        e_rate + s_rate,
-                    )
-                } else {
-                    stance::height_correction(p.thigh_length_m, p.shank_length_m, &sweep)
-                };
-                out.command_rad[hip] += c.hip_rad;
-                out.command_rate_rad_s[hip] += c.hip_rate_rad_s;
-                out.command_rad[knee] += c.knee_rad;
-                out.command_rate_rad_s[knee] += c.knee_rate_rad_s;
+                out.levelling_offset_m[i] = e;
+                out.search_depth_m[i] = s;
+                if let Some(c) = c {
+                    out.command_rad[hip] += c.hip_rad;
+                    out.command_rate_rad_s[hip] += c.hip_rate_rad_s;
+                    out.command_rad[knee] += c.knee_rad;
+                    out.command_rate_rad_s[knee] += c.knee_rate_rad_s;
+                }
             }
         }
         for j in 0..JOINT_COUNT {
@@ -1146,6 +1068,136 @@ impl Controller {
             out.torque_nm[j] = tau.clamp(-p.torque_limit_nm, p.torque_limit_nm);
         }
         out
+    }
+
+    /// The constant-speed sweep and its rate for a leg at `q` = (x, z)
+    /// moving at `dq` (see [`Controller::outputs`]); out of line, as
+    /// [`Controller::leg_corrections`].
+    #[inline(never)]
+    fn constant_speed_sweep(&self, q: (f64, f64), dq: (f64, f64)) -> (f64, f64) {
+        let s = stance::constant_speed_sweep(
+            q.0,
+            q.1,
+            dq.0,
+            dq.1,
+            self.inputs.omega_stance_rad_s,
+            self.inputs.omega_swing_rad_s,
+        );
+        (s.angle_rad, s.rate_rad_s)
+    }
+
+    /// The swing's flexion of leg `leg` and its rate scaled to the initial
+    /// posture's foot lift for the current knee medium value, from the
+    /// flexion `flex` and its rate (see [`Controller::outputs`]); out of
+    /// line, as [`Controller::leg_corrections`].
+    #[inline(never)]
+    fn scaled_swing(&self, leg: Leg, flex: f64, flex_rate: f64) -> (f64, f64) {
+        let p = &self.params;
+        let knee = joint_index(leg, Joint::Knee);
+        let knee0 = kinematics::knee_for_length(
+            p.thigh_length_m,
+            p.shank_length_m,
+            self.state.l_org_m[leg as usize],
+        )
+        .unwrap_or(0.0);
+        let (g, dg) = stance::swing_lift_gain(
+            p.thigh_length_m,
+            p.shank_length_m,
+            knee0,
+            self.state.medium[knee].y,
+        );
+        (
+            p.knee_swing_rad * g * flex,
+            p.knee_swing_rad * (g * flex_rate + dg * self.state.medium[knee].v * flex),
+        )
+    }
+
+    /// The leg-length reflexes ([`reflex`]: the foot lowered by e_i + s_i)
+    /// and the stance-height compensation of leg `leg` at `q` = (x, z), with
+    /// the hip sweep and its rate (see [`Controller::outputs`]): e_i, s_i and
+    /// the correction to add to the leg's commands, if any. Out of line: the
+    /// outputs without these options (the default) do not carry their set-up.
+    #[inline(never)]
+    fn leg_corrections(
+        &self,
+        leg: Leg,
+        q: (f64, f64),
+        (sweep, sweep_rate): (f64, f64),
+        levelling_pitch_error: f64,
+    ) -> (f64, f64, Option<stance::LegCommand>) {
+        let p = &self.params;
+        let i = leg as usize;
+        let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));
+        let (x, z) = q;
+        // The leg-length reflexes ([`reflex`]): the foot lowered by e_i + s_i.
+        let stance_now = z > 0.0;
+        let (e, e_rate) = if p.levelling {
+            let target = reflex::levelling_offset(
+                reflex::Tilt {
+                    roll_rad: self.inputs.roll_rad,
+                    pitch_rad: levelling_pitch_error,
+                },
+                reflex::hip_y(leg, p.hip_half_width_m),
+                reflex::hip_x(leg, p.hip_half_length_m),
+                reflex::LevellingGains {
+                    roll: p.levelling_gain,
+                    pitch: p.levelling_pitch_gain,
+                },
+                p.levelling_limit_m,
+            );
+            let w = self.state.levelling_weight[i];
+            let w_rate = (f64::from(u8::from(stance_now)) - w) / p.levelling_blend_time_s;
+            (w * target, w_rate * target)
+        } else {
+            (0.0, 0.0)
+        };
+        let (s, s_rate) = if p.touchdown_search {
+            let s = self.state.search_m[i];
+            let search = reflex::Search::of(
+                stance_now,
+                x > 0.0,
+                self.inputs.foot_force_n[i],
+                p.search_force_n,
+            );
+            (
+                s,
+                search.rate(
+                    s,
+                    p.search_speed_m_s,
+                    p.search_depth_m,
+                    p.search_release_time_s,
+                ),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let reflexes = p.levelling || p.touchdown_search;
+        if p.stance_height_compensation || reflexes {
+            // In stance and swing alike, so that the commands stay continuous.
+            let sweep = stance::Sweep {
+                hip_medium_rad: self.state.medium[hip].y,
+                hip_medium_rate_rad_s: self.state.medium[hip].v,
+                knee_medium_rad: self.state.medium[knee].y,
+                knee_medium_rate_rad_s: self.state.medium[knee].v,
+                oscillation_rad: sweep,
+                oscillation_rate_rad_s: sweep_rate,
+            };
+            let c = if reflexes {
+                stance::offset_correction(
+                    p.thigh_length_m,
+                    p.shank_length_m,
+                    &sweep,
+                    p.stance_height_compensation,
+                    e + s,
+                    e_rate + s_rate,
+                )
+            } else {
+                stance::height_correction(p.thigh_length_m, p.shank_length_m, &sweep)
+            };
+            (e, s, Some(c))
+        } else {
+            (e, s, None)
+        }
     }
 
     /// The whole controller (parameters, inputs, state) in the portable,
