@@ -204,11 +204,6 @@ impl Turn {
     pub const ZERO: Turn = Turn { re: 0.0, im: 0.0 };
     /// R(0).
     pub const IDENTITY: Turn = Turn { re: 1.0, im: 0.0 };
-    /// A table slot not yet computed.
-    const UNSET: Turn = Turn {
-        re: f64::NAN,
-        im: f64::NAN,
-    };
 
     /// R(θ), one sin/cos.
     #[must_use]
@@ -265,7 +260,15 @@ impl Turn {
         } else {
             self
         };
-        (0..n.unsigned_abs()).fold(Self::IDENTITY, |acc, _| acc.then(base))
+        // R(θ)·R(θ)… from R(θ) itself, not from R(0)·R(θ): the same bits (up
+        // to the sign of a zero), one multiplication fewer; n = 2 (κ in
+        // stance with the default duty factor) without a loop.
+        match n.unsigned_abs() {
+            0 => Self::IDENTITY,
+            1 => base,
+            2 => base.then(base),
+            k => (1..k).fold(base, |acc, _| acc.then(base)),
+        }
     }
 
     /// s·R(θ)·q. The same operations, in the same order, as the matrix
@@ -279,6 +282,76 @@ impl Turn {
 
 /// The coupling terms s_ij·R(θ_ij) of all pairs (zero on the diagonal).
 pub type Coupling = [[Turn; LEG_COUNT]; LEG_COUNT];
+
+/// The four oscillators' states (or their rates) as lanes, x and z apart, so
+/// that eqs. (1)–(5) are evaluated for several legs per vector instruction.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Lanes {
+    pub x: [f64; LEG_COUNT],
+    pub z: [f64; LEG_COUNT],
+}
+
+impl Lanes {
+    #[must_use]
+    #[inline]
+    pub fn of(q: &[Vector2<f64>; LEG_COUNT]) -> Self {
+        Self {
+            x: q.map(|q| q.x),
+            z: q.map(|q| q.y),
+        }
+    }
+
+    /// The same states as points (x, z).
+    #[must_use]
+    #[inline]
+    pub fn points(&self) -> [Vector2<f64>; LEG_COUNT] {
+        std::array::from_fn(|i| Vector2::new(self.x[i], self.z[i]))
+    }
+
+    /// self + k·s, per component (an RK4 stage's state).
+    #[must_use]
+    #[inline]
+    fn plus_scaled(&self, k: &Self, s: f64) -> Self {
+        Self {
+            x: std::array::from_fn(|i| self.x[i] + k.x[i] * s),
+            z: std::array::from_fn(|i| self.z[i] + k.z[i] * s),
+        }
+    }
+}
+
+/// A [`Coupling`] by columns, as lanes: `re[j][i]`, `im[j][i]` are C_ij's, so
+/// that leg j's contribution to every leg is one vector operation. The
+/// diagonal is zero.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CouplingLanes {
+    pub re: [[f64; LEG_COUNT]; LEG_COUNT],
+    pub im: [[f64; LEG_COUNT]; LEG_COUNT],
+}
+
+impl CouplingLanes {
+    #[must_use]
+    #[inline]
+    pub fn of(c: &Coupling) -> Self {
+        let column = |j: usize, part: fn(&Turn) -> f64| {
+            std::array::from_fn(|i| if i == j { 0.0 } else { part(&c[i][j]) })
+        };
+        Self {
+            re: std::array::from_fn(|j| column(j, |t| t.re)),
+            im: std::array::from_fn(|j| column(j, |t| t.im)),
+        }
+    }
+
+    /// The same coupling by pairs.
+    #[must_use]
+    pub fn turns(&self) -> Coupling {
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| Turn {
+                re: self.re[j][i],
+                im: self.im[j][i],
+            })
+        })
+    }
+}
 
 /// Largest |n| for which R(κφ) with an integer κ = n is taken as a power of
 /// R(φ) rather than with a sin/cos.
@@ -294,7 +367,6 @@ enum Half {
 /// Wraps by −2πm, m in −M_RANGE..=M_RANGE, that the table holds; others are
 /// computed directly (offsets far outside one turn, after many transitions).
 const M_RANGE: i32 = 2;
-const M_COUNT: usize = (2 * M_RANGE + 1) as usize;
 
 /// The parts of the coupling angles θ_ij of [`Network::coupling`] that are
 /// constant while the phase offsets and the frequencies are, so that a
@@ -315,9 +387,20 @@ const M_COUNT: usize = (2 * M_RANGE + 1) as usize;
 /// with Δ = offset_i − offset_j, s_st, s_sw the slopes of Ψ ([`PhaseMap`]) and
 /// ψ_π = Ψ(π). R(θ) is then R(constant), from this table, times R(κφ̂_j), one
 /// per leg and substep (a power of R(φ̂_j) when κ is an integer: κ = 2 in
-/// stance with the default duty factor 0.75). The table is filled lazily and
-/// is a pure function of its key, so a decoded controller (which starts with
-/// an empty table) goes on bit for bit.
+/// stance with the default duty factor 0.75).
+///
+/// Which constant applies (the halves and m) changes only where ψ_j + Δ
+/// crosses 2πk or 2πk + ψ_π: at most two angles φ̂_j in each half of leg j's
+/// cycle (`Segments`). The table keeps them as unit vectors, with the
+/// rotations of every pair (·, j) on each interval between them (`Column`),
+/// so that a substep finds leg j's three rotations by the signs of cross
+/// products with q_j, with no angle and no decision per pair: the atan2 of φ̂_j
+/// is left to the cases that need φ̂_j itself (a non-integer κ, a wrap outside
+/// the table). The table is filled lazily, a column (j, half) at a time, up
+/// to 15 sin/cos each: up to 60 in the substep after the frequencies or the
+/// offsets change, cheap for occasional changes but not for frequencies
+/// changed at every step. It is a pure function of its key, so a decoded
+/// controller (which starts with an empty table) goes on bit for bit.
 #[derive(Clone, Debug)]
 pub struct CouplingTable {
     offsets: [f64; LEG_COUNT],
@@ -330,8 +413,91 @@ pub struct CouplingTable {
     kappa: [f64; 2],
     /// κ when it is an integer of at most [`MAX_POWER`].
     kappa_power: [Option<i32>; 2],
-    /// R(constant) per [i][j][2·half_j + half_target][m + M_RANGE]; NaN: not yet computed.
-    turns: [[[Turn; M_COUNT]; 4]; LEG_COUNT * LEG_COUNT],
+    /// The segments of every pair (·, j) per [j][half of leg j].
+    columns: [[Column; 2]; LEG_COUNT],
+}
+
+/// Most boundaries of one half of leg j's cycle: two per pair (see [`Segments`]).
+const COLUMN_BOUNDS: usize = 2 * (LEG_COUNT - 1);
+
+/// The [`Segments`] of the pairs (i, j) of every i at once, per half of leg
+/// j: the boundaries of all three pairs, sorted, cut the half into intervals
+/// on each of which every pair's rotation is one part, found in advance. A
+/// substep then finds leg j's interval (the number of boundaries it is past)
+/// and has the three rotations with no decision per pair.
+#[derive(Clone, Copy, Debug)]
+struct Column {
+    /// Whether the column was computed.
+    set: bool,
+    /// The boundaries' R(φ̂), ascending, as [`Segments::bounds`]; the slots
+    /// beyond the last are zero, which no point is past.
+    bound_re: [f64; COLUMN_BOUNDS],
+    bound_im: [f64; COLUMN_BOUNDS],
+    /// R(constant) per [interval][i], as lanes (zero for i = j and for the
+    /// parts computed from the angles).
+    turn_re: [[f64; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    turn_im: [[f64; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    /// 1 where the part is [`Part::Varying`], else 0, per [interval][i]: a
+    /// number, so that every lane's rotation is one formula (see
+    /// [`Network::coupling_into`]).
+    varying_lanes: [[f64; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    /// Where the part is [`Part::Direct`], per [interval][i].
+    direct_lanes: [[bool; LEG_COUNT]; COLUMN_BOUNDS + 1],
+    /// Whether any part of an interval is [`Part::Varying`] or [`Part::Direct`].
+    varying: [bool; COLUMN_BOUNDS + 1],
+    direct: [bool; COLUMN_BOUNDS + 1],
+}
+
+impl Column {
+    /// A table slot not yet computed.
+    const UNSET: Self = Self {
+        set: false,
+        bound_re: [0.0; COLUMN_BOUNDS],
+        bound_im: [0.0; COLUMN_BOUNDS],
+        turn_re: [[0.0; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        turn_im: [[0.0; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        varying_lanes: [[0.0; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        direct_lanes: [[false; LEG_COUNT]; COLUMN_BOUNDS + 1],
+        varying: [false; COLUMN_BOUNDS + 1],
+        direct: [false; COLUMN_BOUNDS + 1],
+    };
+
+    /// The interval leg j's point `q` (of this half) is in: how many
+    /// boundaries it is past.
+    #[must_use]
+    #[inline]
+    fn interval(&self, q: &Vector2<f64>) -> usize {
+        (0..COLUMN_BOUNDS)
+            .map(|b| usize::from(self.bound_re[b] * q.y - self.bound_im[b] * q.x > 0.0))
+            .sum()
+    }
+}
+
+/// The pieces of one half of leg j's cycle (φ̂_j in [0, π] or (π, 2π)) on which
+/// pair (i, j) has one constant of [`CouplingTable`].
+#[derive(Clone, Copy, Debug)]
+struct Segments {
+    /// How many boundaries there are (at most 2).
+    count: usize,
+    /// R(φ̂) at each boundary, ascending: φ̂_j is past boundary b when
+    /// b.re·z_j − b.im·x_j = r·sin(φ̂_j − φ̂_b) > 0 (both in the same half).
+    /// The slots beyond `count` are zero, which no point is past.
+    bounds: [Turn; 2],
+    /// The time phase ψ_j of each boundary (to sort them).
+    bound_psi: [f64; 2],
+    /// The rotation on each segment, from the first.
+    parts: [Part; 3],
+}
+
+/// The rotation R(θ_ij) on one segment.
+#[derive(Clone, Copy, Debug)]
+enum Part {
+    /// Leg j and its target in the same half: R(constant).
+    Constant(Turn),
+    /// In different halves: R(constant)·R(κφ̂_j).
+    Varying(Turn),
+    /// A wrap outside the table's range: computed from the angles.
+    Direct,
 }
 
 impl CouplingTable {
@@ -356,7 +522,7 @@ impl CouplingTable {
             shift: std::array::from_fn(|k| offsets[k / LEG_COUNT] - offsets[k % LEG_COUNT]),
             kappa,
             kappa_power,
-            turns: [[[Turn::UNSET; M_COUNT]; 4]; LEG_COUNT * LEG_COUNT],
+            columns: [[Column::UNSET; 2]; LEG_COUNT],
         }
     }
 
@@ -383,36 +549,136 @@ impl CouplingTable {
         }
     }
 
-    /// R(constant) of pair (i, j), from the table or computed into it; None
-    /// for a wrap outside the table's range.
-    fn constant_turn(
-        &mut self,
-        i: usize,
-        j: usize,
-        leg: Half,
-        target: Half,
-        m: i32,
-    ) -> Option<Turn> {
-        if !(-M_RANGE..=M_RANGE).contains(&m) {
-            return None;
-        }
-        let k = (m + M_RANGE) as usize;
-        let case = 2 * leg as usize + target as usize;
-        let slot = self.turns[i * LEG_COUNT + j][case][k];
-        if !slot.re.is_nan() {
-            return Some(slot);
-        }
-        let t = Turn::of_angle(self.constant_angle(i, j, leg, target, m));
-        self.turns[i * LEG_COUNT + j][case][k] = t;
-        Some(t)
+    /// The wrap m and the target's half for ψ* = ψ_j + Δ_ij = `raw` − 2πm
+    /// (ψ* in [0, 2π) to rounding: either end of the interval gives the same
+    /// rotation); the truncating cast is a floor for the small positive
+    /// argument, and any m it gets wrong is outside the table's range.
+    #[must_use]
+    fn wrap(&self, raw: f64) -> (i32, Half) {
+        let m = ((raw * (1.0 / TAU) + f64::from(M_RANGE + 1)) as i32) - (M_RANGE + 1);
+        let wrapped = raw - TAU * f64::from(m);
+        let target = if wrapped <= self.map.psi_at_pi {
+            Half::Stance
+        } else {
+            Half::Swing
+        };
+        (m, target)
     }
 
-    /// R(κφ̂) for a leg at `q` (angle φ̂ = `phi_hat`) in half `leg`.
+    /// The segments of pairs (·, j) in half `leg` of leg j, from the table or
+    /// computed into it (by reference: they are some 800 bytes).
+    #[inline]
+    fn column(&mut self, j: usize, leg: Half) -> &Column {
+        if !self.columns[j][leg as usize].set {
+            self.columns[j][leg as usize] = self.new_column(j, leg);
+        }
+        &self.columns[j][leg as usize]
+    }
+
+    /// [`CouplingTable::column`] computed.
     #[must_use]
-    fn varying_turn(&self, leg: Half, q: &Vector2<f64>, phi_hat: f64) -> Turn {
+    fn new_column(&self, j: usize, leg: Half) -> Column {
+        let pairs: [Option<Segments>; LEG_COUNT] =
+            std::array::from_fn(|i| (i != j).then(|| self.new_segments(i, j, leg)));
+        // Every boundary as (ψ, R(φ̂), pair), sorted by ψ (φ̂ grows with ψ).
+        let mut bounds = [(f64::INFINITY, Turn::ZERO, 0); COLUMN_BOUNDS];
+        let mut n = 0;
+        for (i, s) in pairs.iter().enumerate() {
+            if let Some(s) = s {
+                for b in 0..s.count {
+                    bounds[n] = (s.bound_psi[b], s.bounds[b], i);
+                    n += 1;
+                }
+            }
+        }
+        bounds[..n].sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut c = Column::UNSET;
+        c.set = true;
+        for (b, &(_, t, _)) in bounds[..n].iter().enumerate() {
+            c.bound_re[b] = t.re;
+            c.bound_im[b] = t.im;
+        }
+        // Interval k is past the first k boundaries: each pair is past those of them that are its own.
+        let mut past = [0; LEG_COUNT];
+        for k in 0..=n {
+            if k > 0 {
+                past[bounds[k - 1].2] += 1;
+            }
+            for (i, s) in pairs.iter().enumerate() {
+                if let Some(s) = s {
+                    let (t, varying, direct) = match s.parts[past[i]] {
+                        Part::Constant(t) => (t, false, false),
+                        Part::Varying(t) => (t, true, false),
+                        Part::Direct => (Turn::ZERO, false, true),
+                    };
+                    c.turn_re[k][i] = t.re;
+                    c.turn_im[k][i] = t.im;
+                    c.varying_lanes[k][i] = f64::from(u8::from(varying));
+                    c.direct_lanes[k][i] = direct;
+                    c.varying[k] |= varying;
+                    c.direct[k] |= direct;
+                }
+            }
+        }
+        c
+    }
+
+    /// The segments of pair (i, j) in half `leg`: the time phases ψ in the
+    /// half at which ψ + Δ_ij is 2πk or 2πk + ψ_π (an open interval shorter
+    /// than 2π holds at most one of each), and on each segment the constant
+    /// of its halves and wrap, found at its middle.
+    #[must_use]
+    fn new_segments(&self, i: usize, j: usize, leg: Half) -> Segments {
+        let map = self.map;
+        let shift = self.shift[i * LEG_COUNT + j];
+        let (lo, hi) = match leg {
+            Half::Stance => (0.0, map.psi_at_pi),
+            Half::Swing => (map.psi_at_pi, TAU),
+        };
+        let mut edges = [lo, hi, hi, hi];
+        let mut count = 0;
+        let k0 = ((lo + shift) * (1.0 / TAU)).floor() - 1.0;
+        for k in 0..4_u8 {
+            let turn = TAU * (k0 + f64::from(k));
+            for raw in [turn, turn + map.psi_at_pi] {
+                let psi = raw - shift;
+                if psi > lo && psi < hi && count < 2 {
+                    count += 1;
+                    edges[count] = psi;
+                }
+            }
+        }
+        edges[count + 1] = hi;
+        let mut bounds = [Turn::ZERO; 2];
+        for (b, &psi) in bounds.iter_mut().zip(&edges[1..=count]) {
+            *b = Turn::of_angle(map.angle(psi));
+        }
+        let mut parts = [Part::Direct; 3];
+        for (k, part) in parts.iter_mut().enumerate().take(count + 1) {
+            let (m, target) = self.wrap(0.5 * (edges[k] + edges[k + 1]) + shift);
+            if (-M_RANGE..=M_RANGE).contains(&m) {
+                let t = Turn::of_angle(self.constant_angle(i, j, leg, target, m));
+                *part = if leg == target {
+                    Part::Constant(t)
+                } else {
+                    Part::Varying(t)
+                };
+            }
+        }
+        Segments {
+            count,
+            bounds,
+            bound_psi: [edges[1], edges[2]],
+            parts,
+        }
+    }
+
+    /// R(κφ̂) for a leg at `q` in half `leg`.
+    #[must_use]
+    fn varying_turn(&self, leg: Half, q: &Vector2<f64>) -> Turn {
         match self.kappa_power[leg as usize] {
             Some(n) => Turn::of_point(q).power(n),
-            None => Turn::of_angle(self.kappa[leg as usize] * phi_hat),
+            None => Turn::of_angle(self.kappa[leg as usize] * wrap_positive(atan::atan2(q.y, q.x))),
         }
     }
 }
@@ -518,14 +784,43 @@ impl Network {
         omega_stance: f64,
         table: Option<&mut CouplingTable>,
     ) -> Coupling {
-        let angle: [f64; LEG_COUNT] =
-            std::array::from_fn(|j| atan::atan2(self.q[j].y, self.q[j].x));
-        let mut out = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
+        self.coupling_lanes(amplitude, omega_swing, omega_stance, table)
+            .turns()
+    }
+
+    /// [`Network::coupling`] as lanes, for [`Network::derivative_lanes`].
+    #[must_use]
+    pub fn coupling_lanes(
+        &self,
+        amplitude: &[f64; LEG_COUNT],
+        omega_swing: f64,
+        omega_stance: f64,
+        table: Option<&mut CouplingTable>,
+    ) -> CouplingLanes {
+        let mut out = CouplingLanes::default();
+        self.coupling_into(amplitude, omega_swing, omega_stance, table, &mut out);
+        out
+    }
+
+    /// [`Network::coupling_lanes`] written into `out` (every entry), for a
+    /// caller that keeps it: no copy of its 256 bytes per substep.
+    #[inline(always)]
+    pub fn coupling_into(
+        &self,
+        amplitude: &[f64; LEG_COUNT],
+        omega_swing: f64,
+        omega_stance: f64,
+        table: Option<&mut CouplingTable>,
+        out: &mut CouplingLanes,
+    ) {
         let Some(table) = table else {
+            let mut out_pairs = [[Turn::ZERO; LEG_COUNT]; LEG_COUNT];
+            let angle: [f64; LEG_COUNT] =
+                std::array::from_fn(|j| atan::atan2(self.q[j].y, self.q[j].x));
             let offsets = self.offsets();
             let map = PhaseMap::new(omega_swing, omega_stance);
             let psi: [f64; LEG_COUNT] = std::array::from_fn(|j| map.time_phase(angle[j]));
-            for (i, row) in out.iter_mut().enumerate() {
+            for (i, row) in out_pairs.iter_mut().enumerate() {
                 for (j, c) in row.iter_mut().enumerate() {
                     if i != j && amplitude[j] > 0.0 {
                         let target = map.angle(psi[j] + offsets[i] - offsets[j]);
@@ -533,57 +828,60 @@ impl Network {
                     }
                 }
             }
-            return out;
+            *out = CouplingLanes::of(&out_pairs);
+            return;
         };
-        let map = table.map;
-        for j in 0..LEG_COUNT {
+        for (j, q) in self.q.iter().enumerate() {
             if amplitude[j] <= 0.0 {
+                out.re[j] = [0.0; LEG_COUNT];
+                out.im[j] = [0.0; LEG_COUNT];
                 continue;
             }
-            let phi_hat = wrap_positive(angle[j]);
-            let (leg, psi) = if phi_hat <= PI {
-                (Half::Stance, phi_hat * map.stance_scale)
-            } else {
-                (
-                    Half::Swing,
-                    map.psi_at_pi + (phi_hat - PI) * map.swing_scale,
-                )
-            };
+            // φ̂_j ≤ π (stance) exactly when z_j ≥ 0, to rounding.
+            let leg = if q.y < 0.0 { Half::Swing } else { Half::Stance };
             let inverse_amplitude = 1.0 / amplitude[j];
-            // R(κφ̂_j), computed once for all i that need it.
-            let mut varying = None;
-            for (i, row) in out.iter_mut().enumerate() {
-                if i == j {
-                    continue;
+            let column = table.column(j, leg);
+            let k = column.interval(q);
+            let (mut re, mut im) = (column.turn_re[k], column.turn_im[k]);
+            if column.varying[k] {
+                // R(constant)·w with w = R(κφ̂_j) where the halves differ (b = 1)
+                // and w = R(0) where they do not (b = 0): 1 − b + b·v and b·v
+                // are v or (1, 0) exactly, and R·R(0) is R (to the sign of a zero).
+                let b = column.varying_lanes[k];
+                let v = table.varying_turn(leg, q);
+                for i in 0..LEG_COUNT {
+                    let w = Turn {
+                        re: (1.0 - b[i]) + b[i] * v.re,
+                        im: b[i] * v.im,
+                    };
+                    let t = Turn {
+                        re: re[i],
+                        im: im[i],
+                    }
+                    .then(w);
+                    (re[i], im[i]) = (t.re, t.im);
                 }
+            }
+            let column = &table.columns[j][leg as usize];
+            for i in 0..LEG_COUNT {
                 let s = amplitude[i] * inverse_amplitude;
-                let raw = psi + table.shift[i * LEG_COUNT + j];
-                // ψ* = raw − 2πm in [0, 2π) (to rounding: either end of the
-                // interval gives the same rotation); the truncating cast is a
-                // floor for the small positive argument.
-                let m = ((raw * (1.0 / TAU) + f64::from(M_RANGE + 1)) as i32) - (M_RANGE + 1);
-                let wrapped = raw - TAU * f64::from(m);
-                let target = if wrapped <= map.psi_at_pi {
-                    Half::Stance
-                } else {
-                    Half::Swing
-                };
-                row[j] = match table.constant_turn(i, j, leg, target, m) {
-                    Some(t) if leg == target => t.scaled(s),
-                    Some(t) => {
-                        let v = *varying
-                            .get_or_insert_with(|| table.varying_turn(leg, &self.q[j], phi_hat));
-                        t.then(v).scaled(s)
-                    }
-                    None => {
-                        let offsets = self.offsets();
-                        let wrapped = wrap_positive(psi + offsets[i] - offsets[j]);
-                        Turn::of_angle(map.angle(wrapped) - angle[j]).scaled(s)
-                    }
-                };
+                out.re[j][i] = re[i] * s;
+                out.im[j][i] = im[i] * s;
+            }
+            if column.direct[k] {
+                let direct = column.direct_lanes[k];
+                for i in (0..LEG_COUNT).filter(|&i| direct[i]) {
+                    let map = table.map;
+                    let angle = atan::atan2(q.y, q.x);
+                    let offsets = self.offsets();
+                    let wrapped = wrap_positive(map.time_phase(angle) + offsets[i] - offsets[j]);
+                    let t = Turn::of_angle(map.angle(wrapped) - angle)
+                        .scaled(amplitude[i] * inverse_amplitude);
+                    out.re[j][i] = t.re;
+                    out.im[j][i] = t.im;
+                }
             }
         }
-        out
     }
 
     /// Time derivative of the network state, eqs. (1)–(5) with the amplitude
@@ -595,89 +893,93 @@ impl Network {
         p: &NetworkInputs,
         gates: Option<&[Gate; LEG_COUNT]>,
     ) -> [Vector2<f64>; LEG_COUNT] {
-        // Two copies of the same code: without feedback the gates' tests fold away.
-        match gates {
-            None => Self::derivative_gated(q, coupling, p, |_| Gate::default()),
-            Some(g) => Self::derivative_gated(q, coupling, p, |i| g[i]),
-        }
+        Self::derivative_lanes(&Lanes::of(q), &CouplingLanes::of(coupling), p, gates).points()
     }
 
-    /// [`Network::derivative`] with the gate of leg i from `gate(i)`.
+    /// [`Network::derivative`] on lanes: the same operations in the same
+    /// order per leg, so the same bits, with the legs side by side.
     #[must_use]
     #[inline(always)]
-    fn derivative_gated(
-        q: &[Vector2<f64>; LEG_COUNT],
-        coupling: &Coupling,
+    pub fn derivative_lanes(
+        q: &Lanes,
+        coupling: &CouplingLanes,
         p: &NetworkInputs,
-        gate: impl Fn(usize) -> Gate,
-    ) -> [Vector2<f64>; LEG_COUNT] {
+        gates: Option<&[Gate; LEG_COUNT]>,
+    ) -> Lanes {
         // Eq. (3) for every leg first, so that its exp calls (which clobber
         // every floating-point register) do not interrupt the rest.
-        let omega: [f64; LEG_COUNT] = std::array::from_fn(|i| frequency_saturated(q[i].y, p));
-        let mut out = [Vector2::zeros(); LEG_COUNT];
-        for (i, d_out) in out.iter_mut().enumerate() {
-            let (x, z) = (q[i].x, q[i].y);
+        let omega: [f64; LEG_COUNT] = std::array::from_fn(|i| frequency_saturated(q.z[i], p));
+        let radial: [f64; LEG_COUNT] = std::array::from_fn(|i| {
             let mu = p.amplitude[i] * p.amplitude[i];
-            let radial = p.alpha * (mu - (x * x + z * z));
-            // Contact feedback (super::feedback): a held oscillator keeps its
-            // phase (radial term only); rule 3 pushes ż toward stance.
-            let gate = gate(i);
-            if gate.hold {
-                *d_out = Vector2::new(radial * x, radial * z);
-                continue;
-            }
-            let mut d = Vector2::new(radial * x - omega[i] * z, radial * z + omega[i] * x);
-            if p.coupling_gain != 0.0 {
-                // Σ_{j≠i} (s_ij R(θ_ij) q_j − q_i), in the order of j.
-                let mut c = q[i] * -((LEG_COUNT - 1) as f64);
-                for (j, (t, qj)) in coupling[i].iter().zip(q).enumerate() {
-                    if j != i {
-                        c += t.apply(qj);
-                    }
+            p.alpha * (mu - (q.x[i] * q.x[i] + q.z[i] * q.z[i]))
+        });
+        let mut d = Lanes {
+            x: std::array::from_fn(|i| radial[i] * q.x[i] - omega[i] * q.z[i]),
+            z: std::array::from_fn(|i| radial[i] * q.z[i] + omega[i] * q.x[i]),
+        };
+        if p.coupling_gain != 0.0 {
+            // Σ_{j≠i} (s_ij R(θ_ij) q_j − q_i), in the order of j: the diagonal
+            // of `coupling` is zero, and adding its ±0 leaves the sum as it is.
+            let n = -((LEG_COUNT - 1) as f64);
+            let mut c = Lanes {
+                x: q.x.map(|x| x * n),
+                z: q.z.map(|z| z * n),
+            };
+            for j in 0..LEG_COUNT {
+                let (re, im, xj, zj) = (&coupling.re[j], &coupling.im[j], q.x[j], q.z[j]);
+                for i in 0..LEG_COUNT {
+                    c.x[i] += re[i] * xj - im[i] * zj;
+                    c.z[i] += im[i] * xj + re[i] * zj;
                 }
-                d += c * p.coupling_gain;
             }
-            if gate.push != 0.0 {
-                d.y += gate.push;
+            for i in 0..LEG_COUNT {
+                d.x[i] += c.x[i] * p.coupling_gain;
+                d.z[i] += c.z[i] * p.coupling_gain;
             }
-            *d_out = d;
         }
-        out
+        // Contact feedback (super::feedback): a held oscillator keeps its
+        // phase (radial term only); rule 3 pushes ż toward stance.
+        if let Some(gates) = gates {
+            for (i, gate) in gates.iter().enumerate() {
+                if gate.hold {
+                    d.x[i] = radial[i] * q.x[i];
+                    d.z[i] = radial[i] * q.z[i];
+                } else if gate.push != 0.0 {
+                    d.z[i] += gate.push;
+                }
+            }
+        }
+        d
     }
 
     /// One classical Runge–Kutta step of length `h` (s), and the gait blend's progress.
     /// `coupling` is [`Network::coupling`] at the start of the step, `k1` the
     /// derivative there when the caller has it already (the same value, computed once).
+    #[inline(always)]
     pub fn step(
         &mut self,
         h: f64,
         p: &NetworkInputs,
-        rot: &Coupling,
+        coupling: &CouplingLanes,
         gait_transition_time: f64,
         gates: Option<&[Gate; LEG_COUNT]>,
-        k1: Option<&[Vector2<f64>; LEG_COUNT]>,
+        k1: Option<&Lanes>,
     ) {
-        let q0 = self.q;
+        let q0 = Lanes::of(&self.q);
         let g = gates;
         let k1 = match k1 {
             Some(k) => *k,
-            None => Self::derivative(&q0, rot, p, g),
+            None => Self::derivative_lanes(&q0, coupling, p, g),
         };
-        let k2 = Self::derivative(
-            &std::array::from_fn(|i| q0[i] + k1[i] * (0.5 * h)),
-            rot,
-            p,
-            g,
-        );
-        let k3 = Self::derivative(
-            &std::array::from_fn(|i| q0[i] + k2[i] * (0.5 * h)),
-            rot,
-            p,
-            g,
-        );
-        let k4 = Self::derivative(&std::array::from_fn(|i| q0[i] + k3[i] * h), rot, p, g);
+        let k2 = Self::derivative_lanes(&q0.plus_scaled(&k1, 0.5 * h), coupling, p, g);
+        let k3 = Self::derivative_lanes(&q0.plus_scaled(&k2, 0.5 * h), coupling, p, g);
+        let k4 = Self::derivative_lanes(&q0.plus_scaled(&k3, h), coupling, p, g);
+        let rk4 = |q: f64, a: f64, b: f64, c: f64, d: f64| q + (a + (b + c) * 2.0 + d) * (h / 6.0);
         for i in 0..LEG_COUNT {
-            self.q[i] = q0[i] + (k1[i] + (k2[i] + k3[i]) * 2.0 + k4[i]) * (h / 6.0);
+            self.q[i] = Vector2::new(
+                rk4(q0.x[i], k1.x[i], k2.x[i], k3.x[i], k4.x[i]),
+                rk4(q0.z[i], k1.z[i], k2.z[i], k3.z[i], k4.z[i]),
+            );
         }
         if self.blend < 1.0 {
             self.blend = if gait_transition_time > 0.0 {

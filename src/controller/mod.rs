@@ -24,8 +24,6 @@ pub use cpg::Network;
 pub use params::{ConfigError, INPUTS, Inputs, InvalidValue, PARAMS, Params, Range, ranges};
 pub use transition::MediumValue;
 
-use nalgebra::Vector2;
-
 /// The oscillators start at this share of their amplitude (see [`Network::new`]):
 /// the first hip command is at most 5 % of the amplitude away from the posture.
 pub const START_RADIUS_SHARE: f64 = 0.05;
@@ -255,8 +253,8 @@ impl std::error::Error for StepError {}
 /// empty cache (new, decoded, cloned) computes the same bits.
 #[derive(Clone, Debug)]
 struct Cache {
-    /// (λ, h, e^{−λh}) per joint.
-    decay: [(f64, f64, f64); JOINT_COUNT],
+    /// λ and e^{−λh} of eq. (6) per joint.
+    decay: Decay,
     /// (τ, h, 1 − e^{−h/τ}) of the pitch filter.
     pitch_gain: (f64, f64, f64),
     /// (ω_swing, ω_stance, [`cpg::swing_floor`]).
@@ -272,6 +270,45 @@ struct Cache {
     /// offsets and frequencies, so kept across parameter changes. Boxed: it is
     /// large, and allocated once per controller, not per step.
     table: Box<cpg::CouplingTable>,
+}
+
+/// λ = T_c/T and e^{−λh} of eq. (6) for every joint, keyed on T_c, h and
+/// the transition times together: one comparison per substep, and the
+/// joints' updates are then plain arithmetic.
+#[derive(Clone, Copy, Debug)]
+struct Decay {
+    key: (f64, f64, [f64; JOINT_COUNT]),
+    lambda: [f64; JOINT_COUNT],
+    decay: [f64; JOINT_COUNT],
+}
+
+impl Decay {
+    /// NaN keys match nothing.
+    const INVALID: Self = Self {
+        key: (f64::NAN, f64::NAN, [f64::NAN; JOINT_COUNT]),
+        lambda: [f64::NAN; JOINT_COUNT],
+        decay: [f64::NAN; JOINT_COUNT],
+    };
+
+    /// The values for `tc`, `h` and `transition_time_s`, recomputed if they changed.
+    #[inline(always)]
+    fn of(&mut self, tc: f64, h: f64, transition_time_s: &[f64; JOINT_COUNT]) -> &Self {
+        if self.key != (tc, h, *transition_time_s) {
+            *self = Self::new(tc, h, transition_time_s);
+        }
+        self
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn new(tc: f64, h: f64, transition_time_s: &[f64; JOINT_COUNT]) -> Self {
+        let lambda = transition_time_s.map(|t| transition::rate(tc, t));
+        Self {
+            key: (tc, h, *transition_time_s),
+            lambda,
+            decay: lambda.map(|l| transition::decay(l, h)),
+        }
+    }
 }
 
 /// L_cur and eq. (8) of one leg for one knee medium value (with the
@@ -293,6 +330,7 @@ struct Eq8Sines {
 
 impl Eq8Sines {
     /// (sin `amplitude`, sin `limit`).
+    #[inline(always)]
     fn of(&mut self, amplitude: f64, limit: f64) -> (f64, f64) {
         if self.key != Some((amplitude, limit)) {
             *self = Self {
@@ -317,10 +355,10 @@ fn sines(a: f64, b: f64) -> (f64, f64) {
 struct Derived {
     amplitude: [f64; LEG_COUNT],
     clamped: [bool; LEG_COUNT],
-    coupling: cpg::Coupling,
+    coupling: cpg::CouplingLanes,
     /// The network's derivative at the state without contact feedback: k1 of
     /// the next RK4 step and the rates of [`Controller::outputs`], computed once.
-    rate: [Vector2<f64>; LEG_COUNT],
+    rate: cpg::Lanes,
 }
 
 impl Derived {
@@ -329,8 +367,8 @@ impl Derived {
         Self {
             amplitude: [0.0; LEG_COUNT],
             clamped: [false; LEG_COUNT],
-            coupling: [[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT],
-            rate: [Vector2::zeros(); LEG_COUNT],
+            coupling: cpg::CouplingLanes::default(),
+            rate: cpg::Lanes::default(),
         }
     }
 }
@@ -338,7 +376,7 @@ impl Derived {
 impl Cache {
     fn invalid() -> Self {
         let mut cache = Self {
-            decay: [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT],
+            decay: Decay::INVALID,
             pitch_gain: (f64::NAN, f64::NAN, f64::NAN),
             swing_floor: (f64::NAN, f64::NAN, f64::NAN),
             legs: [None; LEG_COUNT],
@@ -358,7 +396,7 @@ impl Cache {
     /// Forgets everything that depends on the parameters (the table, keyed
     /// on what it depends on, does not need to).
     fn invalidate(&mut self) {
-        self.decay = [(f64::NAN, f64::NAN, f64::NAN); JOINT_COUNT];
+        self.decay = Decay::INVALID;
         self.pitch_gain = (f64::NAN, f64::NAN, f64::NAN);
         self.swing_floor = (f64::NAN, f64::NAN, f64::NAN);
         self.legs = [None; LEG_COUNT];
@@ -516,7 +554,36 @@ impl Controller {
 
     /// Advances by `h` seconds with the current inputs held constant, in equal
     /// substeps of at most `max_step_s`. On error the state is unchanged.
+    ///
+    /// On an x86-64 CPU with AVX2 the same code runs compiled for it
+    /// (`step_avx2`), else for the baseline: the same bits.
     pub fn step(&mut self, h: f64) -> Result<StepReport, StepError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: `step_avx2` needs no more than AVX2, which this CPU has
+            // (checked just above; the check is a load of a cached flag).
+            return unsafe { self.step_avx2(h) };
+        }
+        self.step_baseline(h)
+    }
+
+    /// [`Controller::step`] compiled for AVX2, to which everything a step
+    /// runs is inlined ([`Controller::substep`] and below): the four legs'
+    /// lanes of eqs. (1)–(5) then fill one 256-bit register rather than two
+    /// 128-bit ones, which takes a quarter fewer instructions per step
+    /// (`benches/callgrind.sh`). The operations, and so the results, are those
+    /// of the baseline code, bit for bit (tested): no fused multiply-add, which
+    /// AVX2 does not include and Rust would not contract to anyway.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_avx2(&mut self, h: f64) -> Result<StepReport, StepError> {
+        self.step_baseline(h)
+    }
+
+    /// [`Controller::step`] for the baseline instruction set (and, inlined,
+    /// the body of [`Controller::step_avx2`]).
+    #[inline(always)]
+    fn step_baseline(&mut self, h: f64) -> Result<StepReport, StepError> {
         if !(h.is_finite() && h > 0.0) {
             return Err(StepError::BadStepSize(h));
         }
@@ -539,17 +606,16 @@ impl Controller {
             }
         }
         self.state.time_s = before.time_s + h;
-        let finite = self
-            .state
-            .network
-            .q
-            .iter()
-            .all(|q| q.x.is_finite() && q.y.is_finite())
-            && self
-                .state
-                .medium
-                .iter()
-                .all(|m| m.y.is_finite() && m.v.is_finite());
+        // v·0 is 0 for a finite v and NaN otherwise: the sum is 0 exactly
+        // when every value is finite, without a branch per value.
+        let mut zero = 0.0;
+        for q in &self.state.network.q {
+            zero += q.x * 0.0 + q.y * 0.0;
+        }
+        for m in &self.state.medium {
+            zero += m.y * 0.0 + m.v * 0.0;
+        }
+        let finite = zero == 0.0;
         if !finite {
             self.state = before;
             return Err(StepError::NonFinite {
@@ -561,6 +627,7 @@ impl Controller {
 
     /// The network's constant inputs over a substep, with the amplitudes `amplitude`.
     #[must_use]
+    #[inline(always)]
     fn network_inputs(&self, amplitude: [f64; LEG_COUNT]) -> cpg::NetworkInputs {
         let (ws, wt) = (
             self.inputs.omega_swing_rad_s,
@@ -584,6 +651,7 @@ impl Controller {
 
     /// [`Derived`] for the current state, with the caches' help, written in
     /// place (it is a few hundred bytes: no copy per substep).
+    #[inline(always)]
     fn refresh_derived(&mut self) {
         let (ws, wt) = (
             self.inputs.omega_swing_rad_s,
@@ -612,8 +680,8 @@ impl Controller {
             None
         };
         let d = self.cache.derived.get_or_insert_with(Derived::empty);
-        d.coupling = net.coupling(&amplitude, ws, wt, table);
-        d.rate = Network::derivative(&net.q, &d.coupling, &p, None);
+        net.coupling_into(&amplitude, ws, wt, table, &mut d.coupling);
+        d.rate = Network::derivative_lanes(&cpg::Lanes::of(&net.q), &d.coupling, &p, None);
         d.amplitude = amplitude;
         d.clamped = clamped;
     }
@@ -627,6 +695,7 @@ impl Controller {
         c.cache.derived.take().unwrap_or_else(Derived::empty)
     }
 
+    #[inline(always)]
     fn substep(&mut self, h: f64) {
         if self.cache.derived.is_none() {
             self.refresh_derived();
@@ -648,7 +717,7 @@ impl Controller {
                 .cache
                 .derived
                 .as_ref()
-                .map_or([[cpg::Turn::ZERO; LEG_COUNT]; LEG_COUNT], |d| d.coupling);
+                .map_or_else(cpg::CouplingLanes::default, |d| d.coupling);
             self.network_step_with_feedback(h, &p, &coupling);
         } else {
             // The cache and the state are disjoint: the coupling and k1 are read in place.
@@ -667,14 +736,12 @@ impl Controller {
                 c.held_s = 0.0;
             }
         }
-        for j in 0..JOINT_COUNT {
-            let lambda = transition::rate(self.params.tc, self.inputs.transition_time_s[j]);
-            let cached = &mut self.cache.decay[j];
-            if cached.0 != lambda || cached.1 != h {
-                *cached = (lambda, h, transition::decay(lambda, h));
-            }
-            self.state.medium[j] =
-                self.state.medium[j].advanced(self.inputs.target_rad[j], lambda, h, cached.2);
+        let d = self
+            .cache
+            .decay
+            .of(self.params.tc, h, &self.inputs.transition_time_s);
+        for (j, m) in self.state.medium.iter_mut().enumerate() {
+            *m = m.advanced(self.inputs.target_rad[j], d.lambda[j], h, d.decay[j]);
         }
         // The pitch filter: two cascaded first-order stages, each exact for a
         // pitch held over the substep.
@@ -698,6 +765,7 @@ impl Controller {
     /// commanded stance, sweep and foot forces held over it (both exact then:
     /// the weight's exponential, the reach's capped linear growth or
     /// exponential release). A reflex switched off is held at 0.
+    #[inline(always)]
     fn reflex_step(&mut self, h: f64) {
         let p = &self.params;
         let q = &self.state.network.q;
@@ -761,7 +829,7 @@ impl Controller {
         &mut self,
         h: f64,
         p: &cpg::NetworkInputs,
-        coupling: &cpg::Coupling,
+        coupling: &cpg::CouplingLanes,
     ) {
         let loaded = self.loaded();
         let max_hold = self.params.max_hold_time_s;
@@ -840,8 +908,29 @@ impl Controller {
     /// lower the foot by e_i + s_i ([`reflex`], [`stance::offset_correction`]),
     /// in stance and swing alike (the swing flexion rides on top). The rates
     /// hold the measured pitch and roll constant.
+    ///
+    /// As [`Controller::step`], compiled for AVX2 where the CPU has it.
     #[must_use]
     pub fn outputs(&self) -> Outputs {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: `outputs_avx2` needs no more than AVX2, which this CPU
+            // has (checked just above).
+            return unsafe { self.outputs_avx2() };
+        }
+        self.outputs_baseline()
+    }
+
+    /// [`Controller::outputs`] compiled for AVX2 (see [`Controller::step_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn outputs_avx2(&self) -> Outputs {
+        self.outputs_baseline()
+    }
+
+    /// [`Controller::outputs`] for the baseline instruction set.
+    #[inline(always)]
+    fn outputs_baseline(&self) -> Outputs {
         let p = &self.params;
         let computed;
         let Derived {
@@ -862,7 +951,12 @@ impl Controller {
         let gated;
         let dq = if p.contact_feedback {
             let net = self.network_inputs(amplitude);
-            gated = Network::derivative(&self.state.network.q, coupling, &net, Some(&self.gates()));
+            gated = Network::derivative_lanes(
+                &cpg::Lanes::of(&self.state.network.q),
+                coupling,
+                &net,
+                Some(&self.gates()),
+            );
             &gated
         } else {
             rate
@@ -896,8 +990,6 @@ impl Controller {
             (self.inputs.pitch_rad, 0.0)
         };
         out.compensation_pitch_rad = pitch;
-        // The levelling reflex's pitch error: the measured pitch against the
-        // pitch the posture implies on level ground (0 when the gain is 0).
         // The sway's roll reference: the levelling reflex rolls the trunk to it.
         let roll_reference = if p.levelling && p.sway_roll_rad != 0.0 {
             let q = &self.state.network.q;
@@ -910,6 +1002,8 @@ impl Controller {
             0.0
         };
         out.sway_roll_rad = roll_reference;
+        // The levelling reflex's pitch error: the measured pitch against the
+        // pitch the posture implies on level ground (0 when the gain is 0).
         let levelling_pitch_error = if p.levelling && p.levelling_pitch_gain > 0.0 {
             self.inputs.pitch_rad
                 - reflex::posture_pitch(
@@ -935,17 +1029,9 @@ impl Controller {
             out.medium_rad[knee] = self.state.medium[knee].y;
             // The hip sweep: the paper's x, or the constant-speed sweep.
             let (sweep, sweep_rate) = if p.constant_speed_sweep {
-                let s = stance::constant_speed_sweep(
-                    q.x,
-                    q.y,
-                    dq[i].x,
-                    dq[i].y,
-                    self.inputs.omega_stance_rad_s,
-                    self.inputs.omega_swing_rad_s,
-                );
-                (s.angle_rad, s.rate_rad_s)
+                self.constant_speed_sweep((q.x, q.y), (dq.x[i], dq.z[i]))
             } else {
-                (q.x, dq[i].x)
+                (q.x, dq.x[i])
             };
             out.command_rad[hip] = self.state.medium[hip].y + sweep - pitch;
             out.command_rate_rad_s[hip] = self.state.medium[hip].v + sweep_rate - pitch_rate;
@@ -957,7 +1043,7 @@ impl Controller {
                 // s^(n−1), with the default n = 2 spared a powf.
                 let s_n1 = if n == 2.0 { s } else { s.powf(n - 1.0) };
                 if s < 1.0 {
-                    (s * s_n1, -n * s_n1 * dq[i].y / amplitude[i])
+                    (s * s_n1, -n * s_n1 * dq.z[i] / amplitude[i])
                 } else {
                     (1.0, 0.0)
                 }
@@ -967,99 +1053,29 @@ impl Controller {
             // The swing's flexion: the paper's fixed kneeSwing, or scaled to the
             // initial posture's foot lift for the current knee medium value.
             let (swing, swing_rate) = if p.swing_lift_scaling {
-                let knee0 = kinematics::knee_for_length(
-                    p.thigh_length_m,
-                    p.shank_length_m,
-                    self.state.l_org_m[i],
-                )
-                .unwrap_or(0.0);
-                let (g, dg) = stance::swing_lift_gain(
-                    p.thigh_length_m,
-                    p.shank_length_m,
-                    knee0,
-                    self.state.medium[knee].y,
-                );
-                (
-                    p.knee_swing_rad * g * flex,
-                    p.knee_swing_rad * (g * flex_rate + dg * self.state.medium[knee].v * flex),
-                )
+                self.scaled_swing(leg, flex, flex_rate)
             } else {
                 (p.knee_swing_rad * flex, p.knee_swing_rad * flex_rate)
             };
             out.command_rad[knee] = self.state.medium[knee].y + swing;
             out.command_rate_rad_s[knee] = self.state.medium[knee].v + swing_rate;
-            // The leg-length reflexes ([`reflex`]): the foot lowered by e_i + s_i.
-            let stance_now = q.y > 0.0;
-            let (e, e_rate) = if p.levelling {
-                let target = reflex::levelling_offset(
-                    reflex::Tilt {
-                        roll_rad: self.inputs.roll_rad,
-                        roll_reference_rad: roll_reference,
-                        pitch_rad: levelling_pitch_error,
-                    },
-                    reflex::hip_y(leg, p.hip_half_width_m),
-                    reflex::hip_x(leg, p.hip_half_length_m),
-                    reflex::LevellingGains {
-                        roll: p.levelling_gain,
-                        pitch: p.levelling_pitch_gain,
-                    },
-                    p.levelling_limit_m,
+            // The leg-length reflexes and the stance-height compensation.
+            if p.levelling || p.touchdown_search || p.stance_height_compensation {
+                let (e, s, c) = self.leg_corrections(
+                    leg,
+                    (q.x, q.y),
+                    (sweep, sweep_rate),
+                    levelling_pitch_error,
+                    roll_reference,
                 );
-                let w = self.state.levelling_weight[i];
-                let w_rate = (f64::from(u8::from(stance_now)) - w) / p.levelling_blend_time_s;
-                (w * target, w_rate * target)
-            } else {
-                (0.0, 0.0)
-            };
-            let (s, s_rate) = if p.touchdown_search {
-                let s = self.state.search_m[i];
-                let search = reflex::Search::of(
-                    stance_now,
-                    q.x > 0.0,
-                    self.inputs.foot_force_n[i],
-                    p.search_force_n,
-                );
-                (
-                    s,
-                    search.rate(
-                        s,
-                        p.search_speed_m_s,
-                        p.search_depth_m,
-                        p.search_release_time_s,
-                    ),
-                )
-            } else {
-                (0.0, 0.0)
-            };
-            out.levelling_offset_m[i] = e;
-            out.search_depth_m[i] = s;
-            let reflexes = p.levelling || p.touchdown_search;
-            if p.stance_height_compensation || reflexes {
-                // In stance and swing alike, so that the commands stay continuous.
-                let sweep = stance::Sweep {
-                    hip_medium_rad: self.state.medium[hip].y,
-                    hip_medium_rate_rad_s: self.state.medium[hip].v,
-                    knee_medium_rad: self.state.medium[knee].y,
-                    knee_medium_rate_rad_s: self.state.medium[knee].v,
-                    oscillation_rad: sweep,
-                    oscillation_rate_rad_s: sweep_rate,
-                };
-                let c = if reflexes {
-                    stance::offset_correction(
-                        p.thigh_length_m,
-                        p.shank_length_m,
-                        &sweep,
-                        p.stance_height_compensation,
-                        e + s,
-                        e_rate + s_rate,
-                    )
-                } else {
-                    stance::height_correction(p.thigh_length_m, p.shank_length_m, &sweep)
-                };
-                out.command_rad[hip] += c.hip_rad;
-                out.command_rate_rad_s[hip] += c.hip_rate_rad_s;
-                out.command_rad[knee] += c.knee_rad;
-                out.command_rate_rad_s[knee] += c.knee_rate_rad_s;
+                out.levelling_offset_m[i] = e;
+                out.search_depth_m[i] = s;
+                if let Some(c) = c {
+                    out.command_rad[hip] += c.hip_rad;
+                    out.command_rate_rad_s[hip] += c.hip_rate_rad_s;
+                    out.command_rad[knee] += c.knee_rad;
+                    out.command_rate_rad_s[knee] += c.knee_rate_rad_s;
+                }
             }
         }
         for j in 0..JOINT_COUNT {
@@ -1069,6 +1085,138 @@ impl Controller {
             out.torque_nm[j] = tau.clamp(-p.torque_limit_nm, p.torque_limit_nm);
         }
         out
+    }
+
+    /// The constant-speed sweep and its rate for a leg at `q` = (x, z)
+    /// moving at `dq` (see [`Controller::outputs`]); out of line, as
+    /// [`Controller::leg_corrections`].
+    #[inline(never)]
+    fn constant_speed_sweep(&self, q: (f64, f64), dq: (f64, f64)) -> (f64, f64) {
+        let s = stance::constant_speed_sweep(
+            q.0,
+            q.1,
+            dq.0,
+            dq.1,
+            self.inputs.omega_stance_rad_s,
+            self.inputs.omega_swing_rad_s,
+        );
+        (s.angle_rad, s.rate_rad_s)
+    }
+
+    /// The swing's flexion of leg `leg` and its rate scaled to the initial
+    /// posture's foot lift for the current knee medium value, from the
+    /// flexion `flex` and its rate (see [`Controller::outputs`]); out of
+    /// line, as [`Controller::leg_corrections`].
+    #[inline(never)]
+    fn scaled_swing(&self, leg: Leg, flex: f64, flex_rate: f64) -> (f64, f64) {
+        let p = &self.params;
+        let knee = joint_index(leg, Joint::Knee);
+        let knee0 = kinematics::knee_for_length(
+            p.thigh_length_m,
+            p.shank_length_m,
+            self.state.l_org_m[leg as usize],
+        )
+        .unwrap_or(0.0);
+        let (g, dg) = stance::swing_lift_gain(
+            p.thigh_length_m,
+            p.shank_length_m,
+            knee0,
+            self.state.medium[knee].y,
+        );
+        (
+            p.knee_swing_rad * g * flex,
+            p.knee_swing_rad * (g * flex_rate + dg * self.state.medium[knee].v * flex),
+        )
+    }
+
+    /// The leg-length reflexes ([`reflex`]: the foot lowered by e_i + s_i)
+    /// and the stance-height compensation of leg `leg` at `q` = (x, z), with
+    /// the hip sweep and its rate (see [`Controller::outputs`]): e_i, s_i and
+    /// the correction to add to the leg's commands, if any. Out of line: the
+    /// outputs without these options (the default) do not carry their set-up.
+    #[inline(never)]
+    fn leg_corrections(
+        &self,
+        leg: Leg,
+        q: (f64, f64),
+        (sweep, sweep_rate): (f64, f64),
+        levelling_pitch_error: f64,
+        roll_reference: f64,
+    ) -> (f64, f64, Option<stance::LegCommand>) {
+        let p = &self.params;
+        let i = leg as usize;
+        let (hip, knee) = (joint_index(leg, Joint::Hip), joint_index(leg, Joint::Knee));
+        let (x, z) = q;
+        // The leg-length reflexes ([`reflex`]): the foot lowered by e_i + s_i.
+        let stance_now = z > 0.0;
+        let (e, e_rate) = if p.levelling {
+            let target = reflex::levelling_offset(
+                reflex::Tilt {
+                    roll_rad: self.inputs.roll_rad,
+                    roll_reference_rad: roll_reference,
+                    pitch_rad: levelling_pitch_error,
+                },
+                reflex::hip_y(leg, p.hip_half_width_m),
+                reflex::hip_x(leg, p.hip_half_length_m),
+                reflex::LevellingGains {
+                    roll: p.levelling_gain,
+                    pitch: p.levelling_pitch_gain,
+                },
+                p.levelling_limit_m,
+            );
+            let w = self.state.levelling_weight[i];
+            let w_rate = (f64::from(u8::from(stance_now)) - w) / p.levelling_blend_time_s;
+            (w * target, w_rate * target)
+        } else {
+            (0.0, 0.0)
+        };
+        let (s, s_rate) = if p.touchdown_search {
+            let s = self.state.search_m[i];
+            let search = reflex::Search::of(
+                stance_now,
+                x > 0.0,
+                self.inputs.foot_force_n[i],
+                p.search_force_n,
+            );
+            (
+                s,
+                search.rate(
+                    s,
+                    p.search_speed_m_s,
+                    p.search_depth_m,
+                    p.search_release_time_s,
+                ),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let reflexes = p.levelling || p.touchdown_search;
+        if p.stance_height_compensation || reflexes {
+            // In stance and swing alike, so that the commands stay continuous.
+            let sweep = stance::Sweep {
+                hip_medium_rad: self.state.medium[hip].y,
+                hip_medium_rate_rad_s: self.state.medium[hip].v,
+                knee_medium_rad: self.state.medium[knee].y,
+                knee_medium_rate_rad_s: self.state.medium[knee].v,
+                oscillation_rad: sweep,
+                oscillation_rate_rad_s: sweep_rate,
+            };
+            let c = if reflexes {
+                stance::offset_correction(
+                    p.thigh_length_m,
+                    p.shank_length_m,
+                    &sweep,
+                    p.stance_height_compensation,
+                    e + s,
+                    e_rate + s_rate,
+                )
+            } else {
+                stance::height_correction(p.thigh_length_m, p.shank_length_m, &sweep)
+            };
+            (e, s, Some(c))
+        } else {
+            (e, s, None)
+        }
     }
 
     /// The whole controller (parameters, inputs, state) in the portable,
@@ -1099,6 +1247,7 @@ impl Controller {
 /// [`Controller::amplitudes`]). `legs` keeps eq. (8) per leg for the knee
 /// medium value it was computed at: the leg length's cos and eq. (8)'s sin
 /// and arcsin are recomputed only when that value moves.
+#[inline(always)]
 fn amplitudes(
     p: &Params,
     inputs: &Inputs,
@@ -1150,4 +1299,54 @@ fn amplitudes(
         amplitude[i] = a;
     }
     (amplitude, clamped)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2 build of a step and of the outputs ([`Controller::step_avx2`])
+    /// gives the baseline's bits (on a CPU without AVX2 both are the baseline):
+    /// a walk with a knee transition, a gait blend to trot, and the contact
+    /// feedback and every reflex on.
+    #[test]
+    fn the_avx2_build_gives_the_baselines_bits() {
+        let params = Params {
+            contact_feedback: true,
+            levelling: true,
+            touchdown_search: true,
+            stance_height_compensation: true,
+            ..Params::default()
+        };
+        let mut inputs = Inputs::default();
+        inputs.target_rad[1] = 1.2;
+        let mut fast = Controller::new(params, inputs).expect("valid");
+        let mut base = fast.clone();
+        for k in 0..3000 {
+            if k == 1000 {
+                let mut i = fast.inputs().clone();
+                i.gait = Gait::Trot;
+                i.foot_force_n = [40.0, 0.0, 0.0, 40.0];
+                i.roll_rad = 0.03;
+                fast.set_inputs(i.clone()).expect("valid");
+                base.set_inputs(i).expect("valid");
+            }
+            fast.step(1e-3).expect("step");
+            base.step_baseline(1e-3).expect("step");
+            let bits = |o: Outputs| {
+                (o.command_rad
+                    .iter()
+                    .chain(&o.command_rate_rad_s)
+                    .chain(&o.torque_nm))
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+            };
+            assert_eq!(
+                bits(fast.outputs()),
+                bits(base.outputs_baseline()),
+                "step {k}"
+            );
+        }
+        assert_eq!(fast.encode(), base.encode());
+    }
 }

@@ -240,7 +240,15 @@ mod tests {
         };
         let (y, x) = (hip_y(Leg::LF, 0.3), hip_x(Leg::LF, 0.45));
         assert!(levelling_offset(roll(0.05), y, x, k, 0.03) < 0.0);
-        assert!(levelling_offset(roll(0.05), hip_y(Leg::RH, 0.3), hip_x(Leg::RH, 0.45), k, 0.03) > 0.0);
+        assert!(
+            levelling_offset(
+                roll(0.05),
+                hip_y(Leg::RH, 0.3),
+                hip_x(Leg::RH, 0.45),
+                k,
+                0.03
+            ) > 0.0
+        );
         assert!((levelling_offset(roll(0.05), y, x, k, 0.03) + 0.015).abs() < 1e-15);
         assert_eq!(levelling_offset(roll(0.5), y, x, k, 0.03), -0.03);
         assert_eq!(levelling_offset(roll(-0.5), y, x, k, 0.03), 0.03);
@@ -252,16 +260,34 @@ mod tests {
         let swing = (0.0, -0.15); // mid-swing: g = 1
         let lift_off = (-0.15, 0.0); // g = 1/2
         // LF swings, the others at mid-stance: left side up (roll > 0), by the full sway.
-        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[swing, stance, stance, stance]), 0.03);
+        assert_eq!(
+            sway_roll(0.03, (0.0, 1.0), &[swing, stance, stance, stance]),
+            0.03
+        );
         // RF swings: the right side up.
-        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[stance, swing, stance, stance]), -0.03);
+        assert_eq!(
+            sway_roll(0.03, (0.0, 1.0), &[stance, swing, stance, stance]),
+            -0.03
+        );
         // RF about to lift off: half the lean already.
-        assert!((sway_roll(0.03, (0.0, 1.0), &[stance, lift_off, stance, stance]) + 0.015).abs() < 1e-15);
+        assert!(
+            (sway_roll(0.03, (0.0, 1.0), &[stance, lift_off, stance, stance]) + 0.015).abs()
+                < 1e-15
+        );
         // A trot's diagonal pair (LF + RH) cancels.
-        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[swing, stance, stance, swing]), 0.0);
+        assert_eq!(
+            sway_roll(0.03, (0.0, 1.0), &[swing, stance, stance, swing]),
+            0.0
+        );
         // Clipped to the sway's amplitude; 0 when off.
-        assert_eq!(sway_roll(0.03, (0.0, 1.0), &[swing, stance, swing, stance]), 0.03);
-        assert_eq!(sway_roll(0.0, (0.0, 1.0), &[swing, stance, stance, stance]), 0.0);
+        assert_eq!(
+            sway_roll(0.03, (0.0, 1.0), &[swing, stance, swing, stance]),
+            0.03
+        );
+        assert_eq!(
+            sway_roll(0.0, (0.0, 1.0), &[swing, stance, stance, stance]),
+            0.0
+        );
         // Led by a quarter turn: the full lean at the lift-off, none at the touch-down.
         let touch_down = (0.15, 0.0);
         // (The others at mid-stance weigh 1/2 each then, and cancel but for one half.)
