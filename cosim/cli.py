@@ -144,10 +144,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     tr.add_argument(
         "--transition-timing",
-        choices=("progress", "clock"),
-        default="progress",
-        help="time each posture change by the measured progress (over the distance the plan gives it, at the "
-        "trunk's measured speed; default) or by the plan's clock (its transition time)",
+        choices=("clock", "progress"),
+        default="clock",
+        help="time each posture change by the plan's clock (its transition time; default) or by the measured "
+        "progress (over the distance the plan gives it, at the trunk's measured speed)",
     )
     _add_walking_options(tr)
     _add_common(tr, "results/traversal")

@@ -291,15 +291,17 @@ def run_cog_study(
 
 
 # --------------------------------------------------------------------------- experiment 2
-#: how the traversal's posture changes are timed: ``progress``, each over the distance the plan gives
-#: it at the robot's measured speed (Event.distance); ``clock``, over the plan's transition time
-TRANSITION_TIMINGS = ("progress", "clock")
+#: how the traversal's posture changes are timed: ``clock`` (the default), over the plan's transition
+#: time; ``progress``, each over the distance the plan gives it at the robot's measured speed
+#: (Event.distance). Measured on the 100-case envelope study: 91 (clock) against 88 (progress) of 100,
+#: 4 cases passing only with the clock and 1 only with the progress (README)
+TRANSITION_TIMINGS = ("clock", "progress")
 #: the longest a progress-timed transition may take, as a multiple of the plan's time
 PROGRESS_TIME_LIMIT = 2.0
 
 
 def traversal_events(
-    plan, timing: str = "progress", min_time: float = PlannerSettings().min_crouch_time
+    plan, timing: str = "clock", min_time: float = PlannerSettings().min_crouch_time
 ) -> list[Event]:
     """The plan's phases as events on the measured trunk position; with ``timing`` "progress" each
     transition covers the plan's distance (speed × transition time) at the measured speed, within
@@ -332,7 +334,7 @@ def run_traversal(
     robot: Optional[RobotParams] = None,
     envelope: Optional[TraversalEnvelope] = ENVELOPE,
     heading: Optional[HeadingHold] = None,
-    transition_timing: str = "progress",
+    transition_timing: str = "clock",
 ) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 

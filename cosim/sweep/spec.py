@@ -89,7 +89,7 @@ FACTORS: dict[str, Factor] = {
                choices=("position", "torque"), kind="choice"),
         Factor("reflexes", "controller", "the reflex preset (cosim.presets.REFLEXES) on", False, kind="bool"),
         Factor("transition_timing", "scenario", "how the traversal's posture changes are timed "
-               "(cosim.scenarios.TRANSITION_TIMINGS)", "progress", choices=("progress", "clock"), kind="choice",
+               "(cosim.scenarios.TRANSITION_TIMINGS)", "clock", choices=("clock", "progress"), kind="choice",
                scenarios=("traverse",)),
     )
 }
