@@ -55,9 +55,9 @@ def test_walk_20s_position_mode_moves_at_the_speed_the_paper_preserves(walk_20s,
 
 
 def test_walk_in_torque_mode(fmu_path):
-    # With the heading hold, as `cosim walk` runs by default. Without it the
-    # torque-mode walk of the defaults turns into walking backwards after a few
-    # seconds (measured: -4.8 m in 10 s; see the README).
+    # With the heading hold, as `cosim walk` runs by default. (Before the joints had
+    # their own damping, the torque-mode walk without the hold turned into walking
+    # backwards after a few seconds, -4.8 m in 10 s; now it walks forward: README.)
     r = run_cosim(CosimConfig(duration=10.0, mode="torque", fmu_path=fmu_path, heading=HeadingHold(), progress=False))
     assert r.completed, f"fell at {r.fell_at} s"
     s = walk_summary(r.record)
