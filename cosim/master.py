@@ -76,7 +76,6 @@ class ForwardSpeed:
     out over a window of a gait period); 0 until the first point."""
 
     def __init__(self, window: float, step: float):
-        self.window = window
         self.samples: deque[tuple[float, float]] = deque(maxlen=max(2, int(round(window / step)) + 1))
 
     def add(self, t: float, x: float) -> None:
@@ -216,7 +215,8 @@ class CosimResult:
             "fmu_parameters": c.parameters,
             "events": [
                 {"time_s": e.time, "at_x_m": e.at_x, "label": e.label, "values": dict(e.values),
-                 "distance_m": e.distance, "time_range_s": list(e.time_range)} for e in c.events
+                 "distance_m": e.distance,
+                 "time_range_s": list(e.time_range) if e.distance is not None else None} for e in c.events
             ],
             "events_fired": [{"time_s": t, "label": label} for t, label in self.fired],
             "robot": asdict(c.robot),
@@ -386,7 +386,9 @@ class ClosedLoop:
         self.ended_after_last_event = False  #: stopped by config.end_after_last_event
         self.min_clearance = MinClearance()
         self.steer = fmu.real_input("steer") if config.heading is not None else None
-        self.forward_speed = ForwardSpeed(config.speed_window, config.step)
+        #: the trunk's forward speed, kept only for events timed by the progress (Event.distance)
+        self.forward_speed = (ForwardSpeed(config.speed_window, config.step)
+                              if any(e.distance is not None for e in self.events) else None)
 
     @property
     def completed(self) -> bool:
@@ -410,13 +412,14 @@ class ClosedLoop:
         if config.stop_on_fall and has_fallen(m):
             self.fell_at = t
             return False
-        self.forward_speed.add(t, float(m.trunk_position[0]))
+        if self.forward_speed is not None:
+            self.forward_speed.add(t, float(m.trunk_position[0]))
         t0 = _time.perf_counter()
         while self.next_event < len(self.events):
             e = self.events[self.next_event]
             if e.time > t + 1e-9 or (e.at_x is not None and m.trunk_position[0] < e.at_x):
                 break
-            fmu.set(e.values_at(self.forward_speed.speed))
+            fmu.set(e.values if e.distance is None else e.values_at(self.forward_speed.speed))
             self.fired.append((t, e.label))
             self.next_event += 1
         if config.heading is not None:

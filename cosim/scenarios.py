@@ -308,17 +308,13 @@ def traversal_events(
     [``min_time``, PROGRESS_TIME_LIMIT × the plan's time]."""
     if timing not in TRANSITION_TIMINGS:
         raise ValueError(f"unknown transition timing {timing!r}: one of {', '.join(TRANSITION_TIMINGS)}")
-    events = []
-    for p in plan.phases:
-        if not p.targets:
-            continue
-        progress = timing == "progress"
-        events.append(Event(
-            0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}",
-            distance=plan.speed * p.transition_time if progress else None,
-            time_range=(min(min_time, p.transition_time), PROGRESS_TIME_LIMIT * p.transition_time),
-        ))
-    return events
+    if timing == "clock":
+        return [Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}")
+                for p in plan.phases if p.targets]
+    return [Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}",
+                  distance=plan.speed * p.transition_time,
+                  time_range=(min(min_time, p.transition_time), PROGRESS_TIME_LIMIT * p.transition_time))
+            for p in plan.phases if p.targets]
 
 
 def run_traversal(
@@ -366,7 +362,8 @@ def run_traversal(
     # The phases fire on the measured position: run until the last one is
     # ``settle_time`` beyond its transition, within twice the predicted time.
     events = traversal_events(plan, transition_timing, settings.min_crouch_time)
-    last_T = max(e.time_range[1] if e.distance is not None else plan.phases[-1].transition_time for e in events[-1:])
+    last = events[-1]
+    last_T = plan.phases[-1].transition_time if last.distance is None else last.time_range[1]
     config = CosimConfig(
         duration=2.0 * plan.duration,
         mode=mode,
