@@ -46,7 +46,7 @@ import numpy as np
 from .contract import LEGS
 from .records import LOAD_THRESHOLD, Record
 from .robot import RobotParams
-from .support import DEFAULT_WEIGHT, static_support
+from .support import DEFAULT_WEIGHT, static_loads, support_margins
 
 #: m, the model's foot-sphere radius
 FOOT_RADIUS = RobotParams().foot_radius
@@ -291,8 +291,8 @@ def gait_metrics(record: Record, foot_radius: float = FOOT_RADIUS, threshold: fl
                      contacts[leg][sel], leg, threshold, clearance_window)
         legs[leg] = g
     vals = list(legs.values())
-    support = static_support(record, contacts, sel, sample_weights(t[sel]), weight, threshold)
-    for leg, share in support.pop("static_loaded_share_per_leg").items():
+    support = _static_support(record, contacts, sel, weight, threshold)
+    for leg, share in zip(LEGS, support.pop("per_leg")):
         legs[leg].static_loaded_share = share
 
     def mean(attr):
@@ -314,6 +314,29 @@ def gait_metrics(record: Record, foot_radius: float = FOOT_RADIUS, threshold: fl
         "duty_measured": mean("duty_measured"),
         "dragged_swings": int(sum(g.dragged_swings for g in vals)),
         **support,
+    }
+
+
+def _static_support(record: Record, contacts: dict[str, np.ndarray], sel: np.ndarray, weight: float,
+                    threshold: float) -> dict:
+    """The quasi-static support (:mod:`cosim.support`) over the samples ``sel``: per leg (LEGS
+    order) and over all the legs' commanded stance time, the share with a static load above
+    ``threshold``; the support margin's minimum and time-weighted mean (m)."""
+    ts = record.time[sel]
+    stance = np.column_stack([record[f"{leg}.stance"][sel] > 0.5 for leg in LEGS])
+    feet = np.stack([contacts[leg][sel, :2] for leg in LEGS], axis=1)
+    cog = np.column_stack([record["cog.x"][sel], record["cog.y"][sel]])
+    loaded = static_loads(stance, feet, cog, weight) > threshold
+    w = sample_weights(ts)
+    stance_time = w @ stance
+    margins = support_margins(stance, feet, cog)
+    ok = np.isfinite(margins)
+    return {
+        "per_leg": [loaded_share(ts, stance[:, i], loaded[:, i]) for i in range(len(LEGS))],
+        "static_loaded_share": float((w @ (stance & loaded)).sum() / stance_time.sum())
+        if stance_time.sum() > 0 else math.nan,
+        "support_margin_min_m": float(np.min(margins[ok])) if ok.any() else math.nan,
+        "support_margin_mean_m": float(np.sum(margins[ok] * w[ok]) / np.sum(w[ok])) if ok.any() else math.nan,
     }
 
 

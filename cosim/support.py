@@ -29,8 +29,6 @@ import math
 
 import numpy as np
 
-from .contract import LEGS
-from .records import LOAD_THRESHOLD, Record
 from .robot import RobotParams
 
 #: N, the model's default robot's weight (trunk and legs)
@@ -109,32 +107,9 @@ def support_margin(feet: np.ndarray, cog: np.ndarray) -> float:
     return -min(_segment_distance(c, a, b) for a, b in edges)
 
 
-def static_support(record: Record, contact: dict[str, np.ndarray], sel: np.ndarray, weights: np.ndarray,
-                   weight: float = DEFAULT_WEIGHT, threshold: float = LOAD_THRESHOLD) -> dict:
-    """The static loaded share per leg and over the legs, and the support margin's
-    minimum and mean (m, over the samples with three stance feet or more), over the
-    samples ``sel`` (time-weighted by ``weights``, the sample spacing of the selected
-    samples). ``contact``: per leg, the contact point (samples × 3) of the whole record."""
-    stance = np.column_stack([record[f"{leg}.stance"][sel] > 0.5 for leg in LEGS])
-    feet = np.stack([contact[leg][sel, :2] for leg in LEGS], axis=1)
-    cog = np.column_stack([record["cog.x"][sel], record["cog.y"][sel]])
-    loads = static_loads(stance, feet, cog, weight)
-    loaded = loads > threshold
-    per_leg = {}
-    for i, leg in enumerate(LEGS):
-        w = weights[stance[:, i]]
-        per_leg[leg] = float(np.sum(w[loaded[stance[:, i], i]]) / np.sum(w)) if w.size else math.nan
-    w_all = np.sum([np.sum(weights[stance[:, i]]) for i in range(len(LEGS))])
-    share = float(sum(np.sum(weights[stance[:, i] & loaded[:, i]]) for i in range(len(LEGS))) / w_all) \
-        if w_all > 0 else math.nan
-    # Over the samples with three feet or more: with two, a statically stable walk has none.
-    margins = np.array([support_margin(feet[k, stance[k]], cog[k]) if stance[k].sum() >= 3 else math.nan
-                        for k in range(len(cog))])
-    ok = np.isfinite(margins)
-    return {
-        "static_loaded_share": share,
-        "static_loaded_share_per_leg": per_leg,
-        "support_margin_min_m": float(np.min(margins[ok])) if ok.any() else math.nan,
-        "support_margin_mean_m": float(np.sum(margins[ok] * weights[ok]) / np.sum(weights[ok]))
-        if ok.any() else math.nan,
-    }
+def support_margins(stance: np.ndarray, feet: np.ndarray, cog: np.ndarray) -> np.ndarray:
+    """m, :func:`support_margin` per sample (``stance``, ``feet``, ``cog`` as for
+    :func:`static_loads`), over the samples with three stance feet or more (with two, a
+    statically stable walk has none); NaN on the others."""
+    return np.array([support_margin(feet[k, stance[k]], cog[k]) if stance[k].sum() >= 3 else math.nan
+                     for k in range(len(cog))])
