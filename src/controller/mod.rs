@@ -973,15 +973,20 @@ impl Controller {
         // which it would otherwise feed back into every hip (see the README).
         // With posturePitchCompensation, the pitch the medium values imply on
         // level ground instead ([`reflex::posture_pitch`]).
+        // The posture's pitch, once, for the compensation and the levelling reflex.
+        let levelling_pitch = p.levelling && p.levelling_pitch_gain > 0.0;
+        let posture = (levelling_pitch || (p.bias_compensation && p.posture_pitch_compensation))
+            .then(|| {
+                reflex::posture_pitch(
+                    p.thigh_length_m,
+                    p.shank_length_m,
+                    &self.state.medium,
+                    p.hip_half_length_m,
+                )
+            });
         let (pitch, pitch_rate) = if !p.bias_compensation {
             (0.0, 0.0)
-        } else if p.posture_pitch_compensation {
-            let pp = reflex::posture_pitch(
-                p.thigh_length_m,
-                p.shank_length_m,
-                &self.state.medium,
-                p.hip_half_length_m,
-            );
+        } else if let (true, Some(pp)) = (p.posture_pitch_compensation, posture) {
             (pp.pitch_rad, pp.rate_rad_s)
         } else if p.pitch_filter_time_s > 0.0 {
             let f = self.state.pitch_filter;
@@ -1004,17 +1009,9 @@ impl Controller {
         out.sway_roll_rad = roll_reference;
         // The levelling reflex's pitch error: the measured pitch against the
         // pitch the posture implies on level ground (0 when the gain is 0).
-        let levelling_pitch_error = if p.levelling && p.levelling_pitch_gain > 0.0 {
-            self.inputs.pitch_rad
-                - reflex::posture_pitch(
-                    p.thigh_length_m,
-                    p.shank_length_m,
-                    &self.state.medium,
-                    p.hip_half_length_m,
-                )
-                .pitch_rad
-        } else {
-            0.0
+        let levelling_pitch_error = match posture {
+            Some(pp) if levelling_pitch => self.inputs.pitch_rad - pp.pitch_rad,
+            _ => 0.0,
         };
         out.held = std::array::from_fn(|i| p.contact_feedback && self.state.contact[i].held);
         for leg in Leg::ALL {
