@@ -49,6 +49,7 @@ __all__ = [
     "TraversalPlan",
     "plan_traversal",
     "leg_length",
+    "crouch_amplitude",
     "knee_for_length",
     "thigh_to_leg_angle",
     "hip_for_knee",
@@ -80,9 +81,19 @@ class Obstacle:
 class PlannerSettings:
     """Margins and limits of the plan."""
 
-    top_margin: float = 0.05  #: m, trunk top below the hole's top, for bobbing and pitch
+    top_margin: float = 0.05  #: m, trunk top below the hole's top, at least (a lower hole is refused)
+    #: m, the trunk top's margin below the hole's top the crouch takes where the legs allow it (knee at most
+    #: max_knee, eq. 8's amplitude within its limit), else top_margin: the crouched walk rolls ±0.05 rad and
+    #: pitches up to 0.05 rad, which take 4–5 cm at the trunk's corners and grazed the lowest holes' tops in the
+    #: study (README, "The traversal's envelope"); None: top_margin
+    preferred_top_margin: Optional[float] = 0.08
     min_side_margin: float = 0.0  #: m, each side, below which a hole is refused
-    crouch_time: float = 3.0  #: s, transition time T of eq. (6) for a crouch or an extension, at most
+    crouch_time: float = 3.0  #: s, transition time T of eq. (6) for a crouch, at most
+    #: s, transition time T of eq. (6) for an extension (phases 4 and 5), at least the crouches' T; None: the
+    #: crouches' T. Behind the wall there is room for a slow extension, which the crouches before it do not
+    #: have; 3 s extensions made the trunk bounce and step back into the wall in the study (README, "The
+    #: traversal's envelope").
+    extension_time: Optional[float] = 6.0
     min_crouch_time: float = 0.8  #: s, the shortest T the plan may use when the wall is close
     max_knee: float = 2.6  #: rad, deepest knee flexion the plan may ask for
     min_foot_amplitude_margin: float = 0.1  #: rad, eq. (8)'s amplitude must stay this far below amplitudeLimit
@@ -90,6 +101,10 @@ class PlannerSettings:
     resolution: float = 0.01  #: m, step of the search over trigger positions
     entry_margin: float = 0.05  #: m, phase 2 ends this far before the trunk's front meets the wall
     stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and 4–5) overlap; 0 = strictly staged
+    #: True: phases 4 and 5 start together once the trunk's rear is ``entry_margin`` past the back face, so the
+    #: trunk rises level (the pitch of a staged stand-up moves the hips apart and the stance feet with them,
+    #: which stepped the trunk back into the wall in the study); False: the paper's staged extension.
+    level_stand_up: bool = True
 
 
 @dataclass(frozen=True)
@@ -165,6 +180,12 @@ class TraversalPlan:
         d = asdict(self)
         d["phases"] = [asdict(p) for p in self.phases]
         return d
+
+
+def crouch_amplitude(stand_leg: float, crouch_leg: float, mu: float) -> float:
+    """rad, the hip amplitude eq. (8) gives a leg of length ``crouch_leg`` (m) to keep the standing leg's
+    (``stand_leg``) step length at the amplitude sqrt(``mu``)."""
+    return math.asin(min(1.0, stand_leg * math.sin(math.sqrt(mu)) / crouch_leg))
 
 
 def knee_for_length(l1: float, l2: float, length: float) -> float:
@@ -249,12 +270,18 @@ def plan_traversal(
             f"hip height {lowest_leg:.3f} m) needs {lowest_hole:.3f} m with the trunk ({top_above_hip:.3f} m above "
             f"the hips) and a {settings.top_margin:.3f} m margin: it cannot pass"
         )
-    amplitude = math.asin(min(1.0, stand_leg * math.sin(math.sqrt(mu)) / crouch_leg))
-    if amplitude > settings.amplitude_limit - settings.min_foot_amplitude_margin:
+    amplitude_cap = settings.amplitude_limit - settings.min_foot_amplitude_margin
+    if crouch_amplitude(stand_leg, crouch_leg, mu) > amplitude_cap:
         raise PlanError(
-            f"crouched to {crouch_leg:.3f} m the legs would need a hip amplitude of {amplitude:.3f} rad (eq. 8) "
-            f"to keep the step length, above the limit {settings.amplitude_limit:.3f} rad less a margin: lower mu"
+            f"crouched to {crouch_leg:.3f} m the legs would need a hip amplitude of "
+            f"{crouch_amplitude(stand_leg, crouch_leg, mu):.3f} rad (eq. 8) to keep the step length, above the "
+            f"limit {settings.amplitude_limit:.3f} rad less a margin: lower mu"
         )
+    if settings.preferred_top_margin is not None and settings.preferred_top_margin > settings.top_margin:
+        # Deeper, where the knee and eq. 8's amplitude allow it (the amplitude grows as the leg shortens).
+        shortest = max(lowest_leg, stand_leg * math.sin(math.sqrt(mu)) / math.sin(amplitude_cap))
+        preferred = obstacle.hole_height - settings.preferred_top_margin - top_above_hip
+        crouch_leg = min(crouch_leg, max(preferred, shortest))
     crouch_knee = knee_for_length(l1, l2, crouch_leg)
     crouch_hip = hip_for_knee(robot, crouch_knee)
     v = expected_speed(mu, omega_stance, stand_leg)
@@ -267,13 +294,19 @@ def plan_traversal(
     stages = 2.0 - settings.stage_overlap  # transitions' worth of distance the two crouches need
     T = min(settings.crouch_time, approach / (stages * v))
     dx_transition = v * T  # m travelled during one transition
+    T_up = T
+    if settings.extension_time is not None:
+        if not (math.isfinite(settings.extension_time) and settings.extension_time > 0):
+            raise PlanError(f"extension_time = {settings.extension_time} s is out of its valid range (0, inf) s")
+        T_up = max(T, settings.extension_time)
+    dx_up = v * T_up  # m travelled during one extension
     res = settings.resolution
 
     def legs_at(x: float, starts: dict) -> tuple[float, float]:
         """Front and hind leg lengths at trunk-centre position x for phase starts (x positions)."""
         def medium(start_down, start_up):
             share_down = eq7_share((x - start_down) / v, T, tc) if start_down is not None else 0.0
-            share_up = eq7_share((x - start_up) / v, T, tc) if start_up is not None else 0.0
+            share_up = eq7_share((x - start_up) / v, T_up, tc) if start_up is not None else 0.0
             knee = robot.knee0 + (crouch_knee - robot.knee0) * share_down
             knee += (robot.knee0 - knee) * share_up  # share_up is 0 until the extension starts
             return leg_length(l1, l2, knee)
@@ -309,22 +342,26 @@ def plan_traversal(
     # The extensions may not eat more of the top margin than the crouch leaves
     # for the walk's own bobbing and pitch: keep 80 % of it.
     target_clearance = min(0.8 * settings.top_margin, max(0.0, min_top_clearance(starts, s1, x_exit + dx_transition)))
-    s4 = x_entry
-    while s4 < x_exit:
-        trial = {**starts, 4: s4}
-        if min_top_clearance(trial, x_entry, x_exit + 3 * dx_transition) >= target_clearance:
-            break
-        s4 += res
-    starts[4] = s4
-    # Phase 5 (hind legs up): the earliest start once phase 4 is far enough along.
-    s5 = s4 + (1.0 - settings.stage_overlap) * dx_transition
-    while s5 < x_exit + 3 * dx_transition:
-        trial = {**starts, 5: s5}
-        if min_top_clearance(trial, x_entry, x_exit + 4 * dx_transition) >= target_clearance:
-            break
-        s5 += res
-    starts[5] = s5
-    predicted = min_top_clearance(starts, x_centre0, x_exit + 4 * dx_transition)
+    if settings.level_stand_up:
+        starts[4] = starts[5] = x_exit + settings.entry_margin
+    else:
+        s4 = x_entry
+        while s4 < x_exit:
+            trial = {**starts, 4: s4}
+            if min_top_clearance(trial, x_entry, x_exit + 3 * dx_up) >= target_clearance:
+                break
+            s4 += res
+        starts[4] = s4
+        # Phase 5 (hind legs up): the earliest start once phase 4 is far enough along.
+        s5 = s4 + (1.0 - settings.stage_overlap) * dx_up
+        while s5 < x_exit + 3 * dx_up:
+            trial = {**starts, 5: s5}
+            if min_top_clearance(trial, x_entry, x_exit + 4 * dx_up) >= target_clearance:
+                break
+            s5 += res
+        starts[5] = s5
+    s4, s5 = starts[4], starts[5]
+    predicted = min_top_clearance(starts, x_centre0, x_exit + 4 * dx_up)
     if predicted < 0:
         raise PlanError(f"no schedule keeps the trunk clear of the hole's top (best {predicted:.3f} m)")
     if envelope is not None:  # passable: is it one of the obstacles the traversal is made for?
@@ -341,19 +378,20 @@ def plan_traversal(
         ),
         Phase(3, "crouched walking in the tight space", x_entry, T, {}),
         Phase(
-            4, "extend the front legs as the body goes out", s4, T, posture_targets(FRONT_LEGS, robot.hip0, robot.knee0)
+            4, "extend the front legs as the body goes out", s4, T_up,
+            posture_targets(FRONT_LEGS, robot.hip0, robot.knee0),
         ),
         Phase(
             5,
             "extend the hind legs back to the initial posture",
             s5,
-            T,
+            T_up,
             posture_targets(HIND_LEGS, robot.hip0, robot.knee0),
         ),
     ]
     for p in phases:
         p.predicted_time = (p.trigger_x - x_centre0) / v
-    end_x = max(s5 + 2 * dx_transition, x_exit + 0.5)
+    end_x = max(s5 + 2 * dx_up, x_exit + 0.5)
     return TraversalPlan(
         obstacle=obstacle,
         speed=v,

@@ -16,6 +16,7 @@ A spec is a TOML or JSON file, or command-line flags, or both (flags win)::
     mode = ["position", "torque"]
     "param.levellingGain" = 0.8                   # any FMU parameter by its FMI name
     robot = {kp = 2500.0}                         # RobotParams fields (or "robot.kp" = 2500.0)
+    planner = {extension_time = 6.0}              # PlannerSettings fields, traverse only
 
 Every value is checked here, before any simulation: a bad key or value ends
 with :class:`SpecError` naming it and its valid range. See :data:`FACTORS`
@@ -233,7 +234,7 @@ def parse_spec(raw: dict, fmu_path=None) -> StudySpec:
 def _flatten_factors(factors: dict) -> dict:
     out = {}
     for name, value in factors.items():
-        if name in ("param", "robot") and isinstance(value, dict):
+        if name in ("param", "robot", "planner") and isinstance(value, dict):
             for sub, v in value.items():
                 out[f"{name}.{sub}"] = v
         else:
@@ -254,6 +255,12 @@ def _robot_fields() -> dict:
     from ..robot import RobotParams
 
     return {f.name: f.type for f in fields(RobotParams)}
+
+
+def _planner_fields() -> dict:
+    from ..planner import PlannerSettings
+
+    return {f.name: f.type.removeprefix("Optional[").removesuffix("]") for f in fields(PlannerSettings)}
 
 
 def _check_factor(name: str, value: Any, design: str, variables) -> Any:
@@ -301,28 +308,16 @@ def _check_value(name: str, value: Any, variables) -> Any:
         return value
     if name.startswith("robot."):
         fname = name[len("robot."):]
-        types = _robot_fields()
-        if fname not in types:
-            numeric = sorted(k for k, t in types.items() if t in ("float", "int", "bool"))
-            raise SpecError(f"factor {name}: RobotParams has no field {fname!r}; fields: {', '.join(numeric)}")
-        t = types[fname]
-        if t == "bool":
-            if not isinstance(value, bool):
-                raise SpecError(f"factor {name}: true or false, got {value!r}")
-            return value
-        if t == "str":
-            if not isinstance(value, str):
-                raise SpecError(f"factor {name}: a string, got {value!r}")
-            return value
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise SpecError(f"factor {name}: a finite number, got {value!r}")
         if fname in ("trunk_mass", "friction"):
             raise SpecError(f"factor {name}: use the factor {'trunk_mass_kg' if fname == 'trunk_mass' else 'friction'}")
-        return int(value) if t == "int" else float(value)
+        return _field_value(name, fname, value, _robot_fields(), "RobotParams")
+    if name.startswith("planner."):
+        return _field_value(name, name[len("planner."):], value, _planner_fields(), "PlannerSettings")
     f = FACTORS.get(name)
     if f is None:
-        raise SpecError(f"unknown factor {name!r}: one of {', '.join(FACTORS)}, param.<FMU parameter> or "
-                        f"robot.<RobotParams field> (python -m cosim sweep --list-factors)")
+        raise SpecError(f"unknown factor {name!r}: one of {', '.join(FACTORS)}, param.<FMU parameter>, "
+                        f"robot.<RobotParams field> or planner.<PlannerSettings field> "
+                        f"(python -m cosim sweep --list-factors)")
     if f.kind == "choice":
         if value not in f.choices:
             raise SpecError(f"factor {name} = {value!r}: one of {', '.join(map(str, f.choices))}")
@@ -336,6 +331,26 @@ def _check_value(name: str, value: Any, variables) -> Any:
     if not (math.isfinite(value) and f.lo < value <= f.hi):
         raise SpecError(f"factor {name} = {value!r} is out of its valid range ({f.lo}, {f.hi}]")
     return float(value)
+
+
+def _field_value(name: str, fname: str, value: Any, types: dict, owner: str) -> Any:
+    """The checked ``value`` of the factor ``name``, which sets the field ``fname`` of the dataclass ``owner``
+    (``types``: field → type name)."""
+    if fname not in types:
+        numeric = sorted(k for k, t in types.items() if t in ("float", "int", "bool"))
+        raise SpecError(f"factor {name}: {owner} has no field {fname!r}; fields: {', '.join(numeric)}")
+    t = types[fname]
+    if t == "bool":
+        if not isinstance(value, bool):
+            raise SpecError(f"factor {name}: true or false, got {value!r}")
+        return value
+    if t == "str":
+        if not isinstance(value, str):
+            raise SpecError(f"factor {name}: a string, got {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise SpecError(f"factor {name}: a finite number, got {value!r}")
+    return int(value) if t == "int" else float(value)
 
 
 def _check_conflicts(factors: dict) -> None:
@@ -352,6 +367,9 @@ def _check_scenarios(factors: dict) -> None:
     scenarios = set(value) if isinstance(value, list) else {value}
     for name in factors:
         f = FACTORS.get(name)
+        if name.startswith("planner.") and "traverse" not in scenarios:
+            raise SpecError(f"factor {name} sets the traversal's planner, but this study's scenario is "
+                            f"{'/'.join(sorted(scenarios))}")
         if f is not None and not scenarios & set(f.scenarios):
             raise SpecError(f"factor {name} applies to the {'/'.join(f.scenarios)} scenario only, but this study's "
                             f"scenario is {'/'.join(sorted(scenarios))}")
@@ -454,7 +472,7 @@ def normalise(inputs: dict, fmu_path=None) -> Case:
         if scenario in f.scenarios:
             out[f.name] = inputs.get(f.name, f.default)
     for name, value in inputs.items():
-        if name.startswith(("param.", "robot.")):
+        if name.startswith(("param.", "robot.", "planner.")):
             out[name] = value
     path = str(fmu_path) if fmu_path else None
     if out.get("amplitude_rad") is None and "param.mu" not in out:
@@ -495,4 +513,6 @@ def list_factors() -> str:
                  "in its modelDescription range")
     lines.append("  robot.<FIELD>     robot      any cosim.robot.RobotParams field (kp, kd, torque_limit, "
                  "contact_stiffness, ...)")
+    lines.append("  planner.<FIELD>   planner    any cosim.planner.PlannerSettings field (top_margin, extension_time, "
+                 "...) [traverse only]")
     return "\n".join(lines)

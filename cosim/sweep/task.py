@@ -173,6 +173,13 @@ def parameters_of(case: Case, fmu_path) -> dict:
     return params
 
 
+def planner_of(case: Case):
+    """The PlannerSettings of a case: the defaults, then any ``planner.<field>``."""
+    from ..planner import PlannerSettings
+
+    return PlannerSettings(**{k[len("planner."):]: v for k, v in case.as_dict().items() if k.startswith("planner.")})
+
+
 def obstacle_of(case: Case):
     from ..planner import Obstacle
 
@@ -225,7 +232,7 @@ def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> Res
     from ..scenarios import STAND_TOLERANCE, run_traversal
 
     r = run_traversal(out, obstacle_of(case), fmu_path, mode=case["mode"], progress=False, animate=False,
-                      parameters=params, robot=robot, transition_timing=case["transition_timing"])
+                      settings=planner_of(case), parameters=params, robot=robot, transition_timing=case["transition_timing"])
     m, result = r["metrics"], r["result"]
     g = gait_metrics(result.record)
     fell = m["fell_at_s"] is not None

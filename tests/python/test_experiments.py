@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from cosim.model import RobotParams, trunk_clearance  # noqa: E402
-from cosim.planner import Obstacle, PlanError, leg_length, plan_traversal, trunk_pose  # noqa: E402
+from cosim.planner import Obstacle, PlannerSettings, PlanError, leg_length, plan_traversal, trunk_pose  # noqa: E402
 from cosim.scenarios import run_cog_study, run_fig2, run_traversal  # noqa: E402
 
 
@@ -28,7 +28,7 @@ def test_planner_crouches_by_inverse_kinematics_below_the_hole():
     plan = plan_traversal()
     robot = RobotParams()
     top = plan.crouch_hip_height + robot.trunk_height / 2
-    assert top == pytest.approx(0.4 - 0.05)
+    assert top == pytest.approx(0.4 - 0.08)  # the preferred margin, which the legs allow in this hole
     assert leg_length(0.35, 0.38, plan.crouch_knee) == pytest.approx(plan.crouch_hip_height, abs=1e-12)
     assert [p.number for p in plan.phases] == [1, 2, 3, 4, 5]
     triggers = [p.trigger_x for p in plan.phases]
@@ -38,7 +38,37 @@ def test_planner_crouches_by_inverse_kinematics_below_the_hole():
     wall = plan.obstacle.wall(robot, plan.x_front0)
     pos, rot = trunk_pose(robot, plan.phases[2].trigger_x + 0.3, plan.crouch_hip_height, plan.crouch_hip_height)
     c = trunk_clearance(wall, pos, rot, robot)
-    assert c.in_wall and c.top == pytest.approx(0.05) and c.side == pytest.approx(0.04)
+    assert c.in_wall and c.top == pytest.approx(0.08) and c.side == pytest.approx(0.04)
+
+
+def test_planner_stands_up_level_and_slowly_behind_the_wall():
+    plan = plan_traversal()
+    robot = RobotParams()
+    p4, p5 = plan.phases[3], plan.phases[4]
+    x_exit = plan.obstacle.wall(robot, plan.x_front0).x_back + robot.trunk_length / 2
+    assert p4.trigger_x == p5.trigger_x == pytest.approx(x_exit + PlannerSettings().entry_margin)
+    assert p4.transition_time == p5.transition_time == 6.0
+    assert plan.phases[0].transition_time <= 3.0  # the crouches are as fast as the approach needs
+
+
+def test_planner_keeps_the_papers_staged_extension_and_its_margin_on_request():
+    settings = PlannerSettings(level_stand_up=False, extension_time=None, preferred_top_margin=None)
+    plan = plan_traversal(settings=settings)
+    assert plan.crouch_hip_height + RobotParams().trunk_height / 2 == pytest.approx(0.4 - 0.05)
+    p4, p5 = plan.phases[3], plan.phases[4]
+    assert p4.trigger_x < p5.trigger_x
+    assert p4.transition_time == p5.transition_time == plan.phases[0].transition_time
+
+
+@pytest.mark.parametrize("height", [0.342, 0.35, 0.37])
+def test_planner_crouches_deeper_only_as_far_as_the_knee_allows(height):
+    settings = PlannerSettings()
+    plan = plan_traversal(Obstacle(hole_height=height), settings=settings)
+    margin = height - plan.crouch_hip_height - RobotParams().trunk_height / 2
+    assert settings.top_margin <= margin <= settings.preferred_top_margin + 1e-12
+    assert plan.crouch_knee <= settings.max_knee + 1e-12
+    # either the preferred margin or the deepest crouch
+    assert margin == pytest.approx(settings.preferred_top_margin) or plan.crouch_knee == pytest.approx(settings.max_knee)
 
 
 @pytest.mark.parametrize(
