@@ -30,6 +30,19 @@ def _parse_param(text: str) -> tuple[str, object]:
         raise argparse.ArgumentTypeError(f"--param {name}: {value!r} is not a number or true/false") from None
 
 
+def _parse_setting(text: str) -> tuple[str, object]:
+    """NAME=VALUE of a planner setting: a number, true/false or none."""
+    if "=" not in text:
+        raise argparse.ArgumentTypeError(f"--planner wants NAME=VALUE, got {text!r}")
+    name, value = text.split("=", 1)
+    if value.strip().lower() == "none":
+        return name.strip(), None
+    try:
+        return _parse_param(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"--planner {name}: {value!r} is not a number, true/false or none") from None
+
+
 def _positive(text: str) -> float:
     try:
         v = float(text)
@@ -268,6 +281,28 @@ def _add_obstacle_args(p: argparse.ArgumentParser) -> None:
         "(height from the lowest passable + 0.02 m to 0.6 m, width 0.76-1.2 m, wall 0.6-3 m ahead, "
         "0.1-0.6 m thick), which is refused otherwise",
     )
+    p.add_argument(
+        "--planner",
+        type=_parse_setting,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a cosim.planner.PlannerSettings field, e.g. level_stand_up=false extension_time=3 for the paper's "
+        "staged stand-up at the crouches' speed (repeatable; README, \"The traversal's envelope\")",
+    )
+
+
+def _planner_settings(args):
+    """The PlannerSettings of ``--planner NAME=VALUE``; PlanError naming an unknown field and the fields."""
+    from dataclasses import fields
+
+    from .planner import PlannerSettings, PlanError
+
+    names = {f.name for f in fields(PlannerSettings)}
+    for name, _ in args.planner:
+        if name not in names:
+            raise PlanError(f"--planner {name}: PlannerSettings has no such field; fields: {', '.join(sorted(names))}")
+    return PlannerSettings(**dict(args.planner))
 
 
 def _fail(message: str) -> int:
@@ -353,6 +388,8 @@ def _plan_or_fail(args, params: dict):
         _obstacle(args),
         mu=start_value(variables, "mu", params),
         omega_stance=start_value(variables, "omegaStance", params),
+        settings=_planner_settings(args),
+        tc=start_value(variables, "Tc", params),
         envelope=_envelope(args),
     )
 
@@ -433,6 +470,7 @@ def cmd_traverse(args) -> int:
         animate=not args.no_gif,
         parameters=params,
         robot=robot_with_contact(args.contact),
+        settings=_planner_settings(args),
         envelope=_envelope(args),
         transition_timing=args.transition_timing,
     )
@@ -475,7 +513,8 @@ def cmd_report(args) -> int:
     )
     print("experiment 2: traversal of the hole")
     tr = run_traversal(
-        out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress, envelope=_envelope(args)
+        out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress, envelope=_envelope(args),
+        settings=_planner_settings(args),
     )
     path = write_report(out, fig2, cog, tr, gait, cog_reflexes=cog_reflexes)
     m = tr["metrics"]

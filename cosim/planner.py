@@ -50,6 +50,7 @@ __all__ = [
     "plan_traversal",
     "leg_length",
     "crouch_amplitude",
+    "thigh_amplitude_limit",
     "knee_for_length",
     "thigh_to_leg_angle",
     "hip_for_knee",
@@ -175,6 +176,9 @@ class TraversalPlan:
     side_margin: float = math.nan  #: m, each side, robot centred
     duration: float = math.nan  #: s, predicted time until the trunk is 0.5 m past the wall
     x_front0: float = 0.0  #: m, trunk front at the start
+    #: rad, the FMU's amplitudeLimit the crouch needs to keep the knees below the hole's top
+    #: (:func:`thigh_amplitude_limit`); None: eq. (8)'s amplitude keeps them there
+    amplitude_limit: Optional[float] = None
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -186,6 +190,19 @@ def crouch_amplitude(stand_leg: float, crouch_leg: float, mu: float) -> float:
     """rad, the hip amplitude eq. (8) gives a leg of length ``crouch_leg`` (m) to keep the standing leg's
     (``stand_leg``) step length at the amplitude sqrt(``mu``)."""
     return math.asin(min(1.0, stand_leg * math.sin(math.sqrt(mu)) / crouch_leg))
+
+
+def thigh_amplitude_limit(
+    robot: RobotParams, hole_height: float, crouch_leg: float, crouch_hip: float, margin: float
+) -> Optional[float]:
+    """rad, the largest hip amplitude about ``crouch_hip`` that keeps the top of the knees (thigh rods of radius
+    ``link_radius``) ``margin`` m below the hole's top with the hips ``crouch_leg`` m high; None: any. In a deep
+    crouch the thigh is near horizontal and eq. (8) widens the sweep, so at the front of the stroke the knee rises
+    above the hip (the thighs touched the lintel of the lowest holes in the study)."""
+    c = (crouch_leg + robot.link_radius - hole_height + margin) / robot.thigh_length  # cos of the highest thigh
+    if c <= -1.0:
+        return None
+    return math.acos(min(1.0, c)) - crouch_hip
 
 
 def knee_for_length(l1: float, l2: float, length: float) -> float:
@@ -284,6 +301,15 @@ def plan_traversal(
         crouch_leg = min(crouch_leg, max(preferred, shortest))
     crouch_knee = knee_for_length(l1, l2, crouch_leg)
     crouch_hip = hip_for_knee(robot, crouch_knee)
+    amplitude_limit = thigh_amplitude_limit(robot, obstacle.hole_height, crouch_leg, crouch_hip, settings.top_margin)
+    if amplitude_limit is not None and amplitude_limit >= crouch_amplitude(stand_leg, crouch_leg, mu):
+        amplitude_limit = None  # eq. (8)'s sweep keeps the knees low enough
+    if amplitude_limit is not None and amplitude_limit < math.sqrt(mu):
+        raise PlanError(
+            f"crouched to {crouch_leg:.3f} m the knees would rise within {settings.top_margin:.3f} m of the "
+            f"{obstacle.hole_height:.3f} m hole's top even at the standing hip amplitude {math.sqrt(mu):.3f} rad "
+            f"(at most {max(amplitude_limit, 0.0):.3f} rad): lower mu"
+        )
     v = expected_speed(mu, omega_stance, stand_leg)
 
     x_front0 = robot.trunk_length / 2
@@ -405,6 +431,7 @@ def plan_traversal(
         side_margin=side_margin,
         duration=(end_x - x_centre0) / v,
         x_front0=x_front0,
+        amplitude_limit=amplitude_limit,
     )
 
 

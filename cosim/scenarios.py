@@ -354,6 +354,8 @@ def run_traversal(
         tc=start_value(variables, "Tc", params),
         envelope=envelope,
     )
+    if plan.amplitude_limit is not None:  # the crouched sweep narrowed for the knees (the plan's reason)
+        params["amplitudeLimit"] = min(plan.amplitude_limit, start_value(variables, "amplitudeLimit", params))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "plan.json", "w") as f:

@@ -14,7 +14,9 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from cosim.model import RobotParams, trunk_clearance  # noqa: E402
-from cosim.planner import Obstacle, PlannerSettings, PlanError, leg_length, plan_traversal, trunk_pose  # noqa: E402
+from cosim.planner import (  # noqa: E402
+    Obstacle, PlannerSettings, PlanError, crouch_amplitude, leg_length, plan_traversal, trunk_pose,
+)
 from cosim.scenarios import run_cog_study, run_fig2, run_traversal  # noqa: E402
 
 
@@ -60,7 +62,7 @@ def test_planner_keeps_the_papers_staged_extension_and_its_margin_on_request():
     assert p4.transition_time == p5.transition_time == plan.phases[0].transition_time
 
 
-@pytest.mark.parametrize("height", [0.342, 0.35, 0.37])
+@pytest.mark.parametrize("height", [0.343, 0.35, 0.37])
 def test_planner_crouches_deeper_only_as_far_as_the_knee_allows(height):
     settings = PlannerSettings()
     plan = plan_traversal(Obstacle(hole_height=height), settings=settings)
@@ -91,9 +93,23 @@ def test_planner_refuses_impossible_holes(obstacle, reason):
         plan_traversal(obstacle)
 
 
+def test_planner_narrows_the_crouched_sweep_to_keep_the_knees_below_the_hole():
+    robot, settings = RobotParams(), PlannerSettings()
+    low = plan_traversal(Obstacle(hole_height=0.345), mu=0.15**2)
+    # eq. (8) would sweep the crouched hips by 0.5 rad: at its front the knee would rise above the hole's top
+    assert crouch_amplitude(0.632, low.crouch_hip_height, 0.15**2) > 0.45
+    assert low.amplitude_limit == pytest.approx(0.342, abs=1e-3)
+    thigh = low.crouch_hip + low.amplitude_limit
+    knee_top = low.crouch_hip_height - robot.thigh_length * math.cos(thigh) + robot.link_radius
+    assert knee_top == pytest.approx(0.345 - settings.top_margin)
+    # the main job's hole and amplitude need no limit
+    assert plan_traversal(mu=0.01).amplitude_limit is None
+    assert plan_traversal(Obstacle(hole_height=0.345), mu=0.01).amplitude_limit is None
+
+
 def test_envelope_can_be_left_on_request():
     plan = plan_traversal(Obstacle(hole_height=0.65), envelope=None)
-    assert plan.crouch_hip_height > 0.5
+    assert plan.crouch_hip_height > 0.45
 
 
 def test_cli_refuses_an_impossible_hole_before_simulating(tmp_path):

@@ -17,6 +17,7 @@ from cosim.description import DEFAULT_FMU
 from cosim.report import sweep_sections
 from cosim.sweep.case import Case, ResultRow
 from cosim.sweep.spec import SpecError, load_spec_file, merge, normalise, parse_factor_flag, parse_spec
+from cosim.planner import PlannerSettings
 from cosim.sweep.store import ResultStore
 from cosim.sweep.study import load_summary, run_study
 
@@ -37,6 +38,9 @@ WALK = {"scenario": "walk", "duration_s": 2.0}
     ({"factors": {"param.mu": [0.01, 2.0]}}, ["param.mu", "[0.0, 1.0]"]),
     ({"factors": {"param.muu": 0.01}}, ["unknown FMU variable 'muu'"]),
     ({"factors": {"robot.kq": 1.0}}, ["RobotParams has no field 'kq'", "kp"]),
+    ({"factors": {"planner.top_marg": 0.1}}, ["PlannerSettings has no field 'top_marg'", "top_margin"]),
+    ({"factors": {"planner.level_stand_up": 1}}, ["planner.level_stand_up", "true or false"]),
+    ({"factors": {"scenario": "walk", "planner.top_margin": 0.1}}, ["sets the traversal's planner", "walk"]),
     ({"factors": {"amplitude_rad": 0.1, "param.mu": 0.01}}, ["amplitude_rad and param.mu"]),
     ({"factors": {"friction": [0.5, 0.5]}}, ["repeated levels"]),
     ({"factors": {"scenario": "walk", "hole_height_m": 0.5}}, ["hole_height_m applies to the traverse scenario"]),
@@ -95,6 +99,17 @@ def test_the_example_studies_parse():
     walking = parse_spec(load_spec_file(root / "studies" / "walking-envelope.toml")).cases()
     assert len(walking) == 32 and {c["gait"] for c in walking} == {"walk", "trot"}
     assert min(c["period_s"] for c in walking) >= 0.6 and max(c["amplitude_rad"] for c in walking) <= 0.2
+
+
+def test_planner_factors_reach_the_plan():
+    from cosim.sweep.task import planner_of
+
+    spec = parse_spec({"factors": {"scenario": "traverse", "planner": {"level_stand_up": [True, False]},
+                                   "planner.extension_time": 4}})
+    cases = spec.cases()
+    assert sorted(planner_of(c).level_stand_up for c in cases) == [False, True]
+    assert {planner_of(c).extension_time for c in cases} == {4.0}
+    assert len({c.key for c in cases}) == 2 and planner_of(normalise({"scenario": "traverse"})) == PlannerSettings()
 
 
 def test_case_key_is_of_the_normalised_inputs():
