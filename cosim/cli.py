@@ -296,7 +296,7 @@ def _planner_settings(args):
     """The PlannerSettings of ``--planner NAME=VALUE``; PlanError naming an unknown field and the fields."""
     from dataclasses import fields
 
-    from .planner import PlannerSettings, PlanError
+    from .planner import PlanError, PlannerSettings
 
     names = {f.name for f in fields(PlannerSettings)}
     for name, _ in args.planner:

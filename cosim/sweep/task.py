@@ -232,7 +232,8 @@ def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> Res
     from ..scenarios import STAND_TOLERANCE, run_traversal
 
     r = run_traversal(out, obstacle_of(case), fmu_path, mode=case["mode"], progress=False, animate=False,
-                      settings=planner_of(case), parameters=params, robot=robot, transition_timing=case["transition_timing"])
+                      settings=planner_of(case), parameters=params, robot=robot,
+                      transition_timing=case["transition_timing"])
     m, result = r["metrics"], r["result"]
     g = gait_metrics(result.record)
     fell = m["fell_at_s"] is not None

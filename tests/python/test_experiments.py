@@ -15,7 +15,13 @@ sys.path.insert(0, str(ROOT))
 
 from cosim.model import RobotParams, trunk_clearance  # noqa: E402
 from cosim.planner import (  # noqa: E402
-    Obstacle, PlannerSettings, PlanError, crouch_amplitude, leg_length, plan_traversal, trunk_pose,
+    Obstacle,
+    PlanError,
+    PlannerSettings,
+    crouch_amplitude,
+    leg_length,
+    plan_traversal,
+    trunk_pose,
 )
 from cosim.scenarios import run_cog_study, run_fig2, run_traversal  # noqa: E402
 
@@ -70,7 +76,8 @@ def test_planner_crouches_deeper_only_as_far_as_the_knee_allows(height):
     assert settings.top_margin <= margin <= settings.preferred_top_margin + 1e-12
     assert plan.crouch_knee <= settings.max_knee + 1e-12
     # either the preferred margin or the deepest crouch
-    assert margin == pytest.approx(settings.preferred_top_margin) or plan.crouch_knee == pytest.approx(settings.max_knee)
+    deepest = plan.crouch_knee == pytest.approx(settings.max_knee)
+    assert margin == pytest.approx(settings.preferred_top_margin) or deepest
 
 
 @pytest.mark.parametrize(

@@ -14,10 +14,10 @@ import pytest
 
 from cosim.cli import main
 from cosim.description import DEFAULT_FMU
+from cosim.planner import PlannerSettings
 from cosim.report import sweep_sections
 from cosim.sweep.case import Case, ResultRow
 from cosim.sweep.spec import SpecError, load_spec_file, merge, normalise, parse_factor_flag, parse_spec
-from cosim.planner import PlannerSettings
 from cosim.sweep.store import ResultStore
 from cosim.sweep.study import load_summary, run_study
 
