@@ -14,6 +14,15 @@ when the body goes out, (5) extend the hind legs back to the initial posture.
   h = hole height − margin − (trunk top above the hip axes); the knee medium
   value is the flexion of that leg length, and the hip medium value keeps the
   foot as far behind the hip as in the initial posture.
+- **The stand-up** (phases 4 and 5): by default both pairs of legs extend
+  together once the trunk's rear is ``entry_margin`` past the wall's back
+  face, over ``extension_time`` (6 s), so the trunk rises level and slowly;
+  ``level_stand_up=False`` with ``extension_time=None`` is the paper's staged
+  extension at the crouches' speed, front legs first.
+- **The crouch's margins**: the trunk top at least ``top_margin`` below the
+  hole, ``preferred_top_margin`` where the knee allows; eq. (8)'s crouched
+  sweep narrowed (the FMU's amplitudeLimit, :func:`thigh_amplitude_limit`)
+  where it would lift the knees within ``top_margin`` of the hole's top.
 - **Timing** from the walking speed that the amplitude adjustment keeps,
   v = 2·L·sin(A)/T_stance: the trunk's forward position is predicted as
   x(t) = x0 + v·t, the medium values by eq. (7), the trunk's pitch and height
