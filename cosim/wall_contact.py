@@ -155,6 +155,18 @@ def generalized_forces(loads: WallLoads, q: np.ndarray, p: RobotParams) -> np.nd
     return Q
 
 
+_EPS = 1e-9  #: m, the broad phase's tolerance (conservative: a box that may touch is tested in full)
+
+
+def _any_overlap(x0: float, y0: float, z0: float, x1: float, y1: float, z1: float, boxes) -> bool:
+    """The box [x0, x1] x [y0, y1] x [z0, z1] overlaps any of ``boxes`` ((lo x, y, z, hi x, y, z) tuples)."""
+    for bx0, by0, bz0, bx1, by1, bz1 in boxes:
+        if (x0 < bx1 + _EPS and x1 > bx0 - _EPS and y0 < by1 + _EPS and y1 > by0 - _EPS
+                and z0 < bz1 + _EPS and z1 > bz0 - _EPS):
+            return True
+    return False
+
+
 class WallContact:
     """Penalty contact between the robot (trunk and legs) and one wall (module docstring)."""
 
@@ -188,10 +200,64 @@ class WallContact:
         self.shank_radii = np.concatenate([np.full(len(self.shank_spheres) - 1, shank_r), [p.foot_radius]])
         leg_reach = p.thigh_length + p.shank_length + p.foot_radius
         self.reach = float(max(np.linalg.norm(self.half), math.hypot(p.hip_x + leg_reach, p.hip_y)))
+        # the broad phase (:meth:`trunk_may_touch`, :meth:`legs_may_touch`): the wall's boxes, the hole's edges
+        self._boxes = [tuple(lo.tolist()) + tuple(hi.tolist()) for lo, hi in self.blocks]  # (x0, y0, z0, x1, y1, z1)
+        self._edges = [tuple(np.minimum(e0, e1).tolist()) + tuple(np.maximum(e0, e1).tolist()) for e0, e1 in edges]
+        self.shank_reach_radius = float(max(self.shank_radii.max(), p.link_radius))
+        self._half = self.half.tolist()
+        self._hips = [tuple(h) for h in leg_points(p, np.zeros(2 * N_LEGS)).hips.tolist()]
+        fc = foot_centre_local(p)
+        self._leg_dims = (p.thigh_length, p.shank_length, float(fc[0]), float(fc[2]))
 
     def near(self, pos: np.ndarray) -> bool:
         """The trunk centre at ``pos`` is close enough to the wall for any body to touch."""
         return self.wall.x_face - self.reach <= pos[0] <= self.wall.x_back + self.reach
+
+    def trunk_may_touch(self, pos: np.ndarray, R: np.ndarray) -> bool:
+        """False when the trunk cannot touch the wall at position ``pos`` and rotation ``R``: the rotated box's
+        bounding box misses every wall box and every hole edge's bounding box. Conservative (the broad phase:
+        the loads are those of the full test, to the bit)."""
+        hx, hy, hz = self._half
+        px, py, pz = pos.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        ex = abs(r00) * hx + abs(r01) * hy + abs(r02) * hz
+        ey = abs(r10) * hx + abs(r11) * hy + abs(r12) * hz
+        ez = abs(r20) * hx + abs(r21) * hy + abs(r22) * hz
+        return _any_overlap(px - ex, py - ey, pz - ez, px + ex, py + ey, pz + ez, self._boxes + self._edges)
+
+    def legs_may_touch(self, pos: np.ndarray, R: np.ndarray, qj: np.ndarray) -> bool:
+        """False when no leg link can touch the wall at trunk position ``pos``, rotation ``R`` and joint angles
+        ``qj``: per link, the bounding box of its spheres (they lie on the segment from its joint to its end,
+        and the foot's centre) misses every wall box. Conservative, as :meth:`trunk_may_touch`. Scalar floats:
+        numpy calls on these few points cost more than the arithmetic (it runs at every solver step)."""
+        px, py, pz = pos.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        q = qj.tolist()
+        l1, l2, fx, fz = self._leg_dims
+        r_t, r_s = self.p.link_radius, self.shank_reach_radius
+        boxes = self._boxes
+
+        def world(x, y, z):
+            return (px + r00 * x + r01 * y + r02 * z, py + r10 * x + r11 * y + r12 * z,
+                    pz + r20 * x + r21 * y + r22 * z)
+
+        for leg, (hx, hy, hz) in enumerate(self._hips):
+            a = q[JOINTS_PER_LEG * leg + HIP]
+            b = a + q[JOINTS_PER_LEG * leg + KNEE]
+            sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+            kx, kz = hx - l1 * sa, hz - l1 * ca
+            hip, knee = world(hx, hy, hz), world(kx, hy, kz)
+            tip = world(kx - l2 * sb, hy, kz - l2 * cb)
+            foot = world(kx + fx * cb + fz * sb, hy, kz - fx * sb + fz * cb)
+            if _any_overlap(min(hip[0], knee[0]) - r_t, min(hip[1], knee[1]) - r_t, min(hip[2], knee[2]) - r_t,
+                            max(hip[0], knee[0]) + r_t, max(hip[1], knee[1]) + r_t, max(hip[2], knee[2]) + r_t,
+                            boxes):
+                return True
+            lo = [min(knee[i], tip[i], foot[i]) - r_s for i in range(3)]
+            hi = [max(knee[i], tip[i], foot[i]) + r_s for i in range(3)]
+            if _any_overlap(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], boxes):
+                return True
+        return False
 
     def _penalty(self, depth, normal, vel, k: float, d: float):
         """Forces (n, 3) on the robot for penetrations depth (n), normals (n, 3) pointing
@@ -297,9 +363,15 @@ class WallContact:
         (tree signs, 14), or None when no body touches."""
         pos, v = q[:3], qd[:3]
         R = rot_zyx(q[YAW], q[PITCH_DOWN], q[ROLL])
+        trunk, legs = self.trunk_may_touch(pos, R), self.legs_may_touch(pos, R, q[N_BASE:])
+        if not (trunk or legs):
+            return None
         w = omega_world(q, qd)
-        Ft, Tt, pt = self._trunk(pos, R, v, w)
-        Fl, Tl, pl = self._legs(pos, R, v, w, q[N_BASE:], qd[N_BASE:])
+        Ft, Tt, pt = self._trunk(pos, R, v, w) if trunk else (np.zeros(3), np.zeros(3), 0.0)
+        if legs:
+            Fl, Tl, pl = self._legs(pos, R, v, w, q[N_BASE:], qd[N_BASE:])
+        else:
+            Fl, Tl, pl = np.zeros((2 * N_LEGS, 3)), np.zeros((2 * N_LEGS, 3)), np.zeros(2 * N_LEGS)
         if pt <= 0.0 and not pl.any():
             return None
         return WallLoads(np.vstack([Ft, Fl]), np.vstack([Tt, Tl]), np.concatenate([[pt], pl]))

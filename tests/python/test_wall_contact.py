@@ -65,6 +65,33 @@ def test_leg_spheres_follow_the_legs():
                 assert f"{LEGS[leg]}.{which}" in touching
 
 
+def test_broad_phase_never_skips_a_contact():
+    """The broad phase (bounding boxes) is conservative: whenever the full test finds a penetration of the
+    trunk or a leg, the broad phase let it through, so loads() gives the full test's loads."""
+    p = RobotParams()
+    rng = np.random.default_rng(11)
+    wall = Wall(x_face=1.0, thickness=0.3, hole_width=0.8, hole_height=0.35)
+    wc = WallContact(wall, p)
+    hits = {"trunk": 0, "legs": 0}
+    misses = 0
+    for _ in range(600):
+        q = equilibrium_coordinates(p) + np.concatenate(
+            [rng.normal(scale=[0.0, 0.04, 0.15, 0.1, 0.3, 0.2]), rng.normal(scale=0.6, size=8)]
+        )
+        q[0] = rng.uniform(0.0, 2.6)
+        qd = rng.normal(scale=0.3, size=q.shape)
+        R = rot_zyx(q[3], q[4], q[5])
+        trunk = wc._trunk(q[:3], R, qd[:3], np.zeros(3))[2] > 0.0
+        legs = bool(np.any(wc._legs(q[:3], R, qd[:3], np.zeros(3), q[N_BASE:], qd[N_BASE:])[2] > 0.0))
+        assert wc.trunk_may_touch(q[:3], R) or not trunk
+        assert wc.legs_may_touch(q[:3], R, q[N_BASE:]) or not legs
+        hits["trunk"] += trunk
+        hits["legs"] += legs
+        misses += not (wc.trunk_may_touch(q[:3], R) or wc.legs_may_touch(q[:3], R, q[N_BASE:]))
+    assert hits["trunk"] > 20 and hits["legs"] > 20  # the sample touches, in both ways
+    assert misses > 100  # and the broad phase skips the states far from the wall
+
+
 def _knee_front(model) -> float:
     """m, the largest x of the front knees' spheres (knee + thigh radius)."""
     q, _ = model.coordinates()
