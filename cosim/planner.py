@@ -93,7 +93,7 @@ class PlannerSettings:
 
     top_margin: float = 0.05  #: m, trunk top below the hole's top, at least (a lower hole is refused)
     #: m, the trunk top's margin below the hole's top the crouch takes where the legs allow it (knee at most
-    #: max_knee, eq. 8's amplitude within its limit), else top_margin: the crouched walk rolls ±0.05 rad and
+    #: max_knee, eq. 8's amplitude within its limit), else top_margin: the crouched walk rolls up to ±0.09 rad and
     #: pitches up to 0.05 rad, which take 4–5 cm at the trunk's corners and grazed the lowest holes' tops in the
     #: study (README, "The traversal's envelope"); None: top_margin
     preferred_top_margin: Optional[float] = 0.08
@@ -110,7 +110,7 @@ class PlannerSettings:
     amplitude_limit: float = AMPLITUDE_LIMIT  #: rad, the FMU's amplitudeLimit (its default)
     resolution: float = 0.01  #: m, step of the search over trigger positions
     entry_margin: float = 0.05  #: m, phase 2 ends this far before the trunk's front meets the wall
-    stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and 4–5) overlap; 0 = strictly staged
+    stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and a staged 4–5) overlap; 0: strictly staged
     #: True: phases 4 and 5 start together once the trunk's rear is ``entry_margin`` past the back face, so the
     #: trunk rises level (the pitch of a staged stand-up moves the hips apart and the stance feet with them,
     #: which stepped the trunk back into the wall in the study); False: the paper's staged extension.
