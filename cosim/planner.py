@@ -110,7 +110,7 @@ class PlannerSettings:
     amplitude_limit: float = AMPLITUDE_LIMIT  #: rad, the FMU's amplitudeLimit (its default)
     resolution: float = 0.01  #: m, step of the search over trigger positions
     entry_margin: float = 0.05  #: m, phase 2 ends this far before the trunk's front meets the wall
-    stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and a staged 4–5) overlap; 0: strictly staged
+    stage_overlap: float = 0.5  #: share of a transition by which phases 1–2 (and a staged 4–5) overlap; 0: staged
     #: True: phases 4 and 5 start together once the trunk's rear is ``entry_margin`` past the back face, so the
     #: trunk rises level (the pitch of a staged stand-up moves the hips apart and the stance feet with them,
     #: which stepped the trunk back into the wall in the study); False: the paper's staged extension.
