@@ -116,6 +116,33 @@ class PlannerSettings:
     #: which stepped the trunk back into the wall in the study); False: the paper's staged extension.
     level_stand_up: bool = True
 
+    def __post_init__(self) -> None:
+        """PlanError naming the first field out of its valid range."""
+        ranges = {  # field: (low, high, low included), m, s or rad; None allowed where the field is Optional
+            "top_margin": (0.0, 1.0, False),
+            "preferred_top_margin": (0.0, 1.0, False),
+            "min_side_margin": (0.0, 1.0, True),
+            "crouch_time": (0.0, 60.0, False),
+            "extension_time": (0.0, 60.0, False),
+            "min_crouch_time": (0.0, 60.0, False),
+            "max_knee": (0.0, math.pi, False),
+            "min_foot_amplitude_margin": (0.0, math.pi / 2, True),
+            "amplitude_limit": (0.0, math.pi / 2, False),
+            "resolution": (0.0, 0.1, False),
+            "entry_margin": (0.0, 1.0, True),
+            "stage_overlap": (0.0, 1.0, True),
+        }
+        for name, (lo, hi, lo_in) in ranges.items():
+            v = getattr(self, name)
+            if v is None and name in ("preferred_top_margin", "extension_time"):
+                continue
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            if not (ok and (lo <= v if lo_in else lo < v) and v <= hi):
+                bracket = "[" if lo_in else "("
+                raise PlanError(f"planner setting {name} = {v!r} is out of its valid range {bracket}{lo:g}, {hi:g}]")
+        if not isinstance(self.level_stand_up, bool):
+            raise PlanError(f"planner setting level_stand_up = {self.level_stand_up!r}: true or false")
+
 
 @dataclass(frozen=True)
 class TraversalEnvelope:
@@ -329,11 +356,7 @@ def plan_traversal(
     stages = 2.0 - settings.stage_overlap  # transitions' worth of distance the two crouches need
     T = min(settings.crouch_time, approach / (stages * v))
     dx_transition = v * T  # m travelled during one transition
-    T_up = T
-    if settings.extension_time is not None:
-        if not (math.isfinite(settings.extension_time) and settings.extension_time > 0):
-            raise PlanError(f"extension_time = {settings.extension_time} s is out of its valid range (0, inf) s")
-        T_up = max(T, settings.extension_time)
+    T_up = T if settings.extension_time is None else max(T, settings.extension_time)
     dx_up = v * T_up  # m travelled during one extension
     res = settings.resolution
 

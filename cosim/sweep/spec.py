@@ -312,7 +312,15 @@ def _check_value(name: str, value: Any, variables) -> Any:
             raise SpecError(f"factor {name}: use the factor {'trunk_mass_kg' if fname == 'trunk_mass' else 'friction'}")
         return _field_value(name, fname, value, _robot_fields(), "RobotParams")
     if name.startswith("planner."):
-        return _field_value(name, name[len("planner."):], value, _planner_fields(), "PlannerSettings")
+        from ..planner import PlanError, PlannerSettings
+
+        fname = name[len("planner."):]
+        value = _field_value(name, fname, value, _planner_fields(), "PlannerSettings")
+        try:
+            PlannerSettings(**{fname: value})
+        except PlanError as e:
+            raise SpecError(f"factor {name}: {e}") from None
+        return value
     f = FACTORS.get(name)
     if f is None:
         raise SpecError(f"unknown factor {name!r}: one of {', '.join(FACTORS)}, param.<FMU parameter>, "

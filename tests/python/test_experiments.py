@@ -114,6 +114,18 @@ def test_planner_narrows_the_crouched_sweep_to_keep_the_knees_below_the_hole():
     assert plan_traversal(Obstacle(hole_height=0.345), mu=0.01).amplitude_limit is None
 
 
+@pytest.mark.parametrize("settings, words", [
+    ({"top_margin": 0.0}, "top_margin = 0.0 is out of its valid range (0, 1]"),
+    ({"extension_time": float("inf")}, "extension_time = inf"),
+    ({"stage_overlap": 2}, "stage_overlap = 2 is out of its valid range [0, 1]"),
+    ({"level_stand_up": "yes"}, "level_stand_up = 'yes': true or false"),
+])
+def test_planner_settings_out_of_range_are_refused(settings, words):
+    with pytest.raises(PlanError) as e:
+        PlannerSettings(**settings)
+    assert words in str(e.value)
+
+
 def test_envelope_can_be_left_on_request():
     plan = plan_traversal(Obstacle(hole_height=0.65), envelope=None)
     assert plan.crouch_hip_height > 0.45

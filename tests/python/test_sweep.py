@@ -40,6 +40,7 @@ WALK = {"scenario": "walk", "duration_s": 2.0}
     ({"factors": {"robot.kq": 1.0}}, ["RobotParams has no field 'kq'", "kp"]),
     ({"factors": {"planner.top_marg": 0.1}}, ["PlannerSettings has no field 'top_marg'", "top_margin"]),
     ({"factors": {"planner.level_stand_up": 1}}, ["planner.level_stand_up", "true or false"]),
+    ({"factors": {"planner.extension_time": -2.0}}, ["planner.extension_time", "(0, 60]"]),
     ({"factors": {"scenario": "walk", "planner.top_margin": 0.1}}, ["sets the traversal's planner", "walk"]),
     ({"factors": {"amplitude_rad": 0.1, "param.mu": 0.01}}, ["amplitude_rad and param.mu"]),
     ({"factors": {"friction": [0.5, 0.5]}}, ["repeated levels"]),
