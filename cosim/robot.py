@@ -251,6 +251,32 @@ class LegKinematics:
         hips = np.array(self.hips)
         self.cog_hips = ((m1 + m2) * hips.sum(0)).tolist()  # the legs' masses all at their hips
 
+    def _sagittal(self, hx: float, hz: float, sa: float, ca: float, sb: float, cb: float) -> tuple:
+        """Trunk-frame (x, z) of a leg's knee, shank tip and foot-sphere centre (in its plane y = the hip's)
+        for the hip at (hx, hz) and the sines and cosines of the thigh's angle a and the shank's b about +y."""
+        l1, l2, fx, fz = self.thigh, self.shank, self.centre_x, self.centre_z
+        kx, kz = hx - l1 * sa, hz - l1 * ca
+        return kx, kz, kx - l2 * sb, kz - l2 * cb, kx + fx * cb + fz * sb, kz - fx * sb + fz * cb
+
+    def link_ends(self, pos: list, rot: list, qj: list) -> list[tuple[tuple, tuple, tuple, tuple]]:
+        """Per leg (LEGS order), the world hip, knee, shank tip and foot-sphere centre (3-tuples) for the
+        trunk centre at ``pos`` with rotation rows ``rot`` (3 x 3) and joint angles ``qj`` (8, tree signs),
+        all lists of floats."""
+        px, py, pz = pos
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot
+
+        def world(x, y, z):
+            return (px + r00 * x + r01 * y + r02 * z, py + r10 * x + r11 * y + r12 * z,
+                    pz + r20 * x + r21 * y + r22 * z)
+
+        out = []
+        for leg, (hx, hy, hz) in enumerate(self.hips):
+            a = qj[JOINTS_PER_LEG * leg + HIP]
+            b = a + qj[JOINTS_PER_LEG * leg + KNEE]
+            kx, kz, tx, tz, fcx, fcz = self._sagittal(hx, hz, math.sin(a), math.cos(a), math.sin(b), math.cos(b))
+            out.append((world(hx, hy, hz), world(kx, hy, kz), world(tx, hy, tz), world(fcx, hy, fcz)))
+        return out
+
     def world(self, q: list) -> tuple[list, list, list, list]:
         """(trunk rotation rows (3 x 3), shank tips (4 x 3), foot-sphere centres (4 x 3),
         COG (3)) in the world for generalized coordinates q (14, a list of floats)."""
@@ -260,7 +286,6 @@ class LegKinematics:
         r00, r01, r02 = cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx
         r10, r11, r12 = sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx
         r20, r21, r22 = -sy, cy * sx, cy * cx
-        l1, l2, fx, fz = self.thigh, self.shank, self.centre_x, self.centre_z
         tips, centres = [], []
         gx, gy, gz = self.cog_hips
         for leg in range(N_LEGS):
@@ -268,11 +293,8 @@ class LegKinematics:
             b = a + q[N_BASE + JOINTS_PER_LEG * leg + KNEE]  # shank angle about +y
             sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
             hx, hy, hz = self.hips[leg]
-            kx, kz = hx - l1 * sa, hz - l1 * ca
-            for px, pz, out in (
-                (kx - l2 * sb, kz - l2 * cb, tips),
-                (kx + fx * cb + fz * sb, kz - fx * sb + fz * cb, centres),
-            ):
+            _, _, tx, tz, fcx, fcz = self._sagittal(hx, hz, sa, ca, sb, cb)
+            for px, pz, out in ((tx, tz, tips), (fcx, fcz, centres)):
                 out.append([x + r00 * px + r01 * hy + r02 * pz, y + r10 * px + r11 * hy + r12 * pz,
                             z + r20 * px + r21 * hy + r22 * pz])
             gx -= self.cog_thigh * sa + self.cog_shank * sb

@@ -51,6 +51,7 @@ from .robot import (
     PITCH_DOWN,
     ROLL,
     YAW,
+    LegKinematics,
     RobotParams,
     base_rotation_axes,
     foot_centre_local,
@@ -202,12 +203,11 @@ class WallContact:
         self.reach = float(max(np.linalg.norm(self.half), math.hypot(p.hip_x + leg_reach, p.hip_y)))
         # the broad phase (:meth:`trunk_may_touch`, :meth:`legs_may_touch`): the wall's boxes, the hole's edges
         self._boxes = [tuple(lo.tolist()) + tuple(hi.tolist()) for lo, hi in self.blocks]  # (x0, y0, z0, x1, y1, z1)
-        self._edges = [tuple(np.minimum(e0, e1).tolist()) + tuple(np.maximum(e0, e1).tolist()) for e0, e1 in edges]
-        self.shank_reach_radius = float(max(self.shank_radii.max(), p.link_radius))
+        edge_boxes = [tuple(np.minimum(e0, e1).tolist()) + tuple(np.maximum(e0, e1).tolist()) for e0, e1 in edges]
+        self._trunk_boxes = self._boxes + edge_boxes  # the trunk's broad phase: the wall's boxes, the hole's edges
+        self.shank_reach_radius = float(self.shank_radii.max())  #: m, the shank's and the foot's largest sphere
         self._half = self.half.tolist()
-        self._hips = [tuple(h) for h in leg_points(p, np.zeros(2 * N_LEGS)).hips.tolist()]
-        fc = foot_centre_local(p)
-        self._leg_dims = (p.thigh_length, p.shank_length, float(fc[0]), float(fc[2]))
+        self._kinematics = LegKinematics(p)
 
     def near(self, pos: np.ndarray) -> bool:
         """The trunk centre at ``pos`` is close enough to the wall for any body to touch."""
@@ -223,39 +223,24 @@ class WallContact:
         ex = abs(r00) * hx + abs(r01) * hy + abs(r02) * hz
         ey = abs(r10) * hx + abs(r11) * hy + abs(r12) * hz
         ez = abs(r20) * hx + abs(r21) * hy + abs(r22) * hz
-        return _any_overlap(px - ex, py - ey, pz - ez, px + ex, py + ey, pz + ez, self._boxes + self._edges)
+        return _any_overlap(px - ex, py - ey, pz - ez, px + ex, py + ey, pz + ez, self._trunk_boxes)
 
     def legs_may_touch(self, pos: np.ndarray, R: np.ndarray, qj: np.ndarray) -> bool:
         """False when no leg link can touch the wall at trunk position ``pos``, rotation ``R`` and joint angles
         ``qj``: per link, the bounding box of its spheres (they lie on the segment from its joint to its end,
-        and the foot's centre) misses every wall box. Conservative, as :meth:`trunk_may_touch`. Scalar floats:
-        numpy calls on these few points cost more than the arithmetic (it runs at every solver step)."""
-        px, py, pz = pos.tolist()
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-        q = qj.tolist()
-        l1, l2, fx, fz = self._leg_dims
+        and the foot's centre) misses every wall box. Conservative, as :meth:`trunk_may_touch`. Scalar floats
+        (:meth:`cosim.robot.LegKinematics.link_ends`): numpy calls on these few points cost more than the
+        arithmetic (it runs at every solver step)."""
         r_t, r_s = self.p.link_radius, self.shank_reach_radius
         boxes = self._boxes
-
-        def world(x, y, z):
-            return (px + r00 * x + r01 * y + r02 * z, py + r10 * x + r11 * y + r12 * z,
-                    pz + r20 * x + r21 * y + r22 * z)
-
-        for leg, (hx, hy, hz) in enumerate(self._hips):
-            a = q[JOINTS_PER_LEG * leg + HIP]
-            b = a + q[JOINTS_PER_LEG * leg + KNEE]
-            sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
-            kx, kz = hx - l1 * sa, hz - l1 * ca
-            hip, knee = world(hx, hy, hz), world(kx, hy, kz)
-            tip = world(kx - l2 * sb, hy, kz - l2 * cb)
-            foot = world(kx + fx * cb + fz * sb, hy, kz - fx * sb + fz * cb)
-            if _any_overlap(min(hip[0], knee[0]) - r_t, min(hip[1], knee[1]) - r_t, min(hip[2], knee[2]) - r_t,
-                            max(hip[0], knee[0]) + r_t, max(hip[1], knee[1]) + r_t, max(hip[2], knee[2]) + r_t,
-                            boxes):
+        for (hx, hy, hz), (kx, ky, kz), (tx, ty, tz), (fx, fy, fz) in self._kinematics.link_ends(
+            pos.tolist(), R.tolist(), qj.tolist()
+        ):
+            if _any_overlap(min(hx, kx) - r_t, min(hy, ky) - r_t, min(hz, kz) - r_t,
+                            max(hx, kx) + r_t, max(hy, ky) + r_t, max(hz, kz) + r_t, boxes):
                 return True
-            lo = [min(knee[i], tip[i], foot[i]) - r_s for i in range(3)]
-            hi = [max(knee[i], tip[i], foot[i]) + r_s for i in range(3)]
-            if _any_overlap(lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], boxes):
+            if _any_overlap(min(kx, tx, fx) - r_s, min(ky, ty, fy) - r_s, min(kz, tz, fz) - r_s,
+                            max(kx, tx, fx) + r_s, max(ky, ty, fy) + r_s, max(kz, tz, fz) + r_s, boxes):
                 return True
         return False
 
