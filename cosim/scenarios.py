@@ -308,12 +308,14 @@ def traversal_events(
     [``min_time``, PROGRESS_TIME_LIMIT × the plan's time]."""
     if timing not in TRANSITION_TIMINGS:
         raise ValueError(f"unknown transition timing {timing!r}: one of {', '.join(TRANSITION_TIMINGS)}")
-    if timing == "clock":
-        return [Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}")
-                for p in plan.phases if p.targets]
-    return [Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}",
-                  distance=plan.speed * p.transition_time,
-                  time_range=(min(min_time, p.transition_time), PROGRESS_TIME_LIMIT * p.transition_time))
+
+    def by_progress(p) -> dict:
+        if timing == "clock":
+            return {}
+        return {"distance": plan.speed * p.transition_time,
+                "time_range": (min(min_time, p.transition_time), PROGRESS_TIME_LIMIT * p.transition_time)}
+
+    return [Event(0.0, p.values(), at_x=p.trigger_x, label=f"phase {p.number}: {p.name}", **by_progress(p))
             for p in plan.phases if p.targets]
 
 
