@@ -22,7 +22,9 @@ when the body goes out, (5) extend the hind legs back to the initial posture.
 - **The crouch's margins**: the trunk top at least ``top_margin`` below the
   hole, ``preferred_top_margin`` where the knee allows; eq. (8)'s crouched
   sweep narrowed (the FMU's amplitudeLimit, :func:`thigh_amplitude_limit`)
-  where it would lift the knees within ``top_margin`` of the hole's top.
+  where it would lift the knees within ``top_margin`` of the hole's top, or
+  raise a stance foot at the stroke's ends by more than ``max_stance_rise``
+  (:func:`stance_rise_amplitude_limit`, the paper's Fig. 3 bump).
 - **Timing** from the walking speed that the amplitude adjustment keeps,
   v = 2·L·sin(A)/T_stance: the trunk's forward position is predicted as
   x(t) = x0 + v·t, the medium values by eq. (7), the trunk's pitch and height
@@ -60,6 +62,7 @@ __all__ = [
     "leg_length",
     "crouch_amplitude",
     "thigh_amplitude_limit",
+    "stance_rise_amplitude_limit",
     "knee_for_length",
     "thigh_to_leg_angle",
     "hip_for_knee",
@@ -115,6 +118,13 @@ class PlannerSettings:
     #: trunk rises level (the pitch of a staged stand-up moves the hips apart and the stance feet with them,
     #: which stepped the trunk back into the wall in the study); False: the paper's staged extension.
     level_stand_up: bool = True
+    #: m, the most a crouched stance foot may stand higher at the stroke's ends than at mid-stance,
+    #: L·(1 − cos A) with the knee held (the paper's Fig. 3): eq. (8) keeps the step length L·sin A as the leg
+    #: shortens, so the rise grows as L·sin A·tan(A/2) (19 mm at the paper's wall at A 0.15 rad against 7 mm
+    #: standing) and with it the crouched walk's rocking, which swept the trunk's corners into the hole's side
+    #: (README, Experiment 2). The default, 12.6 mm, is a standing leg's at A 0.20 rad, the widest sweep of the
+    #: walking envelope: the crouched walk bumps no more than a walk the envelope covers. None: eq. (8)'s sweep.
+    max_stance_rise: Optional[float] = 0.0126
 
     def __post_init__(self) -> None:
         """PlanError naming the first field out of its valid range."""
@@ -131,10 +141,11 @@ class PlannerSettings:
             "resolution": (0.0, 0.1, False),
             "entry_margin": (0.0, 1.0, True),
             "stage_overlap": (0.0, 1.0, True),
+            "max_stance_rise": (0.0, 1.0, False),
         }
         for name, (lo, hi, lo_in) in ranges.items():
             v = getattr(self, name)
-            if v is None and name in ("preferred_top_margin", "extension_time"):
+            if v is None and name in ("preferred_top_margin", "extension_time", "max_stance_rise"):
                 continue
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
             if not (ok and (lo <= v if lo_in else lo < v) and v <= hi):
@@ -213,7 +224,8 @@ class TraversalPlan:
     duration: float = math.nan  #: s, predicted time until the trunk is 0.5 m past the wall
     x_front0: float = 0.0  #: m, trunk front at the start
     #: rad, the FMU's amplitudeLimit the crouch needs to keep the knees below the hole's top
-    #: (:func:`thigh_amplitude_limit`); None: eq. (8)'s amplitude keeps them there
+    #: (:func:`thigh_amplitude_limit`) and the stance feet's rise within ``max_stance_rise``
+    #: (:func:`stance_rise_amplitude_limit`), never below the standing amplitude; None: eq. (8)'s amplitude
     amplitude_limit: Optional[float] = None
 
     def to_json(self) -> dict:
@@ -239,6 +251,12 @@ def thigh_amplitude_limit(
     if c <= -1.0:
         return None
     return math.acos(min(1.0, c)) - crouch_hip
+
+
+def stance_rise_amplitude_limit(leg: float, rise: float) -> float:
+    """rad, the largest hip amplitude A at which a stance leg of length ``leg`` (m), its knee held, stands its foot
+    at most ``rise`` m higher at the stroke's ends than at mid-stance: L·(1 − cos A) ≤ rise (the paper's Fig. 3)."""
+    return math.acos(max(-1.0, 1.0 - rise / leg))
 
 
 def knee_for_length(l1: float, l2: float, length: float) -> float:
@@ -346,6 +364,11 @@ def plan_traversal(
             f"{obstacle.hole_height:.3f} m hole's top even at the standing hip amplitude {math.sqrt(mu):.3f} rad "
             f"(at most {max(amplitude_limit, 0.0):.3f} rad): lower mu"
         )
+    if settings.max_stance_rise is not None:
+        # Never narrower than the standing sweep: the limit keeps eq. (8) from widening it, no more.
+        rise_limit = max(stance_rise_amplitude_limit(crouch_leg, settings.max_stance_rise), math.sqrt(mu))
+        if rise_limit < crouch_amplitude(stand_leg, crouch_leg, mu):
+            amplitude_limit = rise_limit if amplitude_limit is None else min(amplitude_limit, rise_limit)
     v = expected_speed(mu, omega_stance, stand_leg)
 
     x_front0 = robot.trunk_length / 2

@@ -114,7 +114,26 @@ def test_planner_narrows_the_crouched_sweep_to_keep_the_knees_below_the_hole():
     assert plan_traversal(Obstacle(hole_height=0.345), mu=0.01).amplitude_limit is None
 
 
+def test_planner_keeps_the_crouched_stance_feet_within_the_rise_of_a_standing_walk():
+    settings = PlannerSettings()
+    standing_rise = 0.632 * (1 - math.cos(0.20))  # the walking envelope's widest sweep, standing
+    assert settings.max_stance_rise == pytest.approx(standing_rise, abs=1e-4)
+    plan = plan_traversal(mu=0.15**2)  # the paper's wall at the FMU's default amplitude
+    crouched = plan.crouch_hip_height
+    # eq. (8) would sweep the crouched legs by 0.40 rad: 19 mm of rise at the stroke's ends
+    assert crouched * (1 - math.cos(crouch_amplitude(0.632, crouched, 0.15**2))) > 0.018
+    assert crouched * (1 - math.cos(plan.amplitude_limit)) == pytest.approx(settings.max_stance_rise)
+    assert plan.amplitude_limit > 0.15  # wider than the standing sweep: a limit on eq. (8) only
+    # the paper's sweep on request, and no limit where eq. (8)'s own sweep stays within the rise (A 0.10 rad)
+    assert plan_traversal(mu=0.15**2, settings=PlannerSettings(max_stance_rise=None)).amplitude_limit is None
+    assert plan_traversal(mu=0.01).amplitude_limit is None
+    # never narrower than the standing sweep, even for a rise that a standing leg exceeds
+    wide = plan_traversal(mu=0.15**2, settings=PlannerSettings(max_stance_rise=0.001))
+    assert wide.amplitude_limit == pytest.approx(0.15)
+
+
 @pytest.mark.parametrize("settings, words", [
+    ({"max_stance_rise": -0.01}, "max_stance_rise = -0.01 is out of its valid range (0, 1]"),
     ({"top_margin": 0.0}, "top_margin = 0.0 is out of its valid range (0, 1]"),
     ({"extension_time": float("inf")}, "extension_time = inf"),
     ({"stage_overlap": 2}, "stage_overlap = 2 is out of its valid range [0, 1]"),
