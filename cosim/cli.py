@@ -483,6 +483,7 @@ def cmd_traverse(args) -> int:
 
 
 def cmd_report(args) -> int:
+    from .description import read_variables, start_value
     from .planner import PlanError
     from .presets import REFLEXES, robot_with_contact
     from .report import write_report
@@ -516,7 +517,13 @@ def cmd_report(args) -> int:
         out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress, envelope=_envelope(args),
         settings=_planner_settings(args),
     )
-    path = write_report(out, fig2, cog, tr, gait, cog_reflexes=cog_reflexes)
+    print("experiment 2 again: at the FMU's default hip amplitude")
+    tr_default = run_traversal(
+        out / "traversal_default_amplitude", _obstacle(args), args.fmu, progress=not args.no_progress,
+        envelope=_envelope(args), settings=_planner_settings(args), animate=False,
+        parameters={"mu": start_value(read_variables(args.fmu), "mu", {})},
+    )
+    path = write_report(out, fig2, cog, tr, gait, cog_reflexes=cog_reflexes, traversal_default_amplitude=tr_default)
     m = tr["metrics"]
     print(
         f"traversal: {'success' if m['success'] else 'NOT a success'}; min clearance top "

@@ -112,9 +112,12 @@ def _cog_section(cog: dict, folder: str, plant: str, level: str = "##") -> list[
 
 
 def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict], traversal: Optional[dict],
-                 gait: Optional[dict] = None, cog_reflexes: Optional[dict] = None) -> Path:
+                 gait: Optional[dict] = None, cog_reflexes: Optional[dict] = None,
+                 traversal_default_amplitude: Optional[dict] = None) -> Path:
     """Writes report.md with the figures and the metrics of both experiments
-    (``cog_reflexes``: experiment 1 again on the Hunt–Crossley contact with the reflexes)."""
+    (``cog_reflexes``: experiment 1 again on the Hunt–Crossley contact with the reflexes;
+    ``traversal_default_amplitude``: experiment 2 again at the FMU's default hip amplitude, in the
+    folder ``traversal_default_amplitude``)."""
     out = Path(out_dir)
     parts = ["# QuadrupedCpg: the paper's experiments, reproduced",
              "",
@@ -159,10 +162,34 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   ("Result: **success** (no body touched the wall, the robot came out and stands at "
                    f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"]
                    else "Result: **not a success**: see the metrics above."), ""]
+    if traversal_default_amplitude is not None:
+        parts += amplitude_section(traversal, traversal_default_amplitude)
     parts += sweep_sections(out)
     path = out / "report.md"
     path.write_text("\n".join(parts))
     return path
+
+
+def amplitude_section(traversal: Optional[dict], other: dict) -> list[str]:
+    """Experiment 2 at the FMU's default hip amplitude beside the main run's (issue 9: both must pass)."""
+    runs = [("main run", traversal)] if traversal is not None else []
+    runs.append(("FMU's default amplitude", other))
+    rows = []
+    for label, run in runs:
+        plan, m = run["plan"], run["metrics"]
+        mu = dict(getattr(getattr(run.get("result"), "config", None), "parameters", {}) or {}).get("mu")
+        a = f"{mu ** 0.5:.3f}" if mu is not None else "?"
+        limit = f"{plan.amplitude_limit:.3f}" if plan.amplitude_limit is not None else "eq. (8)"
+        rows.append([label, a, limit] + [f"{m[k] * 1e3:.1f}" for k in
+                                         ("min_top_clearance_m", "min_left_clearance_m", "min_right_clearance_m")]
+                    + [f"{m['cog_setback_m'] * 100:.1f}", "**success**" if m["success"] else "not a success"])
+    return ["### Experiment 2 at the FMU's default hip amplitude", "",
+            "The same wall and plan at the FMU's default μ (`traversal_default_amplitude/`); the crouched sweep "
+            "is eq. (8)'s, narrowed by the planner where it would raise a crouched stance foot more than "
+            "`max_stance_rise` at the stroke's ends (and where the knees would rise into the hole's top).", "",
+            _table(["run", "hip amplitude (rad)", "crouched sweep limit (rad)", "top (mm)", "left (mm)",
+                    "right (mm)", "setback (cm)", "result"], rows),
+            "", "![clearance](traversal_default_amplitude/clearance.png)", ""]
 
 
 def _traversal_value(key: str, value):

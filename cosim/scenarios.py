@@ -33,9 +33,11 @@ from .robot import RobotParams
 STAND_TOLERANCE = 0.02
 
 #: FMU settings of the traversal beside the defaults. A hip amplitude of 0.1 rad
-#: (μ = 0.01): crouched, eq. (8) raises it to 0.23 rad instead of 0.35 rad from
-#: 0.15 rad, and the stride's yaw rocking, which eats into the 4 cm side
-#: margin, shrinks with it (see the README for the measured figures). The bias
+#: (μ = 0.01): crouched, eq. (8) raises it to 0.26 rad; from the FMU's default
+#: 0.15 rad it would raise it to 0.40 rad, which the planner narrows to 0.32 rad
+#: (``PlannerSettings.max_stance_rise``), and the stride's yaw rocking, which
+#: eats into the 4 cm side margin, grows with the sweep (the main job runs both
+#: amplitudes: README, Experiment 2). The bias
 #: compensation subtracts the pitch the medium values imply (posturePitchCompensation)
 #: instead of the measured pitch: with the measured pitch (the paper's RBC) the
 #: stand-up after the hole walks the robot back 0.26-0.28 m, into the wall on some

@@ -23,6 +23,7 @@ from cosim.planner import (  # noqa: E402
     plan_traversal,
     trunk_pose,
 )
+from cosim.report import amplitude_section  # noqa: E402
 from cosim.scenarios import run_cog_study, run_fig2, run_traversal  # noqa: E402
 
 
@@ -176,6 +177,21 @@ def test_traversal_passes_the_hole_without_touching_it(traversal):
     assert abs(m["final_hip_height_m"] - 0.632) <= 0.02
     assert m["max_abs_pitch_rad"] < 0.6 and m["max_abs_roll_rad"] < 0.2
     assert [e["label"][:7] for e in m["events_fired"]] == ["phase 1", "phase 2", "phase 4", "phase 5"]
+
+
+def test_traversal_passes_at_the_fmus_default_amplitude(traversal, tmp_path):
+    """Issue 9: the traversal succeeds at A 0.15 rad as well as at the main job's 0.10 rad. Eq. (8) would
+    sweep the crouched legs by 0.40 rad, whose yaw rocking swept the trunk into the hole's side; the
+    planner narrows it so that a crouched stance foot rises no more than in a walk of the envelope."""
+    r = run_traversal(tmp_path, parameters={"mu": 0.15**2}, progress=False, animate=False)
+    m = r["metrics"]
+    assert r["plan"].amplitude_limit == pytest.approx(0.322, abs=2e-3)
+    assert r["result"].config.parameters["amplitudeLimit"] == r["plan"].amplitude_limit
+    assert m["success"] and m["wall_contact"]["steps"] == 0
+    assert min(m["min_left_clearance_m"], m["min_right_clearance_m"]) > 0.005
+    assert m["cog_setback_m"] <= 0.02
+    text = "\n".join(amplitude_section(traversal[1], r))
+    assert text.count("**success**") == 2 and "| 0.150 | 0.322 |" in text and "| 0.100 | eq. (8) |" in text
 
 
 def test_traversal_writes_its_figures(traversal):
