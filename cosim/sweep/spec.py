@@ -251,6 +251,11 @@ def _fmu_variables(fmu_path):
         raise SpecError(str(e)) from None
 
 
+#: the value of a ``planner.<field>`` factor that sets an Optional field to None (a case's inputs are JSON scalars,
+#: and a None input is a default left out)
+NONE = "none"
+
+
 def _robot_fields() -> dict:
     from ..robot import RobotParams
 
@@ -260,7 +265,7 @@ def _robot_fields() -> dict:
 def _planner_fields() -> dict:
     from ..planner import PlannerSettings
 
-    return {f.name: f.type.removeprefix("Optional[").removesuffix("]") for f in fields(PlannerSettings)}
+    return {f.name: f.type for f in fields(PlannerSettings)}
 
 
 def _check_factor(name: str, value: Any, design: str, variables) -> Any:
@@ -317,7 +322,7 @@ def _check_value(name: str, value: Any, variables) -> Any:
         fname = name[len("planner."):]
         value = _field_value(name, fname, value, _planner_fields(), "PlannerSettings")
         try:
-            PlannerSettings(**{fname: value})
+            PlannerSettings(**{fname: None if value == NONE else value})
         except PlanError as e:
             raise SpecError(f"factor {name}: {e}") from None
         return value
@@ -348,6 +353,10 @@ def _field_value(name: str, fname: str, value: Any, types: dict, owner: str) -> 
         numeric = sorted(k for k, t in types.items() if t in ("float", "int", "bool"))
         raise SpecError(f"factor {name}: {owner} has no field {fname!r}; fields: {', '.join(numeric)}")
     t = types[fname]
+    if t.startswith("Optional["):  # "none" (any case) for None, as on the command line; kept as "none" in the case
+        if isinstance(value, str) and value.strip().lower() == "none":
+            return NONE
+        t = t.removeprefix("Optional[").removesuffix("]")
     if t == "bool":
         if not isinstance(value, bool):
             raise SpecError(f"factor {name}: true or false, got {value!r}")
@@ -357,7 +366,8 @@ def _field_value(name: str, fname: str, value: Any, types: dict, owner: str) -> 
             raise SpecError(f"factor {name}: a string, got {value!r}")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise SpecError(f"factor {name}: a finite number, got {value!r}")
+        none = " or \"none\"" if types[fname].startswith("Optional[") else ""
+        raise SpecError(f"factor {name}: a finite number{none}, got {value!r}")
     return int(value) if t == "int" else float(value)
 
 
@@ -522,5 +532,5 @@ def list_factors() -> str:
     lines.append("  robot.<FIELD>     robot      any cosim.robot.RobotParams field (kp, kd, torque_limit, "
                  "contact_stiffness, ...)")
     lines.append("  planner.<FIELD>   planner    any cosim.planner.PlannerSettings field (top_margin, extension_time, "
-                 "...) [traverse only]")
+                 "...; \"none\" for an optional one's None) [traverse only]")
     return "\n".join(lines)

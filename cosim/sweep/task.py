@@ -174,10 +174,12 @@ def parameters_of(case: Case, fmu_path) -> dict:
 
 
 def planner_of(case: Case):
-    """The PlannerSettings of a case: the defaults, then any ``planner.<field>``."""
+    """The PlannerSettings of a case: the defaults, then any ``planner.<field>`` (``"none"``: None)."""
     from ..planner import PlannerSettings
+    from .spec import NONE
 
-    return PlannerSettings(**{k[len("planner."):]: v for k, v in case.as_dict().items() if k.startswith("planner.")})
+    return PlannerSettings(**{k[len("planner."):]: None if v == NONE else v
+                              for k, v in case.as_dict().items() if k.startswith("planner.")})
 
 
 def obstacle_of(case: Case):

@@ -41,6 +41,8 @@ WALK = {"scenario": "walk", "duration_s": 2.0}
     ({"factors": {"planner.top_marg": 0.1}}, ["PlannerSettings has no field 'top_marg'", "top_margin"]),
     ({"factors": {"planner.level_stand_up": 1}}, ["planner.level_stand_up", "true or false"]),
     ({"factors": {"planner.extension_time": -2.0}}, ["planner.extension_time", "(0, 60]"]),
+    ({"factors": {"planner.extension_time": "never"}}, ["planner.extension_time", 'a finite number or "none"']),
+    ({"factors": {"planner.top_margin": "none"}}, ["planner.top_margin", "a finite number, got 'none'"]),
     ({"factors": {"scenario": "walk", "planner.top_margin": 0.1}}, ["sets the traversal's planner", "walk"]),
     ({"factors": {"amplitude_rad": 0.1, "param.mu": 0.01}}, ["amplitude_rad and param.mu"]),
     ({"factors": {"friction": [0.5, 0.5]}}, ["repeated levels"]),
@@ -111,6 +113,10 @@ def test_planner_factors_reach_the_plan():
     assert sorted(planner_of(c).level_stand_up for c in cases) == [False, True]
     assert {planner_of(c).extension_time for c in cases} == {4.0}
     assert len({c.key for c in cases}) == 2 and planner_of(normalise({"scenario": "traverse"})) == PlannerSettings()
+    # an Optional field's "none" (any case) is None in the plan, and a level of its own
+    spec = parse_spec({"factors": {"scenario": "traverse", "planner.max_stance_rise": [0.0126, "None"]}})
+    rises = sorted((planner_of(c).max_stance_rise for c in spec.cases()), key=str)
+    assert rises == [0.0126, None] and len({c.key for c in spec.cases()}) == 2
 
 
 def test_case_key_is_of_the_normalised_inputs():
