@@ -4,13 +4,21 @@ Per leg, against the CPG's commanded stance (``<leg>.stance``, the FMU's z > 0):
 
 * **loaded stance share**: the share of the commanded stance time with the foot
   loaded (ground normal force ``<leg>.footForce`` > ``threshold``, 5 N);
-* **slip per stance**: the horizontal travel of the foot's *contact point* while
-  the foot is loaded within one commanded stance. On flat ground the contact
-  point of the foot sphere is its centre minus ``foot_radius`` along world z
-  (``<leg>.footCentre.x/y``), so the sphere's rolling (which moves the shank tip
-  by r·Δθ) is not counted. Travel is the path length over consecutive loaded
-  samples (sliding back and forth counts both ways); ``slip_net`` is the
-  straight distance from the first to the last loaded sample;
+* **slip per stance**: the horizontal travel, while the foot is loaded within
+  one commanded stance, of the foot sphere's *material* point at the contact:
+  the velocity of the point of the sphere that touches the ground, v_centre +
+  ω × (−r·ẑ), whose x is v_centre,x − r·θ̇ (θ the shank's world pitch,
+  ``<leg>.shankPitch``) and whose y is v_centre,y + r·ω_x (ω_x the trunk's roll
+  rate: the legs have no abduction). A sphere fixed to the shank *rolls* as
+  the shank turns over it in stance: its centre and its geometric lowest point
+  (centre − r·ẑ) move by r·Δθ while the touching material point stands still
+  (about r·2A, 9 mm per stance at A = 0.15 rad); that rolling is not slip and
+  is not counted (:func:`material_track`). ``contact_travel`` is the
+  geometric contact point's travel, rolling included (the slip figure before
+  this correction), ``rolling`` the rolled distance r·|Δθ| while loaded. Travel
+  is the path length over consecutive loaded samples (sliding back and forth
+  counts both ways); ``slip_net`` is the straight distance from the first to
+  the last loaded sample;
 * **swing clearance**: the lowest height of the foot sphere's bottom
   (``footCentre.z − r``) over the middle part of each commanded swing
   (``clearance_window``, default its middle half: 25–75 % of the swing time);
@@ -58,6 +66,7 @@ __all__ = [
     "intervals",
     "sample_weights",
     "contact_point",
+    "material_track",
     "loaded_share",
     "stance_slips",
     "swing_clearances",
@@ -96,6 +105,18 @@ def contact_point(record: Record, leg: str, foot_radius: float = FOOT_RADIUS) ->
     Needs the ``<leg>.footCentre.x/y/z`` columns (records written since issue 9)."""
     c = record.stack([f"{leg}.footCentre.{a}" for a in "xyz"]).copy()
     c[:, 2] -= foot_radius
+    return c
+
+
+def material_track(record: Record, leg: str, foot_radius: float = FOOT_RADIUS) -> np.ndarray:
+    """m, (rows, 2) the horizontal track whose increments are those of a foot sphere's material point at
+    its flat-ground contact: the centre's (x, y) − r·(θ, −roll), θ the shank's world pitch (positive with
+    the foot swung back, so a shank turning over a standing foot rolls its centre forward by r·Δθ) and
+    roll the trunk's (the legs have no abduction). Its travel while loaded is the slip, the rolling left
+    out; up to a constant it is the material point's path."""
+    c = record.stack([f"{leg}.footCentre.x", f"{leg}.footCentre.y"]).copy()
+    c[:, 0] -= foot_radius * record[f"{leg}.shankPitch"]
+    c[:, 1] += foot_radius * record["roll"]
     return c
 
 
@@ -215,9 +236,9 @@ class LegGait:
     stances: int  #: complete commanded stances in the window
     loaded_stance_share: float  #: share of commanded stance time with the foot loaded
     swing_loaded_share: float  #: share of commanded swing time with the foot loaded
-    slip_mean: float  #: m, mean contact-point travel while loaded, per stance
+    slip_mean: float  #: m, mean travel of the material contact point while loaded, per stance (no rolling)
     slip_max: float  #: m
-    slip_net_mean: float  #: m, mean first-to-last loaded displacement per stance
+    slip_net_mean: float  #: m, mean first-to-last loaded displacement of the material point per stance
     clearance_min: float  #: m, lowest foot-bottom height over the swings' middle part
     clearance_mean: float  #: m, mean over swings of that swing's lowest height
     touchdown_delay: float  #: s, mean (measured − commanded); positive = late
@@ -228,24 +249,34 @@ class LegGait:
     slips: list = field(default_factory=list, repr=False)  #: m, travel per stance
     #: share of commanded stance time with a quasi-static load above the threshold (:mod:`cosim.support`)
     static_loaded_share: float = math.nan
+    #: m, mean travel of the geometric contact point (centre − r·ẑ) while loaded, per stance: the slip and
+    #: the rolling together (what the slip figure was before the material point); nan without a track
+    contact_travel_mean: float = math.nan
+    rolling_mean: float = math.nan  #: m, mean rolled distance r·|Δ(θ, roll)| while loaded, per stance
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
 def leg_gait(t: np.ndarray, stance: np.ndarray, force: np.ndarray, contact: np.ndarray, leg: str = "",
-             threshold: float = LOAD_THRESHOLD, clearance_window: tuple[float, float] = (0.25, 0.75)) -> LegGait:
+             threshold: float = LOAD_THRESHOLD, clearance_window: tuple[float, float] = (0.25, 0.75),
+             track: Optional[np.ndarray] = None) -> LegGait:
     """The figures of one leg from its arrays (all over the analysis window).
 
     Args:
         t: s; stance: commanded stance (bool or 0/1); force: N, ground normal force;
-        contact: m, (rows, 3) contact point (x, y, z), z the foot's lowest point.
+        contact: m, (rows, 3) geometric contact point (x, y, z), z the foot's lowest point.
+        track: m, (rows, 2) the material contact point's track (:func:`material_track`), whose travel is
+            the slip (its difference from the contact point's, the rolling); None: the contact point's
+            (a foot that does not roll).
     """
     t = np.asarray(t, dtype=float)
     stance = np.asarray(stance) > 0.5
     loaded = np.asarray(force, dtype=float) > threshold
     contact = np.asarray(contact, dtype=float)
-    slips = stance_slips(stance, loaded, contact[:, :2])
+    geometric = stance_slips(stance, loaded, contact[:, :2])
+    slips = geometric if track is None else stance_slips(stance, loaded, np.asarray(track, dtype=float))
+    rolled = [] if track is None else stance_slips(stance, loaded, contact[:, :2] - track)  # r·(θ, −roll)
     clear = swing_clearances(t, stance, contact[:, 2], clearance_window)
     d = switch_delays(t, stance, loaded)
     w = sample_weights(t)
@@ -266,6 +297,8 @@ def leg_gait(t: np.ndarray, stance: np.ndarray, force: np.ndarray, contact: np.n
         duty_commanded=float(np.sum(w[stance]) / np.sum(w)),
         duty_measured=float(np.sum(w[loaded]) / np.sum(w)),
         slips=travel,
+        contact_travel_mean=_mean([g["travel"] for g in geometric]) if track is not None else float("nan"),
+        rolling_mean=_mean([r["travel"] for r in rolled]) if track is not None else float("nan"),
     )
 
 
@@ -288,7 +321,8 @@ def gait_metrics(record: Record, foot_radius: float = FOOT_RADIUS, threshold: fl
     for leg in LEGS:
         contacts[leg] = contact_point(record, leg, foot_radius)
         g = leg_gait(t[sel], record[f"{leg}.stance"][sel], record[f"{leg}.footForce"][sel],
-                     contacts[leg][sel], leg, threshold, clearance_window)
+                     contacts[leg][sel], leg, threshold, clearance_window,
+                     track=material_track(record, leg, foot_radius)[sel])
         legs[leg] = g
     vals = list(legs.values())
     support = _static_support(record, contacts, sel, weight, threshold)
@@ -306,6 +340,8 @@ def gait_metrics(record: Record, foot_radius: float = FOOT_RADIUS, threshold: fl
         "slip_mean_m": mean("slip_mean"),
         "slip_max_m": float(np.nanmax([g.slip_max for g in vals])) if vals else float("nan"),
         "slip_net_mean_m": mean("slip_net_mean"),
+        "contact_travel_mean_m": mean("contact_travel_mean"),
+        "rolling_mean_m": mean("rolling_mean"),
         "clearance_min_m": float(np.nanmin([g.clearance_min for g in vals])) if vals else float("nan"),
         "clearance_mean_m": mean("clearance_mean"),
         "touchdown_delay_s": mean("touchdown_delay"),

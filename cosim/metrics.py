@@ -63,6 +63,7 @@ def walk_summary(record: Record, settle: float = 2.0, expected: Optional[float] 
         "swing_loaded_share": g["swing_loaded_share"],
         "slip_per_stance_mean_m": g["slip_mean_m"],
         "slip_per_stance_max_m": g["slip_max_m"],
+        "contact_travel_per_stance_mean_m": g["contact_travel_mean_m"],
         "swing_clearance_min_m": g["clearance_min_m"],
         "swing_clearance_mean_m": g["clearance_mean_m"],
         "touchdown_delay_s": g["touchdown_delay_s"],

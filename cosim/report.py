@@ -45,13 +45,16 @@ def _gait_section(gait: dict) -> list[str]:
     ]
     return ["## The walk's gait (FMU defaults, heading hold)", "",
             "Commanded stance (the CPG's z > 0) beside measured contact (ground normal force > 5 N); "
-            "slip is the travel of the foot sphere's contact point while loaded (rolling excluded).", "",
+            "slip is the travel of the foot sphere's material point at the contact while loaded (the sphere's "
+            "rolling excluded: the geometric contact point, centre − r·ẑ, moves by r·Δθ as the shank turns over a "
+            "foot that does not slide).", "",
             "![footfall diagram](walk/footfall.png)", "",
-            _table(["leg", "stance loaded", "statically loadable", "slip/stance (mm)", "swing clearance min (mm)",
+            _table(["leg", "stance loaded", "statically loadable", "slip/stance (mm)",
+                    "contact point's travel, rolling included (mm)", "swing clearance min (mm)",
                     "touch-down delay (s)", "lift-off delay (s)", "duty commanded", "duty measured"],
                    [[leg, g["loaded_stance_share"], g["static_loaded_share"], g["slip_mean"] * 1e3,
-                     g["clearance_min"] * 1e3, g["touchdown_delay"], g["liftoff_delay"], g["duty_commanded"],
-                     g["duty_measured"]]
+                     g["contact_travel_mean"] * 1e3, g["clearance_min"] * 1e3, g["touchdown_delay"],
+                     g["liftoff_delay"], g["duty_commanded"], g["duty_measured"]]
                     for leg, g in legs.items()]), "",
             *[f"- Goal: {name}: {'met' if ok else 'not met'} ({value})." for name, ok, value in goals],
             f"- Statics (`cosim/support.py`): with the feet where they stood and the COG where it was, a rigid "

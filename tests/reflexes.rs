@@ -561,3 +561,54 @@ fn the_fmu_refuses_bad_reflex_values_and_shows_the_reflexes() {
     assert!(v[0] < 0.0 || v[1] > 0.0, "{v:?}");
     assert!(v[2] <= 0.02 && v[3] <= 0.02, "{v:?}");
 }
+
+#[test]
+fn with_search_whole_stance_an_unloaded_late_stance_foot_reaches_on_and_a_loaded_one_holds() {
+    // A slow reach, so that the first half of the stance does not end at the cap.
+    let p = Params {
+        search_whole_stance: true,
+        search_speed_m_s: 0.02,
+        ..search()
+    };
+    let half = Params {
+        search_whole_stance: false,
+        ..p.clone()
+    };
+    let i = Leg::RH as usize;
+    let (mut whole, mut first_half) = (
+        controller(p.clone(), Inputs::default()),
+        controller(half, Inputs::default()),
+    );
+    let (mut grew, mut held) = (0, 0);
+    let mut last = whole.outputs();
+    for k in 0..4000 {
+        // Loaded from step 3000 on: the whole-stance search holds like the first-half one.
+        if k == 3000 {
+            for c in [&mut whole, &mut first_half] {
+                let mut loaded = c.inputs().clone();
+                loaded.foot_force_n[i] = p.search_force_n;
+                c.set_inputs(loaded).unwrap();
+            }
+        }
+        whole.step(H).unwrap();
+        first_half.step(H).unwrap();
+        let (o, h) = (whole.outputs(), first_half.outputs());
+        if o.stance[i]
+            && last.stance[i]
+            && last.x[i] <= 0.0
+            && last.search_depth_m[i] < p.search_depth_m
+        {
+            let ds = o.search_depth_m[i] - last.search_depth_m[i];
+            if k < 3000 {
+                assert!((ds - p.search_speed_m_s * H).abs() < 1e-12, "{k}: {ds}");
+                assert!(h.search_depth_m[i] < o.search_depth_m[i] || h.search_depth_m[i] == 0.0);
+                grew += 1;
+            } else {
+                assert_eq!(ds, 0.0, "{k}");
+                held += 1;
+            }
+        }
+        last = o;
+    }
+    assert!(grew > 500 && held > 100, "{grew} {held}");
+}

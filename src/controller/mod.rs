@@ -787,7 +787,12 @@ impl Controller {
                 .zip(q)
                 .zip(&self.inputs.foot_force_n)
             {
-                let search = reflex::Search::of(q.y > 0.0, q.x > 0.0, f, p.search_force_n);
+                let search = reflex::Search::of(
+                    q.y > 0.0,
+                    q.x > 0.0 || p.search_whole_stance,
+                    f,
+                    p.search_force_n,
+                );
                 *s = search.advanced(*s, p.search_speed_m_s, p.search_depth_m, h, release);
             }
         } else {
@@ -1171,7 +1176,7 @@ impl Controller {
             let s = self.state.search_m[i];
             let search = reflex::Search::of(
                 stance_now,
-                x > 0.0,
+                x > 0.0 || p.search_whole_stance,
                 self.inputs.foot_force_n[i],
                 p.search_force_n,
             );

@@ -268,6 +268,11 @@ pub struct Params {
     pub search_force_n: f64,
     /// Time constant of the release of the reach in swing, s.
     pub search_release_time_s: f64,
+    /// The touch-down search over the whole stance, not only its first half: a
+    /// foot that unloads late in its stance (a hind foot swept back to its
+    /// posterior extreme, whose knee-held arc lifts it) reaches down too; off =
+    /// the first half only (the study's touch-down search).
+    pub search_whole_stance: bool,
     /// Posture-pitch compensation ([`super::reflex::posture_pitch`]): the bias
     /// compensation subtracts the pitch that the medium values imply on level
     /// ground instead of the measured pitch (the study's second
@@ -323,6 +328,7 @@ impl Default for Params {
             search_speed_m_s: 0.15,
             search_depth_m: 0.025,
             search_force_n: 20.0,
+            search_whole_stance: false,
             search_release_time_s: 0.06,
             posture_pitch_compensation: false,
             hip_half_length_m: 0.45,
@@ -729,6 +735,13 @@ pub const PARAMS: &[Row<Params>] = &[
         "sway: how far its window leads the swing, as an oscillator angle delta: g = (1 - sin(phi + delta))/2 with (x, z) = r (cos phi, sin phi); 0 = the lean largest at mid-swing, pi/2 = at the lift-off and none at the touch-down",
         real!(sway_lead_rad, ranges::SWAY_LEAD),
     ),
+    Row {
+        name: "searchWholeStance",
+        scope: Scope::One,
+        description: "touch-down search over the whole stance on/off: a stance foot below searchForce reaches down in the second half of the stance too (x <= 0), where the knee-held arc lifts a foot swept back to its posterior extreme; off = the first half only",
+        live: true,
+        value: switch!(search_whole_stance),
+    },
 ];
 
 /// An input of one value per joint or leg, or one.

@@ -23,14 +23,16 @@ R = 0.03
 
 
 def synthetic_record(duration=6.0, td_delay=0.0, lo_delay=0.0, slip_speed=0.0, roll_speed=0.0,
-                     swing_lift=0.05, force=150.0, lags=(0.0, 0.5, 0.75, 0.25)):
+                     swing_lift=0.05, force=150.0, lags=(0.0, 0.5, 0.75, 0.25), spin_speed=0.0):
     """A record of four legs with a square-wave commanded stance (period 1 s, duty 0.75).
 
     Each foot is loaded from ``td_delay`` after the commanded touch-down to ``lo_delay``
-    after the commanded lift-off (delays < 0: early). While loaded the contact point
-    moves at ``slip_speed`` (m/s) in x; the sphere centre also rolls by ``roll_speed``
-    which must not count (the contact point is centre - r z, the roll is in the shank
-    pitch only). In swing the sphere's bottom rises as ``swing_lift`` * sin(pi s)."""
+    after the commanded lift-off (delays < 0: early). While loaded the sphere's material
+    point at the contact slides at ``slip_speed`` (m/s) in x; the sphere also rolls at
+    ``roll_speed``: its shank turns at roll_speed / r and its centre moves with it, as a
+    sphere rolling on the ground does, which must not count as slip. ``spin_speed``
+    turns the shank without moving the centre: the material point then slides at
+    -spin_speed. In swing the sphere's bottom rises as ``swing_lift`` * sin(pi s)."""
     t = np.arange(0.0, duration, DT)
     cols = {"time": t}
     for leg, lag in zip(LEGS, lags):
@@ -46,10 +48,10 @@ def synthetic_record(duration=6.0, td_delay=0.0, lo_delay=0.0, slip_speed=0.0, r
         bottom = np.where(stance | loaded, 0.0, swing_lift * np.sin(math.pi * s))
         cols[f"{leg}.stance"] = stance.astype(float)
         cols[f"{leg}.footForce"] = np.where(loaded, force, 0.0)
-        cols[f"{leg}.footCentre.x"] = x
+        cols[f"{leg}.footCentre.x"] = x + roll_speed * t
         cols[f"{leg}.footCentre.y"] = np.zeros_like(t)
         cols[f"{leg}.footCentre.z"] = bottom + R
-        cols[f"{leg}.shankPitch"] = roll_speed * t / R  # rolling shows in the shank's pitch only
+        cols[f"{leg}.shankPitch"] = (roll_speed + spin_speed) * t / R  # the rolling moves the centre too
     cols["cog.x"] = 0.2 * t
     cols["cog.y"] = np.zeros_like(t)
     cols["cog.z"] = np.full_like(t, 0.55)
@@ -96,14 +98,22 @@ def test_early_touchdown_counts_as_loaded_swing():
     assert m["loaded_stance_share"] == pytest.approx(1.0)
 
 
-def test_slip_is_the_contact_points_travel_while_loaded_not_the_rolling():
+def test_slip_is_the_material_points_travel_while_loaded_not_the_rolling():
     v = 0.01  # m/s while loaded: 7.5 mm per 0.75 s stance (minus one sample)
+    loaded_time = DUTY * PERIOD - DT
     m = gait.gait_metrics(synthetic_record(slip_speed=v, roll_speed=0.05), foot_radius=R, settle=1.0)
-    assert m["slip_mean_m"] == pytest.approx(v * (DUTY * PERIOD - DT), rel=0.02)
+    assert m["slip_mean_m"] == pytest.approx(v * loaded_time, rel=0.02)
     assert m["slip_net_mean_m"] == pytest.approx(m["slip_mean_m"], rel=1e-6)
-    # rolling alone (contact point at rest) is no slip
+    # the geometric contact point (centre - r z) moves with the rolling as well
+    assert m["contact_travel_mean_m"] == pytest.approx((v + 0.05) * loaded_time, rel=0.02)
+    assert m["rolling_mean_m"] == pytest.approx(0.05 * loaded_time, rel=0.02)
+    # rolling alone (the touching point at rest, the centre moving) is no slip
     m0 = gait.gait_metrics(synthetic_record(roll_speed=0.05), foot_radius=R, settle=1.0)
     assert m0["slip_mean_m"] == pytest.approx(0.0, abs=1e-12)
+    # a sphere spun in place (the shank turning, the centre still) slides at r times its rate
+    m1 = gait.gait_metrics(synthetic_record(spin_speed=0.02), foot_radius=R, settle=1.0)
+    assert m1["slip_mean_m"] == pytest.approx(0.02 * loaded_time, rel=0.02)
+    assert m1["contact_travel_mean_m"] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_back_and_forth_sliding_counts_both_ways():

@@ -128,6 +128,9 @@ def test_on_the_hunt_crossley_contact_the_paper_cpg_fails_and_the_reflexes_walk(
     assert r.completed
     assert 0.85 <= s["speed_ratio"] <= 1.15
     assert s["stance_loaded_share"] > 0.7
-    assert s["slip_per_stance_mean_m"] < 0.015
+    # issue 9's slip goal (the material point at the contact: 2.0 mm per stance over 12 s; the
+    # geometric contact point travels 7.9 mm, the sphere's rolling included)
+    assert s["slip_per_stance_mean_m"] <= 0.005
+    assert s["contact_travel_per_stance_mean_m"] > s["slip_per_stance_mean_m"] + 0.004
     assert s["max_abs_roll_rad"] < 0.1 and s["max_abs_pitch_rad"] < 0.1
     assert s["cog_setback_m"] < 0.02
