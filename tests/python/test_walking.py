@@ -134,3 +134,18 @@ def test_on_the_hunt_crossley_contact_the_paper_cpg_fails_and_the_reflexes_walk(
     assert s["contact_travel_per_stance_mean_m"] > s["slip_per_stance_mean_m"] + 0.004
     assert s["max_abs_roll_rad"] < 0.1 and s["max_abs_pitch_rad"] < 0.1
     assert s["cog_setback_m"] < 0.02
+
+
+def test_the_whole_stance_search_loads_the_hind_feet_at_duty_0_8():
+    # At a duty factor of 0.8 with the feet 2 cm forward, the hind feet still lift early: swept back
+    # with the knee held, the arc raises them before the switch. Searching over the whole stance
+    # keeps them down (README, "Both goals, nearly": 87 % -> 98 % over 12 s, slip 1.8 -> 5.4 mm).
+    robot = robot_with_contact("hunt-crossley")
+    duty08 = {"omegaStance": math.pi / 0.8, "omegaSwing": math.pi / 0.2,
+              **{f"{leg}.hip.target": math.pi / 6 + 0.03 for leg in LEGS}}
+    off, _ = walk({**REFLEXES, **duty08}, robot)
+    on, r = walk({**REFLEXES, **duty08, "searchWholeStance": True}, robot)
+    assert r.completed
+    assert on["stance_loaded_share"] >= 0.9 and on["stance_loaded_share"] > off["stance_loaded_share"] + 0.05
+    assert on["slip_per_stance_mean_m"] < 0.008
+    assert 0.9 <= on["speed_ratio"] <= 1.15 and on["cog_setback_m"] < 0.02
