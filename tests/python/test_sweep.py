@@ -102,6 +102,14 @@ def test_the_example_studies_parse():
     walking = parse_spec(load_spec_file(root / "studies" / "walking-envelope.toml")).cases()
     assert len(walking) == 32 and {c["gait"] for c in walking} == {"walk", "trot"}
     assert min(c["period_s"] for c in walking) >= 0.6 and max(c["amplitude_rad"] for c in walking) <= 0.2
+    papers_wall = parse_spec(load_spec_file(root / "studies" / "papers-wall-amplitude.toml")).cases()
+    assert len(papers_wall) == 24 and {c.get("planner.max_stance_rise") for c in papers_wall} == {0.0126, "none"}
+    loaded, baseline = (parse_spec(load_spec_file(root / "studies" / f"{name}.toml")).cases()
+                        for name in ("loaded-walk", "loaded-walk-baseline"))
+    # the same 32 walks, with and without the three options
+    same = ("amplitude_rad", "period_s", "mode", "trunk_mass_kg", "friction")
+    assert [[c[k] for k in same] for c in loaded] == [[c[k] for k in same] for c in baseline]
+    assert {c["param.searchWholeStance"] for c in loaded} == {True} and {c["duty_factor"] for c in baseline} == {0.75}
 
 
 def test_planner_factors_reach_the_plan():
