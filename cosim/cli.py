@@ -513,14 +513,15 @@ def cmd_report(args) -> int:
         parameters=REFLEXES,
     )
     print("experiment 2: traversal of the hole")
+    settings = _planner_settings(args)
     tr = run_traversal(
         out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress, envelope=_envelope(args),
-        settings=_planner_settings(args),
+        settings=settings,
     )
     print("experiment 2 again: at the FMU's default hip amplitude")
     tr_default = run_traversal(
         out / "traversal_default_amplitude", _obstacle(args), args.fmu, progress=not args.no_progress,
-        envelope=_envelope(args), settings=_planner_settings(args), animate=False,
+        envelope=_envelope(args), settings=settings, animate=False,
         parameters={"mu": start_value(read_variables(args.fmu), "mu", {})},
     )
     path = write_report(out, fig2, cog, tr, gait, cog_reflexes=cog_reflexes, traversal_default_amplitude=tr_default)

@@ -99,6 +99,12 @@ STANDING_HIP = default(joint_var(LEGS[0], "hip", "target"))
 STANDING_KNEE = default(joint_var(LEGS[0], "knee", "target"))
 
 
+def gait_frequencies(period: float, duty: float) -> dict[str, float]:
+    """The FMU inputs ``omegaStance``, ``omegaSwing`` (rad/s) of a gait of period ``period`` (s) and duty
+    factor ``duty``: eq. (3)'s T = π/ω_swing + π/ω_stance with the stance π/ω_stance = duty·T (DESIGN.md)."""
+    return {"omegaStance": math.pi / (duty * period), "omegaSwing": math.pi / ((1.0 - duty) * period)}
+
+
 def leg_length(l1: float, l2: float, knee: float) -> float:
     """m, hip–foot distance for knee flexion ``knee`` (DESIGN.md; the FMU's L_cur)."""
     return math.sqrt(l1 * l1 + l2 * l2 + 2 * l1 * l2 * math.cos(knee))

@@ -40,7 +40,7 @@ are reported beside them.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Optional
 
 import numpy as np
@@ -143,9 +143,10 @@ class PlannerSettings:
             "stage_overlap": (0.0, 1.0, True),
             "max_stance_rise": (0.0, 1.0, False),
         }
+        optional = {f.name for f in fields(self) if f.type.startswith("Optional[")}
         for name, (lo, hi, lo_in) in ranges.items():
             v = getattr(self, name)
-            if v is None and name in ("preferred_top_margin", "extension_time", "max_stance_rise"):
+            if v is None and name in optional:
                 continue
             ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
             if not (ok and (lo <= v if lo_in else lo < v) and v <= hi):
@@ -342,11 +343,11 @@ def plan_traversal(
             f"the hips) and a {settings.top_margin:.3f} m margin: it cannot pass"
         )
     amplitude_cap = settings.amplitude_limit - settings.min_foot_amplitude_margin
-    if crouch_amplitude(stand_leg, crouch_leg, mu) > amplitude_cap:
+    eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)
+    if eq8_amplitude > amplitude_cap:
         raise PlanError(
-            f"crouched to {crouch_leg:.3f} m the legs would need a hip amplitude of "
-            f"{crouch_amplitude(stand_leg, crouch_leg, mu):.3f} rad (eq. 8) to keep the step length, above the "
-            f"limit {settings.amplitude_limit:.3f} rad less a margin: lower mu"
+            f"crouched to {crouch_leg:.3f} m the legs would need a hip amplitude of {eq8_amplitude:.3f} rad (eq. 8) "
+            f"to keep the step length, above the limit {settings.amplitude_limit:.3f} rad less a margin: lower mu"
         )
     if settings.preferred_top_margin is not None and settings.preferred_top_margin > settings.top_margin:
         # Deeper, where the knee and eq. 8's amplitude allow it (the amplitude grows as the leg shortens).
@@ -355,8 +356,9 @@ def plan_traversal(
         crouch_leg = min(crouch_leg, max(preferred, shortest))
     crouch_knee = knee_for_length(l1, l2, crouch_leg)
     crouch_hip = hip_for_knee(robot, crouch_knee)
+    eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)  # of the final crouch
     amplitude_limit = thigh_amplitude_limit(robot, obstacle.hole_height, crouch_leg, crouch_hip, settings.top_margin)
-    if amplitude_limit is not None and amplitude_limit >= crouch_amplitude(stand_leg, crouch_leg, mu):
+    if amplitude_limit is not None and amplitude_limit >= eq8_amplitude:
         amplitude_limit = None  # eq. (8)'s sweep keeps the knees low enough
     if amplitude_limit is not None and amplitude_limit < math.sqrt(mu):
         raise PlanError(
@@ -367,7 +369,7 @@ def plan_traversal(
     if settings.max_stance_rise is not None:
         # Never narrower than the standing sweep: the limit keeps eq. (8) from widening it, no more.
         rise_limit = max(stance_rise_amplitude_limit(crouch_leg, settings.max_stance_rise), math.sqrt(mu))
-        if rise_limit < crouch_amplitude(stand_leg, crouch_leg, mu):
+        if rise_limit < eq8_amplitude:
             amplitude_limit = rise_limit if amplitude_limit is None else min(amplitude_limit, rise_limit)
     v = expected_speed(mu, omega_stance, stand_leg)
 

@@ -153,7 +153,7 @@ def robot_of(case: Case):
 def parameters_of(case: Case, fmu_path) -> dict:
     """The FMU parameters of a case: the reflex preset, the gait, mu from ``amplitude_rad``, the frequencies from
     ``period_s`` at the FMU's duty factor, then any ``param.<name>``."""
-    from ..contract import GAITS
+    from ..contract import GAITS, gait_frequencies
     from ..description import read_variables, start_value
     from ..presets import REFLEXES
 
@@ -167,8 +167,7 @@ def parameters_of(case: Case, fmu_path) -> dict:
         t_stance, t_swing = math.pi / start_value(v, "omegaStance"), math.pi / start_value(v, "omegaSwing")
         duty = float(c["duty_factor"]) if c.get("duty_factor") is not None else t_stance / (t_stance + t_swing)
         period = float(c["period_s"]) if c.get("period_s") is not None else t_stance + t_swing
-        params["omegaStance"] = math.pi / (duty * period)
-        params["omegaSwing"] = math.pi / ((1.0 - duty) * period)
+        params.update(gait_frequencies(period, duty))
     params.update({k[len("param."):]: v for k, v in c.items() if k.startswith("param.")})
     return params
 

@@ -23,6 +23,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from cosim.contract import gait_frequencies  # noqa: E402
 from cosim.description import DEFAULT_FMU  # noqa: E402
 from cosim.fmu import GAITS  # noqa: E402
 from cosim.master import CosimConfig, HeadingHold, run_cosim, save_result  # noqa: E402
@@ -33,8 +34,7 @@ from cosim.robot import RobotParams  # noqa: E402
 
 def gait(name: str = "walk", period: float = 1.0, duty: float = 0.75) -> dict:
     """FMU inputs of a gait of period T (s) and duty factor."""
-    return {"gait": GAITS[name], "omegaStance": math.pi / (duty * period),
-            "omegaSwing": math.pi / ((1.0 - duty) * period)}
+    return {"gait": GAITS[name], **gait_frequencies(period, duty)}
 
 
 def hips(delta: float) -> dict:
