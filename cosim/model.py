@@ -78,9 +78,15 @@ Solver
 ------
 Generalized-alpha (``exu.SolveDynamic``, spectral radius 0.8) with maximum step
 h = 1 ms, ``discontinuous.useRecommendedStepSize=False``,
-``newton.relativeTolerance=1e-6``, adaptive step on, Exudyn's modified Newton
-(its default: the Jacobian is kept over steps while Newton contracts; about 6.5
-iterations and 0.18 Jacobians per step in the walk). Additionally
+``newton.relativeTolerance=1e-3``, adaptive step on, Exudyn's modified Newton
+(its default: the Jacobian is kept over steps while Newton contracts; about 3.4
+iterations and 0.15 Jacobians per step in the walk). The relative tolerance is
+against the step's initial residual (zero accelerations: forces of the order of
+the robot's weight). It was 1e-6 (6.4 iterations) until issue 11 measured what
+it buys: over 3 s of the walk's commands, 1e-3 and 1e-9 end 0.1 mm apart, while
+the 1 ms step and a 0.25 ms one end 1.4-2 mm apart (the step's own error; 0.5 ms
+against 1 ms: 0.2 mm at 1.5 s, and the tolerance 4 % of that, a test). Most
+Jacobians come at a foot's friction changing between sticking and sliding. Additionally
 ``newton.absoluteTolerance=1e-6`` (the default 1e-10 cannot be met near rest:
 Newton fails at relative errors ~1e-6 and the step is reduced to the minimum).
 The span of a solve is divided into whole steps of at least h (a largest step a

@@ -125,7 +125,7 @@ class RobotParams:
     start_in_equilibrium: bool = True  #: start in the estimated static equilibrium
     step_size: float = 1e-3  #: s, maximum solver step
     min_step_size: float = 1e-6  #: s, adaptive step lower bound
-    relative_tolerance: float = 1e-6  #: Newton relative tolerance
+    relative_tolerance: float = 1e-3  #: Newton relative tolerance (its error is ~5 % of the 1 ms step's; cosim.model)
     absolute_tolerance: float = 1e-6  #: Newton absolute tolerance (residual units, N); the default 1e-10 fails at rest
     spectral_radius: float = 0.8  #: generalized-alpha rho_infinity (Exudyn default 0.8)
     wall_contact: bool = True  #: model the collision of trunk and legs with a wall when one is given

@@ -4,7 +4,9 @@
   limit) against servo='python' (the user-function PD with the limit at every
   evaluation, the servo before the change);
 * the foot contacts switched off above the ground against always on;
-* one solver step per 1 ms grid interval, whatever the duration.
+* one solver step per 1 ms grid interval, whatever the duration;
+* the default Newton tolerance (relative 1e-3) against a tight one (1e-8): its
+  error is a small part of the 1 ms step's own discretization error.
 """
 
 import numpy as np
@@ -87,3 +89,20 @@ def test_one_solver_step_per_grid_interval(duration):
     grid.run(model, n * H + 0.5 * H)
     assert grid.points == n + 1
     assert grid.solver_steps <= 1.02 * grid.points  # not two steps per interval
+
+
+def test_newton_tolerance_error_is_below_the_step_error(walk_commands):
+    """The default relative tolerance (1e-3, issue 11) against 1e-8, both at the 1 ms step,
+    measured against what the step itself leaves (1 ms against 0.5 ms, both at 1e-8):
+    over 1.5 s of the walk's commands the tolerance moves the COG, the pitch and the
+    joints by under a fifth of that (measured: 4 %, 5 % and 0.4 %)."""
+    table = walk_commands[0][:1500]
+    assert RobotParams().relative_tolerance == 1e-3
+    default = replay(table).measure()
+    tight = replay(table, relative_tolerance=1e-8).measure()
+    half_step = replay(table, relative_tolerance=1e-8, step_size=5e-4).measure()
+    step_cog = np.abs(tight.cog - half_step.cog).max()
+    assert step_cog > 1e-5  # the comparison has something to compare with
+    assert np.abs(default.cog - tight.cog).max() < 0.2 * step_cog
+    assert abs(default.pitch - tight.pitch) < 0.2 * abs(tight.pitch - half_step.pitch)
+    assert np.abs(default.q - tight.q).max() < 0.2 * np.abs(tight.q - half_step.q).max()
