@@ -14,7 +14,7 @@ export BINDGEN_EXTRA_CLANG_ARGS := -I$(shell gcc -print-file-name=include)
 
 FMU := target/fmu/QuadrupedCpg.fmu
 
-.PHONY: setup demo test lint test-rust test-python test-valgrind fmu model-description bench clean
+.PHONY: setup demo test lint test-rust test-python test-valgrind fmu native model-description bench clean
 
 $(VENV)/.installed: requirements.txt
 	$(PYTHON_BOOT) -m venv $(VENV)
@@ -25,27 +25,31 @@ setup: $(VENV)/.installed
 
 # The main job: Fig. 2, experiment 1 (COG study) and the traversal of the hole,
 # with the figures, CSVs, a GIF and results/report.md.
-demo: setup fmu
+demo: setup fmu native
 	$(PY) -m cosim report --out results
 
 test: lint test-rust test-python test-valgrind
 
 # Format and lint gates: rustfmt, clippy (warnings are errors) and ruff.
 lint: setup
-	cargo fmt --check
-	cargo clippy --release --all-targets -- -D warnings
+	cargo fmt --all --check
+	cargo clippy --release --workspace --all-targets -- -D warnings
 	$(VENV)/bin/ruff check cosim tests
 
 # The Rust tests load the packaged FMU (tests/fmu.rs): build it first.
 test-rust: setup fmu
-	cargo test --release
+	cargo test --release --workspace
 
-test-python: setup fmu
+test-python: setup fmu native
 	$(PY) -m pytest -q tests/python
 
 # valgrind memcheck of a short fmpy run of the FMU (about a minute).
 test-valgrind: setup fmu
 	tests/valgrind/run.sh
+
+# The co-simulation model's native foot contact (contact/; RobotParams.foot_contact_solver="linearized").
+native: setup
+	cargo build --release --quiet -p foot-contact
 
 # target/fmu/QuadrupedCpg.fmu: binary, the committed modelDescription.xml, documentation.
 fmu: setup
@@ -65,7 +69,7 @@ $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu:
 	ln -sfn $(CURDIR)/$(VENV) $(BENCH_BASE)/.venv
 	cd $(BENCH_BASE) && $(CURDIR)/$(PY) fmu/package.py
 
-bench: setup fmu $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu
+bench: setup fmu native $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu
 	cargo bench --bench controller_step
 	benches/callgrind.sh results/controller_bench.json
 	$(PY) -m cosim bench --out results/bench.json

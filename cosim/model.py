@@ -26,7 +26,9 @@ Contact
   ground triangle (``includeEdges=0``); linear penalty model k = 1e5 N/m,
   d = 2e3 N s/m, dynamic friction 0.8, friction proportional (regularisation)
   zone 0.01 m/s. The contact data coordinates start with the true initial gap
-  (a zero gap made the first step fail four times).
+  (a zero gap made the first step fail four times). With
+  ``foot_contact_solver="linearized"`` the same law acts through one
+  ``ObjectGenericODE2``, expanded at every step start (:mod:`cosim.foot_contact`).
 * Robot/wall (``wall_contact=True``): :class:`cosim.wall_contact.WallContact`,
   the trunk box and the legs (capsules of spheres) against the wall's boxes,
   evaluated at every solver step start and applied as the tree's generalized
@@ -139,6 +141,7 @@ import numpy as np  # noqa: E402
 from exudyn import itemInterface as eii  # noqa: E402
 
 from .contract import JOINT_NAMES, LEGS, contract_foot_offset  # noqa: E402
+from .foot_contact import FOOT_CONTACT_SOLVERS, LinearizedFootContact  # noqa: E402
 from .obstacle import Clearance, Wall, default_wall, trunk_clearance  # noqa: E402
 from .robot import (  # noqa: E402
     HIP,
@@ -430,8 +433,17 @@ class QuadrupedModel:
         self.foot_markers = []
         self.foot_contacts = []
         self.foot_data = []
+        if p.foot_contact_solver not in FOOT_CONTACT_SOLVERS:
+            raise ValueError(
+                f"foot_contact_solver must be one of {', '.join(FOOT_CONTACT_SOLVERS)}, not {p.foot_contact_solver!r}"
+            )
+        linearized = p.foot_contact_solver == "linearized"
+        self._linear_feet = LinearizedFootContact(mbs, self.nKT, p) if linearized else None
         for i in range(N_LEGS):
             mk = self._link_marker(shank_link(i), fc)
+            self.foot_markers.append(mk)
+            if linearized:
+                continue
             nd = mbs.AddNode(
                 eii.NodeGenericData(initialCoordinates=[float(gaps0[i]), 0.0, 0.0, 0.0], numberOfDataCoordinates=4)
             )
@@ -452,7 +464,6 @@ class QuadrupedModel:
                     visualization=eii.VObjectContactSphereTriangle(show=False),
                 )
             )
-            self.foot_markers.append(mk)
             self.foot_data.append(nd)
             self.foot_contacts.append(oc)
 
@@ -651,11 +662,16 @@ class QuadrupedModel:
         """Read the current state (see Measurement; contract conventions, SI units)."""
         q, qd = self.coordinates()
         _, tips, centres, cog = self._step_state[2] if self._step_state is not None else self._legs.world(q.tolist())
-        force = exu.OutputVariableType.Force
-        # a switched-off contact's foot is above the ground (foot_contact_margin): no force
-        mbs = self.mbs
-        on = zip(self.foot_contacts, self._foot_on)
-        fvec = np.array([mbs.GetObjectOutput(oc, force) if active else _NO_FORCE for oc, active in on])
+        if self._linear_feet is not None:
+            if self._step_state is None:  # outside a step's hook: the forces of this state
+                self._linear_feet.update(q, qd)
+            fvec = self._linear_feet.forces.copy()
+        else:
+            force = exu.OutputVariableType.Force
+            # a switched-off contact's foot is above the ground (foot_contact_margin): no force
+            mbs = self.mbs
+            on = zip(self.foot_contacts, self._foot_on)
+            fvec = np.array([mbs.GetObjectOutput(oc, force) if active else _NO_FORCE for oc, active in on])
         return Measurement(
             time=self.time,
             trunk_position=q[:3].copy(),
@@ -773,6 +789,8 @@ class QuadrupedModel:
         gaps = x[2] + cen @ R[2] - self.params.foot_radius
         for nd, g in zip(self.foot_data, gaps):
             mbs.SetNodeParameter(nd, "initialCoordinates", [float(g), 0.0, 0.0, 0.0])
+        if self._linear_feet is not None:
+            self._linear_feet.reset()
         for leg, on in enumerate(self._foot_on):  # the next step decides from the new state
             if not on:
                 mbs.SetObjectParameter(self.foot_contacts[leg], "activeConnector", True)
@@ -845,7 +863,9 @@ class QuadrupedModel:
                     h_contact = self.params.wall_contact_step
                     if t_step_end - t0 > h_contact:
                         step.resize(h_contact)  # a stiff contact held over the step needs a short one
-                if self.params.foot_contact_margin > 0:
+                if self._linear_feet is not None:
+                    self._linear_feet.update(q, qd)  # this step's linear contact
+                elif self.params.foot_contact_margin > 0:
                     self._update_foot_contacts()
                 if before_step is not None and before_step(step) is False:
                     stopped = True
@@ -858,9 +878,21 @@ class QuadrupedModel:
 
         mbs.SetPreStepUserFunction(pre_step)
         s = settings or self.simulation_settings(t_end)
+        feet = self._linear_feet
+        if feet is not None:  # a step whose end has other contact modes is solved again with them
+            tolerance = s.timeIntegration.discontinuous.iterationTolerance
+            node, coordinates, velocities = self.nKT, exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t
+
+            def post_newton(mbs_, t):
+                q, qd = mbs_.GetNodeOutput(node, coordinates), mbs_.GetNodeOutput(node, velocities)
+                return [feet.end_step(q, qd, tolerance), -1.0]
+
+            mbs.SetPostNewtonUserFunction(post_newton)
         try:
             exu.SolveDynamic(mbs, s, solverType=exu.DynamicSolverType.GeneralizedAlpha, updateInitialValues=True)
         finally:
             mbs.SetPreStepUserFunction(0)
+            if feet is not None:
+                mbs.SetPostNewtonUserFunction(0)
         self.time = mbs.systemData.GetTime(exu.ConfigurationType.Current)
         return not stopped

@@ -107,6 +107,10 @@ class RobotParams:
     contact_impact_model: int = 0
     contact_restitution: float = 1.0  #: coefficient of restitution of impactModel 1 and 2 (> 0)
     contact_min_impact_velocity: float = 0.0  #: m/s, lower bound of the impact velocity in impactModel 1 and 2
+    #: how the foot/ground contact is solved: "exudyn" (an ObjectContactSphereTriangle per foot, solved with
+    #: the tree inside Newton) or "linearized" (the same law expanded to first order at each step start,
+    #: integrated as an ObjectGenericODE2; about 2.5x faster walks, cosim.foot_contact)
+    foot_contact_solver: str = "exudyn"
     kp: float = 3000.0  #: N m/rad, servo stiffness (position mode)
     kd: float = 120.0  #: N m s/rad, servo damping (position mode)
     #: N m s/rad, the joints' own viscous damping (a geared drive's gearbox and motor), acting in torque mode;
