@@ -8,6 +8,9 @@ Three figures, each as computing time per simulated second (s/s):
    no FMU: what the Exudyn model costs by itself (with a measurement per step).
 3. **traversal**: the first :data:`TRAVERSAL_SECONDS` s of the traversal
    scenario (approach, crouch and the trunk into the hole, with the wall contact).
+4. **walk_<solver>**, **floor_<solver>**: the walk and the floor with the other
+   foot contact solver (``RobotParams.foot_contact_solver``; this tree only,
+   against the baseline's walk and floor).
 
 Every figure is measured for this tree and for the baseline, a checkout of
 commit :data:`BASELINE_COMMIT` (issue 11's reference; ``make bench`` checks it
@@ -32,6 +35,8 @@ from pathlib import Path
 from typing import Optional
 
 from .description import DEFAULT_FMU, REPO_ROOT
+from .foot_contact import FOOT_CONTACT_SOLVERS
+from .robot import RobotParams
 
 BASELINE_COMMIT = "c9ab64f"
 BASELINE_DIR = REPO_ROOT / "target" / f"base-{BASELINE_COMMIT}"
@@ -40,6 +45,8 @@ TRAVERSAL_SECONDS = 16.0  #: s of the traversal scenario timed: approach, crouch
 #: issue 11: (ratio old/new, s/s on the machine that measured the baseline at 0.48 and 2.4 s/s)
 GOALS = {"walk": (3.0, 0.15), "traversal": (6.0, 0.4)}
 PROBE = Path(__file__).resolve().parent / "bench_probe.py"
+#: the foot contact solver that is not the default, timed beside it (this tree only)
+OTHER_SOLVER = next(s for s in FOOT_CONTACT_SOLVERS if s != RobotParams().foot_contact_solver)
 
 
 class Tree:
@@ -96,14 +103,22 @@ def run_bench(
     if (base_root / "cosim").is_dir() and (base_root / "target" / "fmu" / "QuadrupedCpg.fmu").is_file():
         trees = [Tree("baseline", base_root), Tree("new", REPO_ROOT)]  # old first in every pair
     runs: dict[str, dict[str, list[dict]]] = {k: {t.name: [] for t in trees} for k in ("walk", "floor", "traversal")}
+    other_walk, other_floor = f"walk_{OTHER_SOLVER}", f"floor_{OTHER_SOLVER}"
+    runs[other_walk], runs[other_floor] = {"new": []}, {"new": []}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(pairs):
             for tree in trees:
                 commands = str(Path(tmp) / f"{tree.name}-{i}.npy")
                 runs["walk"][tree.name].append(tree.probe("walk", str(duration), commands))
                 runs["floor"][tree.name].append(tree.probe("floor", commands))
+            commands = str(Path(tmp) / f"{OTHER_SOLVER}-{i}.npy")
+            runs[other_walk]["new"].append(trees[-1].probe("walk", str(duration), commands, OTHER_SOLVER))
+            runs[other_floor]["new"].append(trees[-1].probe("floor", commands, OTHER_SOLVER))
             for tree in trees:
                 runs["traversal"][tree.name].append(tree.probe("traverse", str(traversal_seconds)))
+    if len(trees) == 2:  # the other solver's figures against the baseline's walk and floor
+        runs[other_walk]["baseline"] = runs["walk"]["baseline"]
+        runs[other_floor]["baseline"] = runs["floor"]["baseline"]
     figures = {kind: _figure(r) for kind, r in runs.items()}
     walk_new = runs["walk"]["new"]
     fmu_share = statistics.median(r["fmu_s"] / r["wall_s"] for r in walk_new)
@@ -113,8 +128,10 @@ def run_bench(
         "pairs": pairs,
         "walk_duration_s": duration,
         "traversal_first_s": traversal_seconds,
+        "foot_contact_solver": RobotParams().foot_contact_solver,
+        "other_foot_contact_solver": OTHER_SOLVER,
     }
-    for kind in ("walk", "floor", "traversal"):
+    for kind in ("walk", "floor", "traversal", other_walk, other_floor):
         f = figures[kind]
         summary[f"{kind}_s_per_s"] = f["new_wall_s_per_s"]
         summary[f"{kind}_cpu_s_per_s"] = f["new_cpu_s_per_s"]
@@ -129,6 +146,7 @@ def run_bench(
     summary["fmu_and_fmpy_share"] = fmu_share
     summary["fmu_and_fmpy_us_per_step"] = fmu_us
     summary["walk_distance_m"] = statistics.median(r["distance_m"] for r in walk_new)
+    summary[f"{other_walk}_distance_m"] = statistics.median(r["distance_m"] for r in runs[other_walk]["new"])
     if out is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         Path(out).write_text(json.dumps({"summary": summary, "figures": figures}, indent=2, default=float))

@@ -3,10 +3,12 @@ whichever ``cosim`` package is on the path (this tree's, or a baseline commit's
 checked out elsewhere): the bench runs this file as a script for both and
 compares. Absolute imports only, and only what every compared version has.
 
-    python cosim/bench_probe.py walk DURATION COMMANDS.npy   # closed loop; saves the commands
-    python cosim/bench_probe.py floor COMMANDS.npy           # the model replaying them, no FMU
-    python cosim/bench_probe.py traverse DURATION            # the first DURATION s of the traversal
-                                                             # (or a few ms more: same_step_division)
+    python cosim/bench_probe.py walk DURATION COMMANDS.npy [SOLVER]  # closed loop; saves the commands
+    python cosim/bench_probe.py floor COMMANDS.npy [SOLVER]          # the model replaying them, no FMU
+    python cosim/bench_probe.py traverse DURATION                    # the first DURATION s of the traversal
+                                                                     # (or a few ms more: same_step_division)
+
+SOLVER: a ``RobotParams.foot_contact_solver`` (a tree that has them; default: the tree's default).
 
 Prints one JSON object: wall_s and cpu_s (process time) of the run alone,
 simulated_s, and what the run gives to compare (distance, FMU time, clearances).
@@ -22,11 +24,19 @@ import time
 import numpy as np
 
 
-def walk(duration: float, commands_path: str) -> dict:
+def _robot(solver: str | None):
+    if solver is None:
+        return {}
+    from cosim.robot import RobotParams
+
+    return {"robot": RobotParams(foot_contact_solver=solver)}
+
+
+def walk(duration: float, commands_path: str, solver: str | None = None) -> dict:
     from cosim.master import CosimConfig, HeadingHold, run_cosim
 
     commands: list = []
-    config = CosimConfig(duration=duration, heading=HeadingHold(), progress=False)
+    config = CosimConfig(duration=duration, heading=HeadingHold(), progress=False, **_robot(solver))
     c0 = time.process_time()
     result = run_cosim(config, on_step=lambda t, cmd, rate, tau: commands.append(np.concatenate([cmd, rate])))
     cpu = time.process_time() - c0
@@ -42,7 +52,7 @@ def walk(duration: float, commands_path: str) -> dict:
     }
 
 
-def floor(commands_path: str) -> dict:
+def floor(commands_path: str, solver: str | None = None) -> dict:
     from cosim.model import QuadrupedModel
 
     table = np.load(commands_path)
@@ -58,7 +68,7 @@ def floor(commands_path: str) -> dict:
         state["row"] = row + 1
         return True
 
-    model = QuadrupedModel()
+    model = QuadrupedModel(_robot(solver).get("robot"))
     t_end = len(table) * h + 0.5 * h
     w0, c0 = time.perf_counter(), time.process_time()
     if hasattr(model, "run"):  # the older model owned the grid loop
@@ -129,9 +139,9 @@ def traverse(duration: float) -> dict:
 if __name__ == "__main__":
     kind, args = sys.argv[1], sys.argv[2:]
     if kind == "walk":
-        out = walk(float(args[0]), args[1])
+        out = walk(float(args[0]), args[1], *args[2:3])
     elif kind == "floor":
-        out = floor(args[0])
+        out = floor(args[0], *args[1:2])
     elif kind == "traverse":
         out = traverse(float(args[0]))
     else:

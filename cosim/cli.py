@@ -10,11 +10,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
 from .contract import GAITS
 from .description import DEFAULT_FMU, FmuError
+from .foot_contact import FOOT_CONTACT_SOLVERS
+from .robot import RobotParams
 
 
 def _parse_param(text: str) -> tuple[str, object]:
@@ -63,12 +66,28 @@ def _add_walking_options(p: argparse.ArgumentParser) -> None:
         "hunt-crossley hardly pulls, as a real foot)",
     )
     p.add_argument(
+        "--contact-solver",
+        choices=FOOT_CONTACT_SOLVERS,
+        default=None,
+        help=f"how the foot contact is solved (default {RobotParams().foot_contact_solver}): exudyn, an "
+        "ObjectContactSphereTriangle per foot inside Exudyn's Newton; linearized, the same law expanded at "
+        "each solver step (cosim.foot_contact; README, Benchmarks)",
+    )
+    p.add_argument(
         "--reflexes",
         action="store_true",
         help="switch on the FMU's levelling and touch-down search reflexes, the constant-speed sweep, the "
         "posture-pitch compensation and the swing-lift scaling (what the walk needs on the hunt-crossley "
         "contact; for the traversal add --param mu=0.0225: README, Walking)",
     )
+
+
+def _robot(args: argparse.Namespace) -> RobotParams:
+    """The robot of the walking options (--contact, --contact-solver)."""
+    from .presets import robot_with_contact
+
+    robot = robot_with_contact(args.contact)
+    return robot if args.contact_solver is None else replace(robot, foot_contact_solver=args.contact_solver)
 
 
 def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
@@ -314,7 +333,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     from .description import read_variables, start_value
     from .master import CosimConfig, HeadingHold, run_cosim, save_result
     from .metrics import expected_speed, format_summary, walk_summary
-    from .presets import REFLEXES, robot_with_contact
+    from .presets import REFLEXES
 
     params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
     params["gait"] = GAITS[args.gait]
@@ -324,7 +343,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         mode=args.mode,
         fmu_path=args.fmu,
         parameters=params,
-        robot=robot_with_contact(args.contact),
+        robot=_robot(args),
         heading=None if args.no_heading_hold else HeadingHold(),
         progress=not args.no_progress,
     )
@@ -420,7 +439,7 @@ def cmd_fig2(args) -> int:
 
 def cmd_cog_study(args) -> int:
     from .description import check_values, read_variables
-    from .presets import REFLEXES, robot_with_contact
+    from .presets import REFLEXES
     from .scenarios import run_cog_study
 
     if not args.fmu.is_file():
@@ -436,7 +455,7 @@ def cmd_cog_study(args) -> int:
         duration=args.duration,
         mode=args.mode,
         progress=not args.no_progress,
-        robot=robot_with_contact(args.contact),
+        robot=_robot(args),
         parameters=params,
     )
     print(f"{'structure':<24} {'height RMS':>11} {'height max':>11} {'fwd RMS':>9} {'fwd max':>9} {'setback':>8}  (m)")
@@ -452,7 +471,7 @@ def cmd_cog_study(args) -> int:
 def cmd_traverse(args) -> int:
     from .description import check_values, read_variables
     from .planner import PlanError
-    from .presets import REFLEXES, robot_with_contact
+    from .presets import REFLEXES
     from .scenarios import run_traversal
 
     params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
@@ -469,7 +488,7 @@ def cmd_traverse(args) -> int:
         progress=not args.no_progress,
         animate=not args.no_gif,
         parameters=params,
-        robot=robot_with_contact(args.contact),
+        robot=_robot(args),
         settings=_planner_settings(args),
         envelope=_envelope(args),
         transition_timing=args.transition_timing,

@@ -879,9 +879,10 @@ class QuadrupedModel:
         mbs.SetPreStepUserFunction(pre_step)
         s = settings or self.simulation_settings(t_end)
         feet = self._linear_feet
-        if feet is not None:  # a step whose end has other contact modes is solved again with them
+        if feet is not None:  # a step whose contact was off at its end is solved again (cosim.foot_contact)
             tolerance = s.timeIntegration.discontinuous.iterationTolerance
-            node, coordinates, velocities = self.nKT, exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t
+            node = self.nKT
+            coordinates, velocities = exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t
 
             def post_newton(mbs_, t):
                 q, qd = mbs_.GetNodeOutput(node, coordinates), mbs_.GetNodeOutput(node, velocities)

@@ -71,8 +71,9 @@ def test_hunt_crossley_walk_is_exudyns():
     summaries = []
     for solver in ("exudyn", "linearized"):
         robot = replace(robot_with_contact("hunt-crossley"), foot_contact_solver=solver)
-        config = CosimConfig(duration=4.0, heading=HeadingHold(), robot=robot, parameters=dict(REFLEXES), progress=False)
-        result = run_cosim(config)
+        result = run_cosim(
+            CosimConfig(duration=4.0, heading=HeadingHold(), robot=robot, parameters=dict(REFLEXES), progress=False)
+        )
         assert result.completed
         summaries.append(walk_summary(result.record))
     exudyn, linearized = summaries
