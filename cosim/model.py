@@ -22,13 +22,17 @@ Conventions (the project's DESIGN.md)
 
 Contact
 -------
-* Foot/ground: one ``ObjectContactSphereTriangle`` per foot against one large
-  ground triangle (``includeEdges=0``); linear penalty model k = 1e5 N/m,
-  d = 2e3 N s/m, dynamic friction 0.8, friction proportional (regularisation)
-  zone 0.01 m/s. The contact data coordinates start with the true initial gap
-  (a zero gap made the first step fail four times). With
-  ``foot_contact_solver="linearized"`` the same law acts through one
-  ``ObjectGenericODE2``, expanded at every step start (:mod:`cosim.foot_contact`).
+* Foot/ground: Exudyn's ``ObjectContactSphereTriangle`` law for each foot sphere
+  on the ground plane; linear penalty model k = 1e5 N/m, d = 2e3 N s/m, dynamic
+  friction 0.8, friction proportional (regularisation) zone 0.01 m/s. Solved
+  (``foot_contact_solver``) by default as one ``ObjectGenericODE2`` on the tree's
+  node, the law expanded at every solver step and the step solved again where
+  Exudyn's contact would iterate (:mod:`cosim.foot_contact`, the native
+  ``contact/`` crate; 2.4x faster walks, the same walks within the path
+  sensitivity of Exudyn's own settings, README "Benchmarks"); with ``"exudyn"``
+  one ``ObjectContactSphereTriangle`` per foot against one large ground triangle
+  (``includeEdges=0``), its data coordinates starting with the true initial gap
+  (a zero gap made the first step fail four times).
 * Robot/wall (``wall_contact=True``): :class:`cosim.wall_contact.WallContact`,
   the trunk box and the legs (capsules of spheres) against the wall's boxes,
   evaluated at every solver step start and applied as the tree's generalized
@@ -105,9 +109,10 @@ Cost (issue 11)
 ---------------
 The state is read once per solver step (:meth:`QuadrupedModel.coordinates`
 returns it during the hook) and the measurement's leg points come from
-:class:`cosim.robot.LegKinematics` in scalar floats. Most of the solver's own
-time is the four foot contacts' marker Jacobians (the tree's transformations
-at every Newton iteration, loaded or not): a foot's contact is switched off
+:class:`cosim.robot.LegKinematics` in scalar floats. With Exudyn's contacts
+(``foot_contact_solver="exudyn"``) most of the solver's own time is the four foot
+contacts' marker Jacobians (the tree's transformations at every Newton
+iteration, loaded or not; the reason for the linearized default): a foot's contact is switched off
 (``activeConnector``) for a step that starts with its sphere more than
 ``foot_contact_margin`` (5 mm) above the ground, exact while no foot falls 5 mm
 in 1 ms (a step that ends with a switched-off foot in the ground is counted,

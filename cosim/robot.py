@@ -107,10 +107,10 @@ class RobotParams:
     contact_impact_model: int = 0
     contact_restitution: float = 1.0  #: coefficient of restitution of impactModel 1 and 2 (> 0)
     contact_min_impact_velocity: float = 0.0  #: m/s, lower bound of the impact velocity in impactModel 1 and 2
-    #: how the foot/ground contact is solved: "exudyn" (an ObjectContactSphereTriangle per foot, solved with
-    #: the tree inside Newton) or "linearized" (the same law expanded to first order at each step start,
-    #: integrated as an ObjectGenericODE2; about 2.5x faster walks, cosim.foot_contact)
-    foot_contact_solver: str = "exudyn"
+    #: how the foot/ground contact is solved: "linearized" (Exudyn's sphere/triangle law expanded at every
+    #: solver step, integrated as an ObjectGenericODE2: 2.4x faster walks, 5.5x on Hunt-Crossley;
+    #: cosim.foot_contact) or "exudyn" (an ObjectContactSphereTriangle per foot inside Exudyn's Newton)
+    foot_contact_solver: str = "linearized"
     kp: float = 3000.0  #: N m/rad, servo stiffness (position mode)
     kd: float = 120.0  #: N m s/rad, servo damping (position mode)
     #: N m s/rad, the joints' own viscous damping (a geared drive's gearbox and motor), acting in torque mode;
@@ -123,8 +123,9 @@ class RobotParams:
     #: user-function PD with the limit on every step) or "builtin" (Exudyn's PD, no limit): cosim.model
     servo: str = "limited"
     servo_limit_margin: float = 150.0  #: N m, servo='limited': limit on for a step starting this close to it
-    #: m, a foot's ground contact is switched off for a solver step that starts with the foot sphere
-    #: higher than this above the ground (0: always on); exact while the foot cannot fall this far in a step
+    #: m, foot_contact_solver="exudyn": a foot's ground contact is switched off for a solver step that starts
+    #: with the foot sphere higher than this above the ground (0: always on); exact while the foot cannot
+    #: fall this far in a step
     foot_contact_margin: float = 0.005
     start_in_equilibrium: bool = True  #: start in the estimated static equilibrium
     step_size: float = 1e-3  #: s, maximum solver step

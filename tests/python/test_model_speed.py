@@ -3,7 +3,7 @@
 * servo='limited' (Exudyn's PD, the limit correction only on steps near the
   limit) against servo='python' (the user-function PD with the limit at every
   evaluation, the servo before the change);
-* the foot contacts switched off above the ground against always on;
+* Exudyn's foot contacts switched off above the ground against always on;
 * one solver step per 1 ms grid interval, whatever the duration;
 * the default Newton tolerance (relative 1e-3) against a tight one (1e-8): its
   error is a small part of the 1 ms step's own discretization error.
@@ -62,9 +62,9 @@ def test_limited_servo_is_the_python_servo(walk_commands):
 
 
 def test_foot_contacts_switched_off_in_the_air_change_nothing(walk_commands):
-    table, _ = walk_commands
-    on = replay(table, foot_contact_margin=0.0)
-    off = replay(table)  # the default margin
+    table, _ = walk_commands  # Exudyn's contacts (the linearized contact has no marker to switch off)
+    on = replay(table, foot_contact_margin=0.0, foot_contact_solver="exudyn")
+    off = replay(table, foot_contact_solver="exudyn")  # the default margin
     assert off.foot_contact_off_steps > 0.1 * len(table)  # swing feet are switched off
     assert off.foot_contact_misses == 0
     a, b = on.measure(), off.measure()

@@ -21,11 +21,12 @@ DURATION = 8.0
 SETTLE = 3.0
 
 
-def walk(parameters=None, robot=None, mode="position"):
-    """An 8 s walk with the heading hold; its summary (gait figures over t >= 3 s) and result."""
+def walk(parameters=None, robot=None, mode="position", duration=None):
+    """An 8 s walk (or ``duration`` s) with the heading hold; its summary (gait figures over
+    t >= 3 s) and result."""
     assert DEFAULT_FMU.is_file(), f"{DEFAULT_FMU} is missing: run `make fmu` (make test does)"
     params = dict(parameters or {})
-    r = run_cosim(CosimConfig(duration=DURATION, fmu_path=DEFAULT_FMU, parameters=params, mode=mode,
+    r = run_cosim(CosimConfig(duration=duration or DURATION, fmu_path=DEFAULT_FMU, parameters=params, mode=mode,
                               robot=robot or RobotParams(), heading=HeadingHold(), progress=False))
     v = expected_speed(params.get("mu", 0.0225), params.get("omegaStance", 4 * math.pi / 3))
     s = walk_summary(r.record, settle=SETTLE, expected=v)
@@ -120,9 +121,10 @@ def test_on_the_hunt_crossley_contact_the_paper_cpg_fails_and_the_reflexes_walk(
     # back; the reflexes (levelling, touch-down search, constant-speed sweep,
     # posture-pitch compensation) walk it forward at its speed (README, "Walking").
     robot = robot_with_contact("hunt-crossley")
-    paper, paper_run = walk(robot=robot)
-    # fell, or well below its speed, or stepping back (measured over 8 s: 0.59 of its
-    # speed and a 15 cm step back; over 12 s it walks backwards, README)
+    paper, paper_run = walk(robot=robot, duration=12.0)
+    # fell, or well below its speed, or stepping back: over 12 s a step back of 22, 22 and 26 cm
+    # (Exudyn's contact at Newton tolerance 1e-6 and 1e-3, the linearized contact; README); over
+    # 8 s whether it has stepped back yet depends on the solver's path
     assert not paper_run.completed or paper["speed_ratio"] < 0.75 or paper["cog_setback_m"] > 0.05, paper
     s, r = walk(REFLEXES, robot)
     assert r.completed
