@@ -346,6 +346,13 @@ def _check_value(name: str, value: Any, variables) -> Any:
     return float(value)
 
 
+def _field_choices() -> dict:
+    """(owner, field) -> the values a string field takes, where they are few."""
+    from ..foot_contact import FOOT_CONTACT_SOLVERS
+
+    return {("RobotParams", "foot_contact_solver"): FOOT_CONTACT_SOLVERS}
+
+
 def _field_value(name: str, fname: str, value: Any, types: dict, owner: str) -> Any:
     """The checked ``value`` of the factor ``name``, which sets the field ``fname`` of the dataclass ``owner``
     (``types``: field → type name)."""
@@ -364,6 +371,9 @@ def _field_value(name: str, fname: str, value: Any, types: dict, owner: str) -> 
     if t == "str":
         if not isinstance(value, str):
             raise SpecError(f"factor {name}: a string, got {value!r}")
+        choices = _field_choices().get((owner, fname))
+        if choices is not None and value not in choices:
+            raise SpecError(f"factor {name}: one of {', '.join(choices)}, got {value!r}")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         none = " or \"none\"" if types[fname].startswith("Optional[") else ""

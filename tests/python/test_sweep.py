@@ -38,6 +38,7 @@ WALK = {"scenario": "walk", "duration_s": 2.0}
     ({"factors": {"param.mu": [0.01, 2.0]}}, ["param.mu", "[0.0, 1.0]"]),
     ({"factors": {"param.muu": 0.01}}, ["unknown FMU variable 'muu'"]),
     ({"factors": {"robot.kq": 1.0}}, ["RobotParams has no field 'kq'", "kp"]),
+    ({"factors": {"robot.foot_contact_solver": "native"}}, ["robot.foot_contact_solver", "exudyn, linearized"]),
     ({"factors": {"planner.top_marg": 0.1}}, ["PlannerSettings has no field 'top_marg'", "top_margin"]),
     ({"factors": {"planner.level_stand_up": 1}}, ["planner.level_stand_up", "true or false"]),
     ({"factors": {"planner.extension_time": -2.0}}, ["planner.extension_time", "(0, 60]"]),
