@@ -114,10 +114,11 @@ impl ContactLaw {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn linear() -> ContactLaw {
+    /// The model's default law (`RobotParams`): linear, no impact term.
+    pub(crate) fn linear() -> ContactLaw {
         ContactLaw {
             stiffness: 1e5,
             damping: 2e3,

@@ -83,6 +83,48 @@ fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, i32> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| PANICKED)
 }
 
+/// A step's linearization ([`linearization::start_step`] or [`linearization::linearize`]).
+type StepFn = fn(
+    &Geometry,
+    &ContactLaw,
+    &[f64; N_COORD],
+    &[f64; N_COORD],
+    &mut [FootState; N_LEGS],
+) -> Linearization;
+
+/// Runs a step's linearization (`step`) on the C entry points' arguments: the state updated
+/// and the buffers written only if it succeeds.
+///
+/// # Safety
+/// As the entry points'.
+#[allow(clippy::too_many_arguments)]
+unsafe fn linearized(
+    step: StepFn,
+    geometry: *const Geometry,
+    law: *const ContactLaw,
+    q: *const f64,
+    qd: *const f64,
+    state: *mut FootState,
+    k: *mut f64,
+    d: *mut f64,
+    f: *mut f64,
+    forces: *mut f64,
+) -> i32 {
+    let run = || -> Result<i32, i32> {
+        // SAFETY: the caller's contract.
+        let x = unsafe { inputs(geometry, law, q, qd, state) }?;
+        let mut modes = *x.state;
+        let out = guarded(|| step(x.geometry, x.law, x.q, x.qd, &mut modes))?;
+        // SAFETY: the caller's contract.
+        let status = unsafe { write(&out, k, d, f, forces) };
+        if status == 0 {
+            *x.state = modes;
+        }
+        Ok(status)
+    };
+    run().unwrap_or_else(|e| e)
+}
+
 /// [`linearization::start_step`]: the feet's modes at the step start (`q`, `qd`: 14 each)
 /// into `state` (4), and the step's linear contact: `k`, `d` 14 x 14 row-major, `f` 14, the
 /// feet's forces `forces` 4 x 3. Returns 0, -1 for a null pointer, -2 for a non-finite
@@ -102,18 +144,21 @@ pub unsafe extern "C" fn foot_contact_start_step(
     f: *mut f64,
     forces: *mut f64,
 ) -> i32 {
-    // SAFETY: the caller's contract.
-    let run = || -> Result<i32, i32> {
-        let x = unsafe { inputs(geometry, law, q, qd, state) }?;
-        let mut modes = *x.state;
-        let out = guarded(|| linearization::start_step(x.geometry, x.law, x.q, x.qd, &mut modes))?;
-        let status = unsafe { write(&out, k, d, f, forces) };
-        if status == 0 {
-            *x.state = modes;
-        }
-        Ok(status)
-    };
-    run().unwrap_or_else(|e| e)
+    // SAFETY: the caller's contract, passed on.
+    unsafe {
+        linearized(
+            linearization::start_step,
+            geometry,
+            law,
+            q,
+            qd,
+            state,
+            k,
+            d,
+            f,
+            forces,
+        )
+    }
 }
 
 /// [`linearization::linearize`]: the linear contact at (`q`, `qd`) with the modes of
@@ -134,18 +179,21 @@ pub unsafe extern "C" fn foot_contact_linearize(
     f: *mut f64,
     forces: *mut f64,
 ) -> i32 {
-    // SAFETY: the caller's contract.
-    let run = || -> Result<i32, i32> {
-        let x = unsafe { inputs(geometry, law, q, qd, state) }?;
-        let mut modes = *x.state;
-        let out = guarded(|| linearization::linearize(x.geometry, x.law, x.q, x.qd, &mut modes))?;
-        let status = unsafe { write(&out, k, d, f, forces) };
-        if status == 0 {
-            *x.state = modes;
-        }
-        Ok(status)
-    };
-    run().unwrap_or_else(|e| e)
+    // SAFETY: the caller's contract, passed on.
+    unsafe {
+        linearized(
+            linearization::linearize,
+            geometry,
+            law,
+            q,
+            qd,
+            state,
+            k,
+            d,
+            f,
+            forces,
+        )
+    }
 }
 
 /// [`linearization::end_step`]: the discontinuity error (N) of the step ending at (`q`,
@@ -184,18 +232,7 @@ mod tests {
     use kinematics::tests::{coordinates, geometry};
     use linearization::{end_step, linearize, start_step};
 
-    fn law() -> ContactLaw {
-        ContactLaw {
-            stiffness: 1e5,
-            damping: 2e3,
-            friction: 0.8,
-            friction_zone: 0.01,
-            radius: 0.03,
-            impact_model: 0,
-            restitution: 1.0,
-            min_impact_velocity: 0.0,
-        }
-    }
+    use law::tests::linear as law;
 
     /// A state with foot 0 a millimetre in the ground, and moving.
     fn standing() -> ([f64; N_COORD], [f64; N_COORD]) {

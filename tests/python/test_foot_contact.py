@@ -6,33 +6,17 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from model_support import replay
 
 import cosim.foot_contact as foot_contact
 from cosim.description import DEFAULT_FMU
-from cosim.master import CommunicationGrid, CosimConfig, HeadingHold, run_cosim, run_on_grid
+from cosim.master import CosimConfig, HeadingHold, run_cosim, run_on_grid
 from cosim.metrics import walk_summary
 from cosim.model import QuadrupedModel
 from cosim.presets import REFLEXES, robot_with_contact
 from cosim.robot import RobotParams
 
-H = 1e-3
 LINEARIZED = RobotParams(foot_contact_solver="linearized")
-
-
-def replay(table: np.ndarray, params: RobotParams) -> QuadrupedModel:
-    model = QuadrupedModel(params)
-    rows = iter(table)
-
-    def at_point(m, t):
-        command = next(rows, None)
-        if command is None:
-            return False
-        m.measure()
-        m.set_position_targets(command[:8], command[8:])
-        return True
-
-    CommunicationGrid(H, at_point).run(model, len(table) * H + 0.5 * H)
-    return model
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +30,8 @@ def walk_commands() -> np.ndarray:
 
 
 def test_forces_at_rest_are_exudyns():
-    exudyn, linearized = QuadrupedModel().measure(), QuadrupedModel(LINEARIZED).measure()
+    exudyn = QuadrupedModel(RobotParams(foot_contact_solver="exudyn")).measure()
+    linearized = QuadrupedModel(LINEARIZED).measure()
     assert exudyn.foot_forces.min() > 50.0
     np.testing.assert_allclose(linearized.foot_contact_forces, exudyn.foot_contact_forces, rtol=1e-9, atol=1e-9)
 
@@ -54,9 +39,9 @@ def test_forces_at_rest_are_exudyns():
 def test_motion_follows_exudyns_contact_within_the_steps_own_error(walk_commands):
     """Over 1.5 s of the walk's commands the COG of the linearized contact stays as close to
     Exudyn's contact's as Exudyn's does to itself at half the step (measured 0.07 mm both)."""
-    exudyn = replay(walk_commands, RobotParams()).measure()
-    half_step = replay(walk_commands, RobotParams(step_size=5e-4)).measure()
-    linearized_model = replay(walk_commands, LINEARIZED)
+    exudyn = replay(walk_commands, foot_contact_solver="exudyn").measure()
+    half_step = replay(walk_commands, foot_contact_solver="exudyn", step_size=5e-4).measure()
+    linearized_model = replay(walk_commands, foot_contact_solver="linearized")
     linearized = linearized_model.measure()
     step_error = np.abs(half_step.cog - exudyn.cog).max()
     assert step_error > 1e-5  # the walk moves the COG enough to compare

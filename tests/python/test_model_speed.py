@@ -11,30 +11,12 @@
 
 import numpy as np
 import pytest
+from model_support import H, replay
 
 from cosim.description import DEFAULT_FMU
 from cosim.master import CommunicationGrid, CosimConfig, HeadingHold, run_cosim
 from cosim.model import QuadrupedModel
 from cosim.robot import RobotParams
-
-H = 1e-3
-
-
-def replay(table: np.ndarray, **params) -> QuadrupedModel:
-    """A model replaying a table of commands (angles then rates, 8 each, one row per 1 ms)."""
-    model = QuadrupedModel(RobotParams(**params))
-    row = iter(table)
-
-    def at_point(m, t):
-        command = next(row, None)
-        if command is None:
-            return False
-        m.measure()
-        m.set_position_targets(command[:8], command[8:])
-        return True
-
-    CommunicationGrid(H, at_point).run(model, len(table) * H + 0.5 * H)
-    return model
 
 
 @pytest.fixture(scope="module")
