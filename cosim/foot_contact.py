@@ -1,7 +1,7 @@
 """The four foot/ground contacts linearized at every solver step (issue 11):
-``RobotParams.foot_contact_solver = "linearized"``.
+``RobotParams.foot_contact_solver = "linearized"``, the default.
 
-Exudyn's ``ObjectContactSphereTriangle`` (the default, ``"exudyn"``) evaluates its marker
+Exudyn's ``ObjectContactSphereTriangle`` (``"exudyn"``) evaluates its marker
 on the kinematic tree, the whole tree's transformations, at every Newton residual and 28
 times more per Jacobian: about 60 % of the walk's solver time. This module applies the
 same force law (the linear spring-damper, Hunt–Crossley or Gonthier, regularised Coulomb
@@ -11,9 +11,11 @@ the generalized contact force to first order in the step's change of coordinates
 velocities, ``Q ~ Q0 + A dq + B dqd``, which Exudyn integrates implicitly as
 ``K = -A``, ``D = -B``, ``f = Q0 + K q0 + D qd0``. As in Exudyn's contact, the feet that
 touch and their friction mode (viscous within the proportional zone, or sliding) are
-those of the step's start; a step that ends with other modes is solved again with them
-when Exudyn's contact would (:meth:`LinearizedFootContact.end_step`, the model's
-post-Newton function: the same discontinuity error against the solver's tolerance).
+those of the step's start. After every Newton solve the model's post-Newton function
+(:meth:`LinearizedFootContact.end_step`) measures the step's contact error against the
+solver's tolerance: Exudyn's discontinuity error where the modes changed, a sliding foot
+that stopped, else the expansion's own error at the step's end; above it the contact is
+expanded at that end and the step solved again.
 
 The library is built by ``make native`` (``cargo build --release -p foot-contact``).
 """
@@ -22,20 +24,19 @@ from __future__ import annotations
 
 import ctypes
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from .description import REPO_ROOT
 from .robot import N_COORD, N_LEGS, RobotParams, foot_centre_local, leg_points
 
 #: RobotParams.foot_contact_solver values
 FOOT_CONTACT_SOLVERS = ("exudyn", "linearized")
 
-ROOT = Path(__file__).resolve().parents[1]
 _SUFFIX = {"darwin": ".dylib", "win32": ".dll"}.get(sys.platform, ".so")
 _PREFIX = "" if sys.platform == "win32" else "lib"
 #: the native library (contact/, built by `make native`)
-LIBRARY = ROOT / "target" / "release" / f"{_PREFIX}foot_contact{_SUFFIX}"
+LIBRARY = REPO_ROOT / "target" / "release" / f"{_PREFIX}foot_contact{_SUFFIX}"
 
 _Vec3 = ctypes.c_double * 3
 
@@ -191,7 +192,4 @@ class LinearizedFootContact:
 
     def reset(self) -> None:
         """Forget the feet's contact history (after the state was overwritten)."""
-        for s in self._state:
-            s.in_contact = 0
-            s.regularised = 0
-            s.impact_velocity = 0.0
+        ctypes.memset(self._state, 0, ctypes.sizeof(self._state))

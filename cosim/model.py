@@ -884,7 +884,7 @@ class QuadrupedModel:
         mbs.SetPreStepUserFunction(pre_step)
         s = settings or self.simulation_settings(t_end)
         feet = self._linear_feet
-        if feet is not None:  # a step whose contact was off at its end is solved again (cosim.foot_contact)
+        if feet is not None:  # after each Newton solve: the contact's error, the step solved again above it
             tolerance = s.timeIntegration.discontinuous.iterationTolerance
             node = self.nKT
             coordinates, velocities = exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t
