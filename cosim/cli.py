@@ -14,7 +14,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .experiments.presets import CONTACTS
+from .coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, DESCRIPTIONS
+from .experiments.presets import CONTACTS, DEFAULT_CONTACT
 from .fmi.contract import GAITS
 from .fmi.description import DEFAULT_FMU, FmuError
 from .plant.foot_contact import FOOT_CONTACT_SOLVERS
@@ -58,14 +59,14 @@ def _positive(text: str) -> float:
 
 
 def _add_walking_options(p: argparse.ArgumentParser) -> None:
-    """The foot contact model and the reflex switches (docs/walking.md)."""
+    """The foot contact model and the controller (docs/model.md, docs/walking.md)."""
     p.add_argument(
         "--contact",
         choices=tuple(CONTACTS),
-        default="linear",
-        help="foot contact model (default linear: a spring-damper that also pulls a lifting foot; "
-        "hunt-crossley pulls less; rubber, a rubber sphere's Hertz spring with damping ramped as in MSC "
-        "Adams' IMPACT, cannot pull: docs/model.md)",
+        default=DEFAULT_CONTACT,
+        help=f"foot contact model (default {DEFAULT_CONTACT}: a rubber sphere's Hertz spring with its damping "
+        "ramped as in MSC Adams' IMPACT, a floor that cannot pull; linear, the adhesive spring-damper of earlier "
+        "results, pulls a lifting foot down; hunt-crossley pulls less: docs/model.md)",
     )
     p.add_argument(
         "--contact-solver",
@@ -76,11 +77,11 @@ def _add_walking_options(p: argparse.ArgumentParser) -> None:
         "each solver step (cosim.plant.foot_contact; docs/model.md)",
     )
     p.add_argument(
-        "--reflexes",
-        action="store_true",
-        help="switch on the FMU's levelling and touch-down search reflexes, the constant-speed sweep, the "
-        "posture-pitch compensation and the swing-lift scaling (what the walk needs on the hunt-crossley "
-        "contact; for the traversal add --param mu=0.0225: docs/walking.md)",
+        "--controller",
+        choices=tuple(CONTROLLERS),
+        default=DEFAULT_CONTROLLER,
+        help=f"the controller (default {DEFAULT_CONTROLLER}): " + "; ".join(
+            f"{name}, {DESCRIPTIONS[name]}" for name in CONTROLLERS) + " (docs/walking.md)",
     )
 
 
@@ -334,16 +335,17 @@ def _fail(message: str) -> int:
 def cmd_walk(args: argparse.Namespace) -> int:
     from .analysis.metrics import expected_speed, format_summary, walk_summary
     from .coupling.master import CosimConfig, HeadingHold, run_cosim, save_result
-    from .experiments.presets import REFLEXES
     from .fmi.description import read_variables, start_value
+    from .plant.foot_contact import describe_foot_contact
 
-    params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
+    params = dict(args.param)
     params["gait"] = GAITS[args.gait]
     config = CosimConfig(
         duration=args.duration,
         step=args.step,
         mode=args.mode,
         fmu_path=args.fmu,
+        controller=args.controller,
         parameters=params,
         robot=_robot(args),
         heading=None if args.no_heading_hold else HeadingHold(),
@@ -366,6 +368,8 @@ def cmd_walk(args: argparse.Namespace) -> int:
     gait = gait_metrics(result.record)
     summary = walk_summary(result.record, expected=v_expected, gait=gait)
     extra = {
+        "controller": args.controller,
+        "foot_contact": f"{args.contact} ({describe_foot_contact(config.robot)})",
         "completed": result.completed,
         "fell_at_s": result.fell_at if result.fell_at is not None else "-",
         "computing_s_per_simulated_s": result.seconds_per_simulated_second,
@@ -440,15 +444,15 @@ def cmd_fig2(args) -> int:
 
 
 def cmd_cog_study(args) -> int:
-    from .experiments.presets import REFLEXES
+    from .coupling.controllers import controller_parameters
     from .experiments.scenarios import run_cog_study
     from .fmi.description import check_values, read_variables
 
     if not args.fmu.is_file():
         return _fail(f"FMU not found: {args.fmu} (build it with `make fmu`)")
-    params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
+    params = dict(args.param)
     try:
-        check_values(read_variables(args.fmu), params)
+        check_values(read_variables(args.fmu), {**controller_parameters(args.controller), **params})
     except FmuError as e:
         return _fail(str(e))
     r = run_cog_study(
@@ -459,7 +463,9 @@ def cmd_cog_study(args) -> int:
         progress=not args.no_progress,
         robot=_robot(args),
         parameters=params,
+        controller=args.controller,
     )
+    print(f"{DESCRIPTIONS[args.controller]}; foot contact {args.contact}")
     print(f"{'structure':<24} {'height RMS':>11} {'height max':>11} {'fwd RMS':>9} {'fwd max':>9} {'setback':>8}  (m)")
     for name, m in r.items():
         print(
@@ -471,14 +477,14 @@ def cmd_cog_study(args) -> int:
 
 
 def cmd_traverse(args) -> int:
+    from .coupling.controllers import controller_parameters
     from .experiments.planner import PlanError
-    from .experiments.presets import REFLEXES
     from .experiments.scenarios import run_traversal
     from .fmi.description import check_values, read_variables
 
-    params = {**(REFLEXES if args.reflexes else {}), **dict(args.param)}
+    params = dict(args.param)
     try:
-        check_values(read_variables(args.fmu), params)
+        check_values(read_variables(args.fmu), {**controller_parameters(args.controller), **params})
         _plan_or_fail(args, params)
     except (FmuError, PlanError) as e:
         return _fail(str(e))
@@ -494,10 +500,12 @@ def cmd_traverse(args) -> int:
         settings=_planner_settings(args),
         envelope=_envelope(args),
         transition_timing=args.transition_timing,
+        controller=args.controller,
     )
     m = r["metrics"]
     from .analysis.metrics import format_summary
 
+    print(f"{DESCRIPTIONS[args.controller]}; foot contact {args.contact}")
     print(format_summary({k: v for k, v in m.items() if k != "events_fired" and v is not None}))
     print(f"wrote {args.out}")
     return 0 if m["success"] else 1
@@ -505,10 +513,10 @@ def cmd_traverse(args) -> int:
 
 def cmd_report(args) -> int:
     from .experiments.planner import PlanError
-    from .experiments.presets import REFLEXES, robot_with_contact
     from .experiments.report import write_report
     from .experiments.scenarios import PAPER_STRUCTURES, run_cog_study, run_fig2, run_gait_walk, run_traversal
     from .fmi.description import read_variables, start_value
+    from .plant.foot_contact import describe_foot_contact
     from .sweep.study import sweep_sections
 
     try:
@@ -517,46 +525,44 @@ def cmd_report(args) -> int:
         _plan_or_fail(args, {})
     except (FmuError, PlanError) as e:
         return _fail(str(e))
-    out = args.out
+    out, bar = args.out, not args.no_progress
+    plant = describe_foot_contact(RobotParams())
+    print(f"every run: {DESCRIPTIONS[DEFAULT_CONTROLLER]}; foot contact {DEFAULT_CONTACT} ({plant}); "
+          "the paper's CPG beside it")
     print("Fig. 2: medium-value transition (FMU alone)")
     fig2 = run_fig2(out / "fig2", args.fmu)
-    print("the walk's gait: default walk")
-    gait = run_gait_walk(out / "walk", args.fmu, progress=not args.no_progress)
-    print("experiment 1: COG study, three control structures")
-    cog = run_cog_study(out / "cog_study", args.fmu, duration=args.cog_duration, progress=not args.no_progress)
-    print("experiment 1 again: the paper's three structures, Hunt-Crossley contact with the reflexes")
-    cog_reflexes = run_cog_study(
-        out / "cog_study_reflexes",
-        args.fmu,
-        duration=args.cog_duration,
-        progress=not args.no_progress,
-        structures=tuple(PAPER_STRUCTURES),
-        robot=robot_with_contact("hunt-crossley"),
-        parameters=REFLEXES,
-    )
+    print("the walk's gait: the default walk, then the paper's CPG")
+    gait = run_gait_walk(out / "walk", args.fmu, progress=bar)
+    gait_paper = run_gait_walk(out / "walk_paper", args.fmu, progress=bar, controller="paper")
+    print("experiment 1: COG study, the control structures")
+    cog = run_cog_study(out / "cog_study", args.fmu, duration=args.cog_duration, progress=bar)
+    print("experiment 1 with the paper's CPG: its three structures")
+    cog_paper = run_cog_study(out / "cog_study_paper", args.fmu, duration=args.cog_duration, progress=bar,
+                              structures=tuple(PAPER_STRUCTURES), controller="paper")
     print("experiment 2: traversal of the hole")
     settings = _planner_settings(args)
-    tr = run_traversal(
-        out / "traversal", _obstacle(args), args.fmu, progress=not args.no_progress, envelope=_envelope(args),
-        settings=settings,
-    )
+    tr = run_traversal(out / "traversal", _obstacle(args), args.fmu, progress=bar, envelope=_envelope(args),
+                       settings=settings)
     print("experiment 2 again: at the FMU's default hip amplitude")
     tr_default = run_traversal(
-        out / "traversal_default_amplitude", _obstacle(args), args.fmu, progress=not args.no_progress,
+        out / "traversal_default_amplitude", _obstacle(args), args.fmu, progress=bar,
         envelope=_envelope(args), settings=settings, animate=False,
         parameters={"mu": start_value(read_variables(args.fmu), "mu", {})},
     )
-    path = write_report(out, fig2, cog, tr, gait, cog_reflexes=cog_reflexes, traversal_default_amplitude=tr_default,
-                        sweeps=sweep_sections(out))
-    m = tr["metrics"]
-    print(
-        f"traversal: {'success' if m['success'] else 'NOT a success'}; min clearance top "
-        f"{m['min_top_clearance_m']}, left {m['min_left_clearance_m']}, right {m['min_right_clearance_m']} m"
-    )
-    g = gait["summary"]
-    print(f"walk: stance loaded {g['stance_loaded_share'] * 100:.0f} %, slip {g['slip_per_stance_mean_m'] * 1e3:.1f} "
-          f"mm per stance, speed {g['speed_ratio']:.2f} × expected")
-    for label, study in (("", cog), (" (reflexes)", cog_reflexes)):
+    print("experiment 2 with the paper's CPG")
+    tr_paper = run_traversal(out / "traversal_paper", _obstacle(args), args.fmu, progress=bar,
+                             envelope=_envelope(args), settings=settings, animate=False, controller="paper")
+    path = write_report(out, fig2, cog, tr, gait, cog_paper=cog_paper, traversal_default_amplitude=tr_default,
+                        sweeps=sweep_sections(out), gait_paper=gait_paper, traversal_paper=tr_paper, plant=plant)
+    for label, run in (("", tr), (" (FMU's amplitude)", tr_default), (" (paper's CPG)", tr_paper)):
+        m = run["metrics"]
+        print(f"traversal{label}: {'success' if m['success'] else 'NOT a success'}; min clearance top "
+              f"{m['min_top_clearance_m']}, left {m['min_left_clearance_m']}, right {m['min_right_clearance_m']} m")
+    for label, run in (("", gait), (" (paper's CPG)", gait_paper)):
+        g = run["summary"]
+        print(f"walk{label}: stance loaded {g['stance_loaded_share'] * 100:.0f} %, slip "
+              f"{g['slip_per_stance_mean_m'] * 1e3:.1f} mm per stance, speed {g['speed_ratio']:.2f} × expected")
+    for label, study in (("", cog), (" (paper's CPG)", cog_paper)):
         for name, c in study.items():
             print(f"COG study{label} {name}: height RMS {c['height_rms_m']:.4f} m, forward RMS "
                   f"{c['forward_rms_m']:.4f} m, setback {c['setback_max_m']:.4f} m")

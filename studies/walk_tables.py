@@ -24,8 +24,9 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
+from cosim.coupling.controllers import WALKING
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, save_result  # noqa: E402
-from cosim.experiments.presets import REFLEXES, robot_with_contact  # noqa: E402
+from cosim.experiments.presets import robot_with_contact  # noqa: E402
 from cosim.fmi.contract import gait_frequencies  # noqa: E402
 from cosim.fmi.description import DEFAULT_FMU  # noqa: E402
 from cosim.fmi.fmu import GAITS  # noqa: E402
@@ -88,13 +89,13 @@ def rows(group: str) -> dict:
     if group == "envelope":
         return {k: (p, r, m, "linear") for k, (p, r, m) in ENVELOPE.items()}
     if group == "reflexes-envelope":
-        return {k: ({**REFLEXES, **p}, r, m, "hunt-crossley") for k, (p, r, m) in ENVELOPE.items()}
+        return {k: ({**WALKING, **p}, r, m, "hunt-crossley") for k, (p, r, m) in ENVELOPE.items()}
     if group == "paper-on-hunt-crossley":
         return {k: (p, r, m, "hunt-crossley") for k, (p, r, m) in list(ENVELOPE.items())[:2]}
     if group == "options":
         return {k: (p, {}, "position", "linear") for k, p in OPTIONS.items()}
     if group == "reflex-options":
-        return {k: ({**REFLEXES, **p}, {}, "position", "hunt-crossley") for k, p in REFLEX_OPTIONS.items()}
+        return {k: ({**WALKING, **p}, {}, "position", "hunt-crossley") for k, p in REFLEX_OPTIONS.items()}
     raise SystemExit(f"unknown group {group!r}: one of {', '.join(GROUPS)}")
 
 

@@ -29,9 +29,11 @@ from typing import Callable, Mapping, Optional
 
 from ..fmi.description import DEFAULT_FMU, FmuError, check_values, read_variables
 from ..fmi.fmu import ControllerFmu
+from ..plant.foot_contact import describe_foot_contact
 from ..plant.model import QuadrupedModel, SolverStep
 from ..plant.obstacle import Clearance, Wall
 from ..plant.robot import RobotParams
+from .controllers import DEFAULT_CONTROLLER, controller_parameters
 from .records import Record, Recorder
 
 MODES = ("position", "torque")
@@ -144,7 +146,10 @@ class CosimConfig:
     step: float = 1e-3  #: communication step h
     mode: str = "position"
     fmu_path: Path = DEFAULT_FMU
-    parameters: dict = field(default_factory=dict)  #: FMU parameters/input start values by name
+    #: the controller (cosim.coupling.controllers.CONTROLLERS): "walking", or "paper" for the paper's CPG
+    controller: str = DEFAULT_CONTROLLER
+    #: FMU parameters/input start values by name, on top of the controller's
+    parameters: dict = field(default_factory=dict)
     events: list = field(default_factory=list)  #: list[Event]
     robot: RobotParams = field(default_factory=RobotParams)
     wall: Optional[Wall] = None
@@ -165,6 +170,7 @@ class CosimConfig:
             raise ValueError(f"communication step = {self.step} s is out of its valid range [1e-05, 0.05] s")
         if self.mode not in MODES:
             raise ValueError(f"mode {self.mode!r} is not one of {', '.join(MODES)}")
+        controller_parameters(self.controller)
         if self.record_every < 1:
             raise ValueError("record_every must be >= 1")
         if not self.speed_window > 0:
@@ -176,9 +182,14 @@ class CosimConfig:
         if not Path(self.fmu_path).is_file():
             raise FmuError(f"FMU not found: {self.fmu_path} (build it with `make fmu`)")
         variables = read_variables(self.fmu_path)
-        check_values(variables, self.parameters)
+        check_values(variables, self.fmu_parameters)
         for e in self.events:
             check_values(variables, e.values)
+
+    @property
+    def fmu_parameters(self) -> dict:
+        """The FMU's start values: the controller's switches, then ``parameters``."""
+        return {**controller_parameters(self.controller), **self.parameters}
 
 
 @dataclass
@@ -212,7 +223,9 @@ class CosimResult:
             "communication_step_s": c.step,
             "mode": c.mode,
             "fmu": str(c.fmu_path),
-            "fmu_parameters": c.parameters,
+            "controller": c.controller,
+            "foot_contact": describe_foot_contact(c.robot),
+            "fmu_parameters": c.fmu_parameters,
             "events": [
                 {"time_s": e.time, "at_x_m": e.at_x, "label": e.label, "values": dict(e.values),
                  "distance_m": e.distance,
@@ -466,7 +479,7 @@ def run_cosim(
     # mode) are higher because Exudyn evaluates them implicitly.
     # In torque mode the FMU compensates the joints' own damping (frictionCompensation =
     # joint_damping, unless the caller sets it): its PD then acts as the position servo does.
-    parameters = dict(config.parameters)
+    parameters = config.fmu_parameters
     if config.mode == "torque":
         parameters.setdefault("frictionCompensation", config.robot.joint_damping)
     fmu = ControllerFmu(config.fmu_path, parameters=parameters)

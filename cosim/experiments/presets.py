@@ -1,19 +1,17 @@
-"""Named settings of the walking study (docs/walking.md).
+"""The foot contact models of the co-simulation (docs/model.md).
 
-- :data:`CONTACTS`: the foot contact models. ``linear`` is the model's default
-  (a spring-damper that also pulls a lifting foot down, up to about −580 N);
-  ``hunt-crossley`` is Exudyn's Hunt–Crossley model with a rubber sole's
-  restitution and no linear damper, which pulls less (down to about −260 N: its
-  damping grows as the recorded impact velocity falls); ``rubber`` is a floor
-  that cannot pull: a rubber sphere's Hertz spring, its damping ramped from zero
-  at zero depth as MSC Adams' IMPACT function ramps it (the paper's plant), the
-  normal force never below zero and the friction never above μ times it
-  (:data:`RUBBER_FOOT`, docs/model.md).
-- :data:`REFLEXES`: the FMU switches that make the walk hold on the
-  Hunt–Crossley contact: the roll-levelling and touch-down searching reflexes,
-  the constant-speed sweep, the bias compensation on the posture's pitch and
-  the swing-lift scaling (which the crouched walk of the traversal needs).
-  All are off in the FMU's defaults (the paper's CPG).
+:data:`CONTACTS`: ``rubber``, the model's default, is a floor that cannot pull:
+a rubber sphere's Hertz spring, its damping ramped from zero at zero depth as
+MSC Adams' IMPACT function ramps it (the paper's plant), the normal force never
+below zero and the friction never above μ times it (:data:`RUBBER_FOOT` derives
+its figures). ``linear`` is the adhesive spring-damper of the earlier results,
+which pulls a lifting foot down (to about −580 N in a walk); ``hunt-crossley``
+is Exudyn's Hunt–Crossley model with a rubber sole's restitution and no linear
+damper, which pulls less (to about −260 N: its damping grows as the recorded
+impact velocity falls). The two are kept for comparing with earlier results.
+
+The controllers (the walking controller, the paper's CPG) are
+:mod:`cosim.coupling.controllers`.
 """
 
 from __future__ import annotations
@@ -64,36 +62,30 @@ class RubberFoot:
 #: the ``rubber`` contact's foot; its law is rounded below (k 1.1e6 N/m^1.5, damping 500 N s/m)
 RUBBER_FOOT = RubberFoot()
 
-#: RobotParams fields of each foot contact model
+#: the adhesive spring-damper of the results before the floor that cannot pull (it pulls a lifting foot)
+_ADHESIVE = {
+    "contact_exponent": 1.0,
+    "contact_stiffness": 1e5,  # N/m
+    "contact_damping": 2e3,  # N s/m, at any depth: pulls a lifting foot down
+    "contact_damping_depth": 0.0,
+    "contact_no_tension": False,
+}
+
+#: RobotParams fields of each foot contact model (``rubber``: the model's defaults)
 CONTACTS: dict[str, dict[str, float]] = {
-    "linear": {},
+    "rubber": {},
+    "linear": _ADHESIVE,
     "hunt-crossley": {
+        **_ADHESIVE,
         "contact_impact_model": 1,
         "contact_restitution": 0.5,  # a rubber sole on a hard floor
         "contact_damping": 0.0,
         "contact_min_impact_velocity": 0.05,  # m/s
         "friction_zone": 1e-3,  # m/s: Coulomb friction regularised over 1 mm/s
     },
-    "rubber": {
-        "contact_exponent": 1.5,  # Hertz
-        "contact_stiffness": 1.1e6,  # N/m^1.5: RUBBER_FOOT.hertz_stiffness, rounded
-        "contact_damping": 500.0,  # N s/m: RUBBER_FOOT.damping, rounded
-        "contact_damping_depth": RUBBER_FOOT.damping_depth_m,
-        "contact_no_tension": True,
-        "friction": 0.8,  # rubber on dry concrete, kinetic: 0.6-0.85 (Engineering ToolBox), 0.8 (Serway)
-        # friction_zone: the model's 10 mm/s. Friction bounded by mu N sticks only by its regularisation
-        # (a foot creeping below the zone); over 1 mm/s the stance feet slid 16.6 mm per stance (docs/model.md)
-    },
 }
-
-#: FMU parameters of the reflexes beyond the paper (docs/controller.md)
-REFLEXES: dict[str, bool] = {
-    "levelling": True,
-    "touchdownSearch": True,
-    "constantSpeedSweep": True,
-    "posturePitchCompensation": True,
-    "swingLiftScaling": True,
-}
+#: the foot contact of RobotParams()
+DEFAULT_CONTACT = "rubber"
 
 
 def robot_with_contact(contact: str, robot: RobotParams | None = None) -> RobotParams:

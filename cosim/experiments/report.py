@@ -32,7 +32,8 @@ def _table(header: list[str], rows: list[list]) -> str:
 GAIT_GOALS = {"stance_loaded_share": 0.90, "slip_per_stance_mean_m": 0.005, "speed_ratio": (0.9, 1.1)}
 
 
-def _gait_section(gait: dict) -> list[str]:
+def _gait_section(gait: dict, paper: Optional[dict] = None) -> list[str]:
+    """The default walk's section; ``paper``: the same walk with the paper's CPG, beside it."""
     s, legs = gait["summary"], gait["legs"]
     lo, hi = GAIT_GOALS["speed_ratio"]
     goals = [
@@ -43,7 +44,15 @@ def _gait_section(gait: dict) -> list[str]:
         ("speed within ±10 % of 2·L·sin(A)/T_stance", lo <= s["speed_ratio"] <= hi,
          f"{s['speed_ratio']:.2f} × {s['expected_speed_m_s']:.3f} m/s"),
     ]
-    return ["## The walk's gait (FMU defaults, heading hold)", "",
+    beside = [] if paper is None else [
+        "The same walk with the paper's CPG (`--controller paper`, `walk_paper/`), on the same floor:", "",
+        _table(["controller", "speed / kinematic", "stance loaded", "slip/stance (mm)", "lateral drift (m)",
+                "max |pitch| (rad)", "max |roll| (rad)", "fell at (s)"],
+               [[name, r["summary"]["speed_ratio"], r["summary"]["stance_loaded_share"],
+                 r["summary"]["slip_per_stance_mean_m"] * 1e3, r["summary"]["lateral_drift_m"],
+                 r["summary"]["max_abs_pitch_rad"], r["summary"]["max_abs_roll_rad"], r["summary"]["fell_at_s"]]
+                for name, r in (("walking", gait), ("paper", paper))]), ""]
+    return ["## The walk's gait (the FMU's walk, the walking controller, heading hold)", "",
             "Commanded stance (the CPG's z > 0) beside measured contact (ground normal force > 5 N); "
             "slip is the travel of the foot sphere's material point at the contact while loaded (the sphere's "
             "rolling excluded: the geometric contact point, centre − r·ẑ, moves by r·Δθ as the shank turns over a "
@@ -63,13 +72,13 @@ def _gait_section(gait: dict) -> list[str]:
             f"COG's distance inside the support polygon) mean {s['support_margin_mean_m'] * 100:.1f} cm, "
             f"min {s['support_margin_min_m'] * 100:.1f} cm.",
             f"- Lateral drift {s['lateral_drift_m']:.3f} m, |pitch| ≤ {s['max_abs_pitch_rad']:.3f} rad, "
-            f"|roll| ≤ {s['max_abs_roll_rad']:.3f} rad, COG setback {s['cog_setback_m'] * 100:.1f} cm.", ""]
+            f"|roll| ≤ {s['max_abs_roll_rad']:.3f} rad, COG setback {s['cog_setback_m'] * 100:.1f} cm.", "",
+            *beside]
 
 
-def _cog_section(cog: dict, folder: str, plant: str, level: str = "##") -> list[str]:
+def _cog_section(cog: dict, folder: str, plant: str, level: str = "##",
+                 title: str = "Experiment 1: COG adjustment with the control structures (Figs. 4–5)") -> list[str]:
     """Experiment 1's section: the figures in ``folder``, the table, the goals and the findings."""
-    title = ("Experiment 1: COG adjustment with the control structures (Figs. 4–5)" if level == "##"
-             else "Experiment 1 on the physical contact with the reflexes")
     parts = [f"{level} {title}", "",
              f"On {plant}. "
              "Walking, the front legs bend, then the hind legs, then the front and the hind legs extend again; "
@@ -115,13 +124,17 @@ def _cog_section(cog: dict, folder: str, plant: str, level: str = "##") -> list[
 
 
 def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict], traversal: Optional[dict],
-                 gait: Optional[dict] = None, cog_reflexes: Optional[dict] = None,
-                 traversal_default_amplitude: Optional[dict] = None, sweeps: Sequence[str] = ()) -> Path:
-    """Writes report.md with the figures and the metrics of both experiments
-    (``cog_reflexes``: experiment 1 again on the Hunt–Crossley contact with the reflexes;
-    ``traversal_default_amplitude``: experiment 2 again at the FMU's default hip amplitude, in the
-    folder ``traversal_default_amplitude``; ``sweeps``: the studies' sections, appended as they are,
-    :func:`cosim.sweep.study.sweep_sections` of ``out_dir``: the sweeps are a layer above this one)."""
+                 gait: Optional[dict] = None, cog_paper: Optional[dict] = None,
+                 traversal_default_amplitude: Optional[dict] = None, sweeps: Sequence[str] = (),
+                 gait_paper: Optional[dict] = None, traversal_paper: Optional[dict] = None,
+                 plant: str = "") -> Path:
+    """Writes report.md with the figures and the metrics of both experiments, each run with the
+    walking controller on the floor ``plant`` describes, and the paper's CPG beside it on the same floor
+    (``gait_paper``, ``cog_paper``: experiment 1's three structures in ``cog_study_paper``,
+    ``traversal_paper``); ``traversal_default_amplitude``: experiment 2 again at the FMU's default hip
+    amplitude, in the folder ``traversal_default_amplitude``; ``sweeps``: the studies' sections, appended
+    as they are, :func:`cosim.sweep.study.sweep_sections` of ``out_dir``: the sweeps are a layer above
+    this one)."""
     out = Path(out_dir)
     parts = ["# QuadrupedCpg: the paper's experiments, reproduced",
              "",
@@ -129,6 +142,11 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
              "on this project's Exudyn model driven by the QuadrupedCpg FMU through fmpy. "
              "Every figure below was measured in this run; the goals are the project's, "
              "the paper shows curves only.",
+             "",
+             "Every run is the co-simulation's default: **the walking controller** (the paper's CPG with the "
+             "reflexes, `--controller walking`; docs/walking.md) on **the floor that cannot pull** "
+             f"(`--contact rubber`: {plant or 'the model default'}; docs/model.md), and each experiment "
+             "shows **the paper's CPG** (`--controller paper`, the FMU's defaults) beside it on the same floor.",
              ""]
     if fig2 is not None:
         parts += ["## Fig. 2: rhythmic medium value transition (FMU alone)", "",
@@ -138,13 +156,14 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                           for s in fig2["steps"]]),
                   "", f"Eq. (7) (corrected) gives 1 − 9·e⁻⁸ = {fig2['eq7_share_at_T']:.5f}.", ""]
     if gait is not None:
-        parts += _gait_section(gait)
+        parts += _gait_section(gait, gait_paper)
     if cog is not None:
-        parts += _cog_section(cog, "cog_study", "the default (linear) foot contact and the paper's CPG")
-    if cog_reflexes is not None:
-        parts += _cog_section(cog_reflexes, "cog_study_reflexes",
-                              "the Hunt–Crossley foot contact with the reflexes (`--contact hunt-crossley "
-                              "--reflexes`: the bias compensation on the posture's pitch)", level="###")
+        parts += _cog_section(cog, "cog_study", "the walking controller (its bias compensation on the posture's "
+                              "pitch)")
+    if cog_paper is not None:
+        parts += _cog_section(cog_paper, "cog_study_paper", "the paper's CPG (`--controller paper`: the bias "
+                              "compensation on the measured pitch), the same floor", level="###",
+                              title="Experiment 1 with the paper's CPG")
     if traversal is not None:
         plan, m = traversal["plan"], traversal["metrics"]
         o = plan.obstacle
@@ -166,18 +185,19 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   ("Result: **success** (no body touched the wall, the robot came out and stands at "
                    f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"]
                    else "Result: **not a success**: see the metrics above."), ""]
-    if traversal_default_amplitude is not None:
-        parts += amplitude_section(traversal, traversal_default_amplitude)
+    if traversal_default_amplitude is not None or traversal_paper is not None:
+        parts += amplitude_section(traversal, traversal_default_amplitude, traversal_paper)
     parts += list(sweeps)
     path = out / "report.md"
     path.write_text("\n".join(parts))
     return path
 
 
-def amplitude_section(traversal: Optional[dict], other: dict) -> list[str]:
-    """Experiment 2 at the FMU's default hip amplitude beside the main run's (issue 9: both must pass)."""
-    runs = [("main run", traversal)] if traversal is not None else []
-    runs.append(("FMU's default amplitude", other))
+def amplitude_section(traversal: Optional[dict], other: Optional[dict], paper: Optional[dict] = None) -> list[str]:
+    """Experiment 2 at the FMU's default hip amplitude beside the main run's (issue 9: both must pass), and
+    with the paper's CPG (``paper``)."""
+    runs = [(label, run) for label, run in (("main run", traversal), ("FMU's default amplitude", other),
+                                            ("the paper's CPG", paper)) if run is not None]
     rows = []
     for label, run in runs:
         plan, m = run["plan"], run["metrics"]
@@ -187,13 +207,15 @@ def amplitude_section(traversal: Optional[dict], other: dict) -> list[str]:
         rows.append([label, a, limit] + [f"{m[k] * 1e3:.1f}" for k in
                                          ("min_top_clearance_m", "min_left_clearance_m", "min_right_clearance_m")]
                     + [f"{m['cog_setback_m'] * 100:.1f}", "**success**" if m["success"] else "not a success"])
-    return ["### Experiment 2 at the FMU's default hip amplitude", "",
+    return ["### Experiment 2 at the FMU's default hip amplitude, and with the paper's CPG", "",
             "The same wall and plan at the FMU's default μ (`traversal_default_amplitude/`); the crouched sweep "
             "is eq. (8)'s, narrowed by the planner where it would raise a crouched stance foot more than "
-            "`max_stance_rise` at the stroke's ends (and where the knees would rise into the hole's top).", "",
+            "`max_stance_rise` at the stroke's ends (and where the knees would rise into the hole's top). "
+            "The paper's CPG (`traversal_paper/`) at the main run's amplitude, on the same floor.", "",
             _table(["run", "hip amplitude (rad)", "crouched sweep limit (rad)", "top (mm)", "left (mm)",
                     "right (mm)", "setback (cm)", "result"], rows),
-            "", "![clearance](traversal_default_amplitude/clearance.png)", ""]
+            "", *[f"![clearance]({folder}/clearance.png)" for folder, run in (
+                ("traversal_default_amplitude", other), ("traversal_paper", paper)) if run is not None], ""]
 
 
 def _traversal_value(key: str, value):
@@ -207,5 +229,5 @@ def _traversal_value(key: str, value):
 
 def _settings_text(traversal: dict) -> str:
     result = traversal.get("result")
-    params = dict(getattr(getattr(result, "config", None), "parameters", {}) or {})
+    params = dict(getattr(getattr(result, "config", None), "fmu_parameters", {}) or {})
     return ", ".join(f"`{k}` = {v}" for k, v in params.items()) or "none"

@@ -21,6 +21,7 @@ import numpy as np
 
 from ..analysis.gait import cog_setback, gait_metrics
 from ..analysis.metrics import expected_speed, fit_speed, walk_summary
+from ..coupling.controllers import DEFAULT_CONTROLLER
 from ..coupling.master import CosimConfig, Event, HeadingHold, run_cosim, save_result
 from ..coupling.records import Record
 from ..fmi.contract import FRONT_LEGS, HIND_LEGS, LEGS, STANDING_HIP_HEIGHT, joint_var, posture_targets
@@ -37,14 +38,11 @@ STAND_TOLERANCE = 0.02
 #: 0.15 rad it would raise it to 0.40 rad, which the planner narrows to 0.32 rad
 #: (``PlannerSettings.max_stance_rise``), and the stride's yaw rocking, which
 #: eats into the 4 cm side margin, grows with the sweep (the main job runs both
-#: amplitudes: docs/traversal.md). The bias
-#: compensation subtracts the pitch the medium values imply (posturePitchCompensation)
-#: instead of the measured pitch: with the measured pitch (the paper's RBC) the
-#: stand-up after the hole walks the robot back 0.26-0.28 m, into the wall on some
-#: solver paths; with the posture's pitch 1 cm (docs/traversal.md).
-#: ``PAPER_TRAVERSAL_PARAMETERS`` keeps the paper's RBC.
-PAPER_TRAVERSAL_PARAMETERS = {"mu": 0.01}
-TRAVERSAL_PARAMETERS = {**PAPER_TRAVERSAL_PARAMETERS, "posturePitchCompensation": True}
+#: amplitudes: docs/traversal.md). (The walking controller's bias compensation
+#: subtracts the pitch the medium values imply, posturePitchCompensation, instead of
+#: the measured pitch: with the measured pitch, the paper's RBC, the stand-up after the
+#: hole walked the robot back 0.26-0.28 m on the adhesive floor; docs/traversal.md.)
+TRAVERSAL_PARAMETERS = {"mu": 0.01}
 
 #: The three control structures of Fig. 5 (FMU switches).
 PAPER_STRUCTURES = {
@@ -139,8 +137,9 @@ def run_gait_walk(
     robot: Optional[RobotParams] = None,
     progress: bool = True,
     heading_hold: bool = True,
+    controller: str = DEFAULT_CONTROLLER,
 ) -> dict:
-    """A walk with the FMU's defaults (and ``parameters``) and the heading hold
+    """A walk with ``controller`` (and ``parameters``) and the heading hold
     (unless ``heading_hold`` is false): its summary with the gait figures
     (:func:`walk_summary`), the per-leg figures, the
     footfall diagram and the walk plot."""
@@ -153,6 +152,7 @@ def run_gait_walk(
         duration=duration,
         mode=mode,
         fmu_path=Path(fmu_path),
+        controller=controller,
         parameters=params,
         robot=robot or RobotParams(),
         heading=HeadingHold() if heading_hold else None,
@@ -252,12 +252,13 @@ def run_cog_study(
     times=(4.0, 7.0, 10.0, 13.0),
     robot: RobotParams | None = None,
     parameters: dict | None = None,
+    controller: str = DEFAULT_CONTROLLER,
 ) -> dict:
     """Experiment 1 with each control structure: COG errors, Figs. 4 and 5.
 
-    ``robot`` (default: the model's defaults) and ``parameters`` (FMU
-    parameters for every structure, e.g. the reflexes; the structure's own
-    switches win) select the plant and the walking options."""
+    ``robot`` (default: the model's defaults), ``controller`` and ``parameters``
+    (FMU parameters for every structure on top of the controller's; the
+    structure's own switches win) select the plant and the walking options."""
     from ..analysis.plots import plot_cog_study
 
     out = Path(out_dir)
@@ -269,6 +270,7 @@ def run_cog_study(
             duration=duration,
             mode=mode,
             fmu_path=Path(fmu_path),
+            controller=controller,
             parameters={**(parameters or {}), **STRUCTURES[name]},
             events=cog_study_events(robot, times=times),
             robot=robot,
@@ -335,6 +337,7 @@ def run_traversal(
     envelope: Optional[TraversalEnvelope] = ENVELOPE,
     heading: Optional[HeadingHold] = None,
     transition_timing: str = "clock",
+    controller: str = DEFAULT_CONTROLLER,
 ) -> dict:
     """Experiment 2: plan, then traverse the hole in closed loop; figures and metrics.
 
@@ -374,6 +377,7 @@ def run_traversal(
         duration=2.0 * plan.duration,
         mode=mode,
         fmu_path=Path(fmu_path),
+        controller=controller,
         parameters={**STRUCTURES["complete"], **params},
         events=events,
         robot=robot,

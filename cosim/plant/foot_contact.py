@@ -102,8 +102,20 @@ def check_foot_contact(p: RobotParams) -> None:
         if beyond:
             raise ValueError(
                 f"{', '.join(beyond)} need foot_contact_solver='linearized': Exudyn's ObjectContactSphereTriangle "
-                "has a linear spring with constant damping and lets the floor pull"
+                "has a linear spring with constant damping and lets the floor pull (the adhesive contact, "
+                "--contact linear, is the one it can solve)"
             )
+
+
+def describe_foot_contact(p: RobotParams) -> str:
+    """One line naming the foot contact's law and whether the floor can pull (for summaries)."""
+    spring = (f"k {p.contact_stiffness:.3g} N/m" if p.contact_exponent == 1.0
+              else f"k {p.contact_stiffness:.3g} N/m^{p.contact_exponent:g}")
+    impact = {0: "", 1: f", Hunt-Crossley e {p.contact_restitution:g}", 2: f", Gonthier e {p.contact_restitution:g}"}
+    damping = f"damping {p.contact_damping:g} N s/m" + (
+        f" ramped over {p.contact_damping_depth * 1e3:g} mm" if p.contact_damping_depth > 0 else "")
+    pulls = "cannot pull" if p.contact_no_tension else "can pull a lifting foot"
+    return f"{spring}, {damping}{impact[p.contact_impact_model]}, friction {p.friction:g}; {pulls}"
 
 
 _ERRORS = {-1: "a null pointer", -2: "a non-finite state", -3: "a panic in the computation"}

@@ -97,25 +97,34 @@ class RobotParams:
     knee0: float = math.pi / 3  #: rad, initial contract knee angle
     foot_radius: float = 0.03  #: m
     foot_contact_at_tip: bool = True  #: see module docstring ("Foot")
-    contact_stiffness: float = 1e5  #: N/m
-    contact_damping: float = 2e3  #: N s/m
-    friction: float = 0.8  #: dynamic friction coefficient
-    friction_zone: float = 0.01  #: m/s, friction proportional zone (regularisation)
-    #: Exudyn impactModel of the foot contact: 0 linear spring-damper (contact_damping; it pulls the foot
-    #: down while it lifts off), 1 Hunt-Crossley, 2 Gonthier (damping proportional to the penetration, no
-    #: tensile force at separation); contact_damping is added in every model (set it to 0 with 1 or 2)
+    # The foot contact's defaults: a floor that cannot pull, the rubber-soled foot of
+    # cosim.experiments.presets.RUBBER_FOOT (docs/model.md, "A floor that cannot pull"): a solid rubber
+    # sphere's Hertz spring (Shore A 60, 3 cm), its damping ramped from zero at zero depth as MSC Adams'
+    # IMPACT ramps it (the paper's plant), rubber's friction on concrete. The adhesive spring-damper of
+    # earlier results is the named contact "linear" (cosim.experiments.presets.CONTACTS).
+    #: N/m^contact_exponent: the rubber sphere's Hertz stiffness 4/3 E* sqrt(R), 1.11e6, rounded
+    contact_stiffness: float = 1.1e6
+    #: N s/m: a restitution of 0.5 at the static load's stiffness (RUBBER_FOOT.damping, 508, rounded)
+    contact_damping: float = 500.0
+    friction: float = 0.8  #: dynamic friction coefficient: rubber on dry concrete, 0.6-0.85
+    #: m/s, friction proportional zone (regularisation): a friction bounded by friction times the normal
+    #: force sticks only by it; over 1 mm/s the stance feet slid 16.6 mm per stance (docs/model.md)
+    friction_zone: float = 0.01
+    #: Exudyn impactModel of the foot contact: 0 spring-damper, 1 Hunt-Crossley, 2 Gonthier (damping
+    #: proportional to the penetration); contact_damping is added in every model (set it to 0 with 1 or 2)
     contact_impact_model: int = 0
     contact_restitution: float = 1.0  #: coefficient of restitution of impactModel 1 and 2 (> 0)
     contact_min_impact_velocity: float = 0.0  #: m/s, lower bound of the impact velocity in impactModel 1 and 2
-    #: exponent e of the spring contact_stiffness * depth^e (1: Exudyn's linear spring; 1.5: Hertz's sphere on
-    #: a plane, contact_stiffness then in N/m^1.5); other than 1 only with foot_contact_solver="linearized"
-    contact_exponent: float = 1.0
+    #: exponent e of the spring contact_stiffness * depth^e (1.5: Hertz's sphere on a plane; 1: Exudyn's
+    #: linear spring, contact_stiffness then in N/m); other than 1 only with foot_contact_solver="linearized"
+    contact_exponent: float = 1.5
     #: m, depth at which contact_damping is reached, from zero at zero depth by MSC Adams IMPACT's cubic step
-    #: (0: contact_damping at any depth, Exudyn's); other than 0 only with foot_contact_solver="linearized"
-    contact_damping_depth: float = 0.0
+    #: (0: contact_damping at any depth, Exudyn's); other than 0 only with foot_contact_solver="linearized".
+    #: A fifth of the static depth (2.7 mm): full damping over most of a stance
+    contact_damping_depth: float = 5e-4
     #: a floor that cannot pull: the normal force max(0, law), the friction at most friction times it (False:
     #: Exudyn's law, which pulls a lifting foot); True only with foot_contact_solver="linearized"
-    contact_no_tension: bool = False
+    contact_no_tension: bool = True
     #: how the foot/ground contact is solved: "linearized" (Exudyn's sphere/triangle law expanded at every
     #: solver step, integrated as an ObjectGenericODE2: 2.4x faster walks, 5.5x on Hunt-Crossley;
     #: cosim.plant.foot_contact) or "exudyn" (an ObjectContactSphereTriangle per foot inside Exudyn's Newton)

@@ -36,7 +36,8 @@ from typing import Any, Optional
 
 import numpy as np
 
-from ..experiments.presets import CONTACTS
+from ..coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER
+from ..experiments.presets import CONTACTS, DEFAULT_CONTACT
 from ..fmi.contract import GAITS
 from .case import Case
 
@@ -76,7 +77,8 @@ FACTORS: dict[str, Factor] = {
         Factor("wall_thickness_m", "obstacle", "thickness of the wall, m", 0.2, 0.0, 5.0, scenarios=("traverse",)),
         Factor("trunk_mass_kg", "robot", "trunk mass, kg (the model's 36 kg by default)", 36.0, 0.0, 1000.0),
         Factor("friction", "robot", "foot friction coefficient", 0.8, 0.0, 5.0),
-        Factor("contact", "robot", "foot contact model (cosim.experiments.presets.CONTACTS)", "linear",
+        Factor("contact", "robot", "foot contact model (cosim.experiments.presets.CONTACTS): rubber, the floor "
+               "that cannot pull, or the adhesive linear and hunt-crossley of earlier results", DEFAULT_CONTACT,
                choices=tuple(CONTACTS), kind="choice"),
         Factor("amplitude_rad", "controller", "hip amplitude sqrt(mu), rad (default: 0.1 traverse, the FMU's walk)",
                None, 0.0, 1.0),
@@ -89,8 +91,8 @@ FACTORS: dict[str, Factor] = {
                "(a traversal always holds the hole's centre)", True, kind="bool", scenarios=("walk",)),
         Factor("mode", "controller", "actuation: servo angle commands or the FMU's PD torques", "position",
                choices=("position", "torque"), kind="choice"),
-        Factor("reflexes", "controller", "the reflex preset (cosim.experiments.presets.REFLEXES) on", False,
-               kind="bool"),
+        Factor("controller", "controller", "the controller (cosim.coupling.controllers.CONTROLLERS): walking, "
+               "or paper for the paper's CPG", DEFAULT_CONTROLLER, choices=tuple(CONTROLLERS), kind="choice"),
         Factor("transition_timing", "scenario", "how the traversal's posture changes are timed "
                "(cosim.experiments.scenarios.TRANSITION_TIMINGS)", "clock", choices=("clock", "progress"),
                kind="choice", scenarios=("traverse",)),

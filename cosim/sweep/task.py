@@ -151,14 +151,13 @@ def robot_of(case: Case):
 
 
 def parameters_of(case: Case, fmu_path) -> dict:
-    """The FMU parameters of a case: the reflex preset, the gait, mu from ``amplitude_rad``, the frequencies from
-    ``period_s`` at the FMU's duty factor, then any ``param.<name>``."""
-    from ..experiments.presets import REFLEXES
+    """The FMU parameters of a case on top of its controller's: the gait, mu from ``amplitude_rad``, the
+    frequencies from ``period_s`` at the FMU's duty factor, then any ``param.<name>``."""
     from ..fmi.contract import GAITS, gait_frequencies
     from ..fmi.description import read_variables, start_value
 
     c = case.as_dict()
-    params: dict = dict(REFLEXES) if c.get("reflexes") else {}
+    params: dict = {}
     params["gait"] = GAITS[c["gait"]]
     if c.get("amplitude_rad") is not None:
         params["mu"] = float(c["amplitude_rad"]) ** 2
@@ -203,7 +202,8 @@ def _walk(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> ResultR
     from ..experiments.scenarios import run_gait_walk
 
     r = run_gait_walk(out, fmu_path, duration=float(case["duration_s"]), mode=case["mode"], parameters=params,
-                      robot=robot, progress=False, heading_hold=bool(case["heading_hold"]))
+                      robot=robot, progress=False, heading_hold=bool(case["heading_hold"]),
+                      controller=case["controller"])
     s = r["summary"]
     rec = Record.from_csv(out / "record.csv")
     tail = rec.time >= rec.time[-1] - 1.0
@@ -234,7 +234,7 @@ def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> Res
 
     r = run_traversal(out, obstacle_of(case), fmu_path, mode=case["mode"], progress=False, animate=False,
                       settings=planner_of(case), parameters=params, robot=robot,
-                      transition_timing=case["transition_timing"])
+                      transition_timing=case["transition_timing"], controller=case["controller"])
     m, result = r["metrics"], r["result"]
     g = gait_metrics(result.record)
     fell = m["fell_at_s"] is not None

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from cosim.analysis.metrics import expected_speed, walk_summary
+from cosim.coupling.controllers import WALKING
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, run_on_grid
-from cosim.experiments.presets import CONTACTS, REFLEXES, RUBBER_FOOT, robot_with_contact
+from cosim.experiments.presets import CONTACTS, RUBBER_FOOT, robot_with_contact
 from cosim.fmi.contract import LEGS, OMEGA_STANCE
 from cosim.plant.model import QuadrupedModel
 
@@ -60,7 +61,7 @@ def test_a_walk_on_it_never_pulls_a_foot():
     """Every communication point recorded: the ground's normal force on each foot is never below zero,
     also at the fast lift-offs that the linear law pulls back (it does, at the same points: -100 N and
     less), and the walk with the reflexes goes forward at its speed."""
-    config = CosimConfig(duration=4.0, heading=HeadingHold(), robot=RUBBER, parameters=dict(REFLEXES),
+    config = CosimConfig(duration=4.0, heading=HeadingHold(), robot=RUBBER, parameters=dict(WALKING),
                          record_every=1, progress=False)
     result = run_cosim(config)
     assert result.completed

@@ -10,8 +10,9 @@ from model_support import replay
 
 import cosim.plant.foot_contact as foot_contact
 from cosim.analysis.metrics import walk_summary
+from cosim.coupling.controllers import WALKING
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, run_on_grid
-from cosim.experiments.presets import REFLEXES, robot_with_contact
+from cosim.experiments.presets import robot_with_contact
 from cosim.fmi.description import DEFAULT_FMU
 from cosim.plant.model import QuadrupedModel
 from cosim.plant.robot import RobotParams
@@ -57,7 +58,7 @@ def test_hunt_crossley_walk_is_exudyns():
     for solver in ("exudyn", "linearized"):
         robot = replace(robot_with_contact("hunt-crossley"), foot_contact_solver=solver)
         result = run_cosim(
-            CosimConfig(duration=4.0, heading=HeadingHold(), robot=robot, parameters=dict(REFLEXES), progress=False)
+            CosimConfig(duration=4.0, heading=HeadingHold(), robot=robot, parameters=dict(WALKING), progress=False)
         )
         assert result.completed
         summaries.append(walk_summary(result.record))

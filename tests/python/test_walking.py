@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from cosim.analysis.metrics import expected_speed, walk_summary
+from cosim.coupling.controllers import WALKING
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim
-from cosim.experiments.presets import REFLEXES, robot_with_contact
+from cosim.experiments.presets import robot_with_contact
 from cosim.fmi.contract import LEGS
 from cosim.fmi.description import DEFAULT_FMU
 from cosim.plant.robot import RobotParams
@@ -126,7 +127,7 @@ def test_on_the_hunt_crossley_contact_the_paper_cpg_fails_and_the_reflexes_walk(
     # (Exudyn's contact at Newton tolerance 1e-6 and 1e-3, the linearized contact; docs/model.md); over
     # 8 s whether it has stepped back yet depends on the solver's path
     assert not paper_run.completed or paper["speed_ratio"] < 0.75 or paper["cog_setback_m"] > 0.05, paper
-    s, r = walk(REFLEXES, robot)
+    s, r = walk(WALKING, robot)
     assert r.completed
     assert 0.85 <= s["speed_ratio"] <= 1.15
     assert s["stance_loaded_share"] > 0.7
@@ -145,8 +146,8 @@ def test_the_whole_stance_search_loads_the_hind_feet_at_duty_0_8():
     robot = robot_with_contact("hunt-crossley")
     duty08 = {"omegaStance": math.pi / 0.8, "omegaSwing": math.pi / 0.2,
               **{f"{leg}.hip.target": math.pi / 6 + 0.03 for leg in LEGS}}
-    off, _ = walk({**REFLEXES, **duty08}, robot)
-    on, r = walk({**REFLEXES, **duty08, "searchWholeStance": True}, robot)
+    off, _ = walk({**WALKING, **duty08}, robot)
+    on, r = walk({**WALKING, **duty08, "searchWholeStance": True}, robot)
     assert r.completed
     assert on["stance_loaded_share"] >= 0.9 and on["stance_loaded_share"] > off["stance_loaded_share"] + 0.05
     assert on["slip_per_stance_mean_m"] < 0.008
