@@ -24,7 +24,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
-from cosim.coupling.controllers import WALKING
+from cosim.coupling.controllers import WALKING  # noqa: E402
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, save_result  # noqa: E402
 from cosim.experiments.presets import robot_with_contact  # noqa: E402
 from cosim.fmi.contract import gait_frequencies  # noqa: E402

@@ -40,9 +40,14 @@ def _cosim(path: str):
 
 
 def _robot(solver: str | None):
+    """The tree's default robot with the foot contact solver ``solver``; Exudyn's contact object applies
+    only the laws that pull, so in a tree whose default floor cannot pull it gets the adhesive one."""
     if solver is None:
         return {}
-    return {"robot": _cosim("plant.robot").RobotParams(foot_contact_solver=solver)}
+    robot = _cosim("plant.robot").RobotParams()
+    if solver == "exudyn" and getattr(robot, "contact_no_tension", False):
+        robot = _cosim("experiments.presets").robot_with_contact("linear")
+    return {"robot": type(robot)(**{**robot.__dict__, "foot_contact_solver": solver})}
 
 
 def walk(duration: float, commands_path: str, solver: str | None = None) -> dict:

@@ -1,6 +1,8 @@
 """The linearized foot contact (``RobotParams.foot_contact_solver="linearized"``,
 cosim.plant.foot_contact and the native contact/ crate) against Exudyn's own contact: the same
-law at a state, the same motion within what the 1 ms step itself leaves, the same walk."""
+law at a state, the same motion within what the 1 ms step itself leaves, the same walk. Exudyn's
+contact object applies the laws that pull (the adhesive ``linear`` and ``hunt-crossley``), so the
+comparison is made on them."""
 
 from dataclasses import replace
 
@@ -10,14 +12,14 @@ from model_support import replay
 
 import cosim.plant.foot_contact as foot_contact
 from cosim.analysis.metrics import walk_summary
-from cosim.coupling.controllers import WALKING
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, run_on_grid
 from cosim.experiments.presets import robot_with_contact
 from cosim.fmi.description import DEFAULT_FMU
 from cosim.plant.model import QuadrupedModel
 from cosim.plant.robot import RobotParams
 
-LINEARIZED = RobotParams(foot_contact_solver="linearized")
+ADHESIVE = robot_with_contact("linear")
+LINEARIZED = replace(ADHESIVE, foot_contact_solver="linearized")
 
 
 @pytest.fixture(scope="module")
@@ -25,13 +27,13 @@ def walk_commands() -> np.ndarray:
     """1.5 s of the closed-loop walk's joint commands (Exudyn's contact)."""
     assert DEFAULT_FMU.is_file(), f"{DEFAULT_FMU} is missing: run `make fmu` (make test does)"
     commands = []
-    run_cosim(CosimConfig(duration=1.5, heading=HeadingHold(), progress=False),
+    run_cosim(CosimConfig(duration=1.5, heading=HeadingHold(), robot=ADHESIVE, controller="paper", progress=False),
               on_step=lambda t, c, r, tau: commands.append(np.concatenate([c, r])))
     return np.asarray(commands)
 
 
 def test_forces_at_rest_are_exudyns():
-    exudyn = QuadrupedModel(RobotParams(foot_contact_solver="exudyn")).measure()
+    exudyn = QuadrupedModel(replace(ADHESIVE, foot_contact_solver="exudyn")).measure()
     linearized = QuadrupedModel(LINEARIZED).measure()
     assert exudyn.foot_forces.min() > 50.0
     np.testing.assert_allclose(linearized.foot_contact_forces, exudyn.foot_contact_forces, rtol=1e-9, atol=1e-9)
@@ -40,9 +42,9 @@ def test_forces_at_rest_are_exudyns():
 def test_motion_follows_exudyns_contact_within_the_steps_own_error(walk_commands):
     """Over 1.5 s of the walk's commands the COG of the linearized contact stays as close to
     Exudyn's contact's as Exudyn's does to itself at half the step (measured 0.07 mm both)."""
-    exudyn = replay(walk_commands, foot_contact_solver="exudyn").measure()
-    half_step = replay(walk_commands, foot_contact_solver="exudyn", step_size=5e-4).measure()
-    linearized_model = replay(walk_commands, foot_contact_solver="linearized")
+    exudyn = replay(walk_commands, "linear", foot_contact_solver="exudyn").measure()
+    half_step = replay(walk_commands, "linear", foot_contact_solver="exudyn", step_size=5e-4).measure()
+    linearized_model = replay(walk_commands, "linear", foot_contact_solver="linearized")
     linearized = linearized_model.measure()
     step_error = np.abs(half_step.cog - exudyn.cog).max()
     assert step_error > 1e-5  # the walk moves the COG enough to compare
@@ -58,7 +60,7 @@ def test_hunt_crossley_walk_is_exudyns():
     for solver in ("exudyn", "linearized"):
         robot = replace(robot_with_contact("hunt-crossley"), foot_contact_solver=solver)
         result = run_cosim(
-            CosimConfig(duration=4.0, heading=HeadingHold(), robot=robot, parameters=dict(WALKING), progress=False)
+            CosimConfig(duration=4.0, heading=HeadingHold(), robot=robot, progress=False)
         )
         assert result.completed
         summaries.append(walk_summary(result.record))

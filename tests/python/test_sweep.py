@@ -34,7 +34,8 @@ WALK = {"scenario": "walk", "duration_s": 2.0}
     ({"factors": {"hole_width_m": {"min": 1.0, "max": 0.8, "steps": 2}}}, ["hole_width_m", "below max"]),
     ({"factors": {"mode": ["position", "force"]}}, ["mode = 'force'", "position, torque"]),
     ({"factors": {"gait": "gallop"}}, ["gait = 'gallop'", "trot"]),
-    ({"factors": {"reflexes": "yes"}}, ["reflexes", "true or false"]),
+    ({"factors": {"heading_hold": "yes"}}, ["heading_hold", "true or false"]),
+    ({"factors": {"controller": "reflexes"}}, ["controller", "walking, paper"]),
     ({"factors": {"param.mu": [0.01, 2.0]}}, ["param.mu", "[0.0, 1.0]"]),
     ({"factors": {"param.muu": 0.01}}, ["unknown FMU variable 'muu'"]),
     ({"factors": {"robot.kq": 1.0}}, ["RobotParams has no field 'kq'", "kp"]),
@@ -68,7 +69,7 @@ def test_spec_errors_name_the_bad_key_and_its_range(raw, words):
 def test_flags_and_designs():
     assert parse_factor_flag("mode=position,torque") == ("mode", ["position", "torque"])
     assert parse_factor_flag("friction=0.5:1.0:3") == ("friction", {"min": 0.5, "max": 1.0, "steps": 3})
-    assert parse_factor_flag("reflexes=true") == ("reflexes", True)
+    assert parse_factor_flag("heading_hold=true") == ("heading_hold", True)
     with pytest.raises(SpecError, match="NAME=VALUES"):
         parse_factor_flag("friction")
     grid = parse_spec(merge({"factors": {"scenario": "traverse"}},
