@@ -25,20 +25,34 @@ WALKING: Mapping[str, bool] = MappingProxyType({
     "swingLiftScaling": True,
 })
 
+#: FMU parameters the walking controller adds in a trot (a run that starts in ``gait`` 2). A trot stands
+#: on a diagonal line, balanced dynamically: the levelling acts on the pitch too, at full gain (as on the
+#: roll), the trunk attitude control of HyQ's reactive controller (Barasuol et al., ICRA 2013), and the
+#: stance-height compensation keeps each stance foot at its mid-stance height over the sweep, their
+#: kinematic adjustment: the two legs of a diagonal sweep in phase, so the hips' arcs heave and pitch
+#: the trunk as a whole, where a walk's three stance legs, in different phases, average them out. In a
+#: walk the two cost speed and load (docs/walking.md): a trot's parts only. The FMU's parameters are
+#: fixed at its start, so a run that changes its gait later keeps its first gait's set.
+TROT: Mapping[str, object] = MappingProxyType({"levellingPitchGain": 1.0, "stanceHeightCompensation": True})
+
 #: the controllers by name: ``walking`` (the default) and ``paper``, the FMU's defaults
-CONTROLLERS: Mapping[str, Mapping[str, bool]] = MappingProxyType({"walking": WALKING, "paper": MappingProxyType({})})
+CONTROLLERS: Mapping[str, Mapping[str, object]] = MappingProxyType({"walking": WALKING, "paper": MappingProxyType({})})
+#: what a controller adds in a gait (by the FMU's gait value: 1 walk, 2 trot, 3 pace, 4 bound)
+GAIT_ADDITIONS: Mapping[str, Mapping[int, Mapping[str, object]]] = MappingProxyType({"walking": {2: TROT}})
 DEFAULT_CONTROLLER = "walking"
 
 #: one line each, for summaries and --help
 DESCRIPTIONS: Mapping[str, str] = MappingProxyType({
     "walking": "the walking controller: the paper's CPG with the levelling and touch-down search reflexes, the "
-               "constant-speed sweep, the posture-pitch compensation and the swing-lift scaling",
+               "constant-speed sweep, the posture-pitch compensation and the swing-lift scaling; in a trot also "
+               "the levelling on the pitch and the stance-height compensation",
     "paper": "the paper's CPG: the FMU's defaults, no addition",
 })
 
 
-def controller_parameters(name: str) -> dict:
-    """The FMU parameters of the controller ``name``; ValueError naming the controllers otherwise."""
+def controller_parameters(name: str, gait: int = 1) -> dict:
+    """The FMU parameters of the controller ``name`` in the gait ``gait`` (the FMU's value);
+    ValueError naming the controllers otherwise."""
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}: one of {', '.join(CONTROLLERS)}")
-    return dict(CONTROLLERS[name])
+    return {**CONTROLLERS[name], **GAIT_ADDITIONS.get(name, {}).get(int(gait), {})}

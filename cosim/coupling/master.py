@@ -188,8 +188,8 @@ class CosimConfig:
 
     @property
     def fmu_parameters(self) -> dict:
-        """The FMU's start values: the controller's switches, then ``parameters``."""
-        return {**controller_parameters(self.controller), **self.parameters}
+        """The FMU's start values: the controller's switches in the run's first gait, then ``parameters``."""
+        return {**controller_parameters(self.controller, self.parameters.get("gait", 1)), **self.parameters}
 
 
 @dataclass

@@ -28,6 +28,10 @@ def _table(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
+#: Experiment 1's goals for the complete approach (issue 23): m RMS from the preset height and from the
+#: constant-speed line, and the largest step back
+COG_GOALS = {"height_rms_m": 0.007, "forward_rms_m": 0.03, "setback_max_m": 0.01}
+
 #: The walking goals of the project (issue 9): stance loaded share, slip per stance (m), speed ratio band.
 GAIT_GOALS = {"stance_loaded_share": 0.90, "slip_per_stance_mean_m": 0.005, "speed_ratio": (0.9, 1.1)}
 
@@ -47,7 +51,7 @@ def _gait_section(gait: dict, paper: Optional[dict] = None) -> list[str]:
     beside = [] if paper is None else [
         "The same walk with the paper's CPG (`--controller paper`, `walk_paper/`), on the same floor:", "",
         _table(["controller", "speed / kinematic", "stance loaded", "slip/stance (mm)", "lateral drift (m)",
-                "max |pitch| (rad)", "max |roll| (rad)", "fell at (s)"],
+                "max \\|pitch\\| (rad)", "max \\|roll\\| (rad)", "fell at (s)"],
                [[name, r["summary"]["speed_ratio"], r["summary"]["stance_loaded_share"],
                  r["summary"]["slip_per_stance_mean_m"] * 1e3, r["summary"]["lateral_drift_m"],
                  r["summary"]["max_abs_pitch_rad"], r["summary"]["max_abs_roll_rad"], r["summary"]["fell_at_s"]]
@@ -96,22 +100,25 @@ def _cog_section(cog: dict, folder: str, plant: str, level: str = "##",
                      for name, m in cog.items()]), ""]
     if "basic" in cog and "complete" in cog:
         b, c = cog["basic"], cog["complete"]
-        goal_h = c["height_rms_m"] <= 0.01
-        goal_x = c["forward_rms_m"] <= 0.05
+        goal_h = c["height_rms_m"] <= COG_GOALS["height_rms_m"]
+        goal_x = c["forward_rms_m"] <= COG_GOALS["forward_rms_m"]
+        goal_s = c["setback_max_m"] <= COG_GOALS["setback_max_m"]
         ratio_h = b["height_rms_m"] / max(c["height_rms_m"], 1e-12)
         ratio_x = b["forward_rms_m"] / max(c["forward_rms_m"], 1e-12)
-        parts += [f"- Goal: complete approach within 1 cm RMS of the reference height: "
-                  f"{'met' if goal_h else 'not met'} ({c['height_rms_m'] * 100:.2f} cm).",
-                  f"- Goal: complete approach within 5 cm RMS of the constant-speed line: "
-                  f"{'met' if goal_x else 'not met'} (RMS {c['forward_rms_m'] * 100:.2f} cm, "
+        parts += [f"- Goal: complete approach within {COG_GOALS['height_rms_m'] * 100:g} cm RMS of the reference "
+                  f"height: {'met' if goal_h else 'not met'} ({c['height_rms_m'] * 100:.2f} cm).",
+                  f"- Goal: complete approach within {COG_GOALS['forward_rms_m'] * 100:g} cm RMS of the "
+                  f"constant-speed line: {'met' if goal_x else 'not met'} (RMS {c['forward_rms_m'] * 100:.2f} cm, "
                   f"max {c['forward_max_m'] * 100:.2f} cm).",
+                  f"- Goal: complete approach without a step back over {COG_GOALS['setback_max_m'] * 100:g} cm: "
+                  f"{'met' if goal_s else 'not met'} ({c['setback_max_m'] * 100:.2f} cm).",
                   f"- Basic / complete error ratio: height RMS {ratio_h:.2f}×, forward RMS {ratio_x:.2f}×.", ""]
         best = min(cog, key=lambda name: cog[name]["cog_rms_m"])
         setback = max(cog, key=lambda name: cog[name]["setback_max_m"])
         parts += [f"- Smallest COG error (RMS of the distance to the preset course): **{best}** "
                   f"({cog[best]['cog_rms_m'] * 100:.2f} cm). Largest step back below the running maximum "
                   f"of the COG's x during the posture changes: {setback}, "
-                  f"{cog[setback]['setback_max_m'] * 100:.1f} cm (goal: ≤ 2 cm for every structure).", ""]
+                  f"{cog[setback]['setback_max_m'] * 100:.1f} cm.", ""]
         if "basic+RBC" in cog:
             r = cog["basic+RBC"]
             worse = r["forward_rms_m"] > b["forward_rms_m"]
@@ -204,7 +211,7 @@ def amplitude_section(traversal: Optional[dict], other: Optional[dict], paper: O
         mu = dict(getattr(getattr(run.get("result"), "config", None), "parameters", {}) or {}).get("mu")
         a = f"{mu ** 0.5:.3f}" if mu is not None else "?"
         limit = f"{plan.amplitude_limit:.3f}" if plan.amplitude_limit is not None else "eq. (8)"
-        rows.append([label, a, limit] + [f"{m[k] * 1e3:.1f}" for k in
+        rows.append([label, a, limit] + [_clearance_mm(m[k]) for k in
                                          ("min_top_clearance_m", "min_left_clearance_m", "min_right_clearance_m")]
                     + [f"{m['cog_setback_m'] * 100:.1f}", "**success**" if m["success"] else "not a success"])
     return ["### Experiment 2 at the FMU's default hip amplitude, and with the paper's CPG", "",
@@ -216,6 +223,11 @@ def amplitude_section(traversal: Optional[dict], other: Optional[dict], paper: O
                     "right (mm)", "setback (cm)", "result"], rows),
             "", *[f"![clearance]({folder}/clearance.png)" for folder, run in (
                 ("traversal_default_amplitude", other), ("traversal_paper", paper)) if run is not None], ""]
+
+
+def _clearance_mm(value) -> str:
+    """A clearance in mm; a robot that never reached the hole has none."""
+    return f"{value * 1e3:.1f}" if value is not None and math.isfinite(value) else "not at the hole"
 
 
 def _traversal_value(key: str, value):
