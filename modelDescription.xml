@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="QuadrupedCpg"
-  guid="{fdab6f1a-8677-20ba-c597-8006b0143e7a}"
+  guid="{d7731c3b-70a4-55fd-5d5d-9170ec146aa8}"
   description="Hopf-oscillator central pattern generator for a quadruped with medium-value transition, rhythmic bias compensation and hip amplitude adjustment (Wu, Shao, Wang: Stable Quadruped Walking with the Adjustment of the Center of Gravity): joint angle commands and PD torques for 4 legs x (hip, knee)"
   author="The quadruped-cpg authors"
   version="0.1.0"
@@ -281,450 +281,454 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- 43 -->
+    <ScalarVariable name="searchHoldTime" valueReference="43" description="touch-down search: time constant of the return of a held reach (loaded, or in the second half of the stance), so that the stance legs' common reach, which lifts the trunk and which each landing foot would reach again, returns; 0 = held as reached (the default)" causality="parameter" variability="fixed" initial="exact">
+      <Real declaredType="Time" unit="s" min="0" max="10" start="0"/>
+    </ScalarVariable>
+    <!-- 44 -->
     <ScalarVariable name="pitch" valueReference="100" description="measured body pitch, nose up positive" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0"/>
     </ScalarVariable>
-    <!-- 44 -->
+    <!-- 45 -->
     <ScalarVariable name="LF.hip.angle" valueReference="101" description="measured LF.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 45 -->
+    <!-- 46 -->
     <ScalarVariable name="LF.knee.angle" valueReference="102" description="measured LF.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 46 -->
+    <!-- 47 -->
     <ScalarVariable name="RF.hip.angle" valueReference="103" description="measured RF.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 47 -->
+    <!-- 48 -->
     <ScalarVariable name="RF.knee.angle" valueReference="104" description="measured RF.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 48 -->
+    <!-- 49 -->
     <ScalarVariable name="LH.hip.angle" valueReference="105" description="measured LH.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 49 -->
+    <!-- 50 -->
     <ScalarVariable name="LH.knee.angle" valueReference="106" description="measured LH.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 50 -->
+    <!-- 51 -->
     <ScalarVariable name="RH.hip.angle" valueReference="107" description="measured RH.hip angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 51 -->
+    <!-- 52 -->
     <ScalarVariable name="RH.knee.angle" valueReference="108" description="measured RH.knee angle" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-6.283185307179586" max="6.283185307179586" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 52 -->
+    <!-- 53 -->
     <ScalarVariable name="LF.hip.velocity" valueReference="109" description="measured LF.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 53 -->
+    <!-- 54 -->
     <ScalarVariable name="LF.knee.velocity" valueReference="110" description="measured LF.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 54 -->
+    <!-- 55 -->
     <ScalarVariable name="RF.hip.velocity" valueReference="111" description="measured RF.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 55 -->
+    <!-- 56 -->
     <ScalarVariable name="RF.knee.velocity" valueReference="112" description="measured RF.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 56 -->
+    <!-- 57 -->
     <ScalarVariable name="LH.hip.velocity" valueReference="113" description="measured LH.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 57 -->
+    <!-- 58 -->
     <ScalarVariable name="LH.knee.velocity" valueReference="114" description="measured LH.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 58 -->
+    <!-- 59 -->
     <ScalarVariable name="RH.hip.velocity" valueReference="115" description="measured RH.hip angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 59 -->
+    <!-- 60 -->
     <ScalarVariable name="RH.knee.velocity" valueReference="116" description="measured RH.knee angular velocity" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <!-- 60 -->
+    <!-- 61 -->
     <ScalarVariable name="LF.hip.target" valueReference="117" description="O of eq. (6): target medium value of LF.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 61 -->
+    <!-- 62 -->
     <ScalarVariable name="LF.knee.target" valueReference="118" description="O of eq. (6): target medium value of LF.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 62 -->
+    <!-- 63 -->
     <ScalarVariable name="RF.hip.target" valueReference="119" description="O of eq. (6): target medium value of RF.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 63 -->
+    <!-- 64 -->
     <ScalarVariable name="RF.knee.target" valueReference="120" description="O of eq. (6): target medium value of RF.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 64 -->
+    <!-- 65 -->
     <ScalarVariable name="LH.hip.target" valueReference="121" description="O of eq. (6): target medium value of LH.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 65 -->
+    <!-- 66 -->
     <ScalarVariable name="LH.knee.target" valueReference="122" description="O of eq. (6): target medium value of LH.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 66 -->
+    <!-- 67 -->
     <ScalarVariable name="RH.hip.target" valueReference="123" description="O of eq. (6): target medium value of RH.hip; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.5235987755982989"/>
     </ScalarVariable>
-    <!-- 67 -->
+    <!-- 68 -->
     <ScalarVariable name="RH.knee.target" valueReference="124" description="O of eq. (6): target medium value of RH.knee; its start value is the paper's initial posture and the initial medium value" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-3.141592653589793" max="3.141592653589793" start="1.0471975511965979"/>
     </ScalarVariable>
-    <!-- 68 -->
+    <!-- 69 -->
     <ScalarVariable name="LF.hip.transitionTime" valueReference="125" description="T of eq. (6): transition time of the medium value of LF.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 69 -->
+    <!-- 70 -->
     <ScalarVariable name="LF.knee.transitionTime" valueReference="126" description="T of eq. (6): transition time of the medium value of LF.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 70 -->
+    <!-- 71 -->
     <ScalarVariable name="RF.hip.transitionTime" valueReference="127" description="T of eq. (6): transition time of the medium value of RF.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 71 -->
+    <!-- 72 -->
     <ScalarVariable name="RF.knee.transitionTime" valueReference="128" description="T of eq. (6): transition time of the medium value of RF.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 72 -->
+    <!-- 73 -->
     <ScalarVariable name="LH.hip.transitionTime" valueReference="129" description="T of eq. (6): transition time of the medium value of LH.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 73 -->
+    <!-- 74 -->
     <ScalarVariable name="LH.knee.transitionTime" valueReference="130" description="T of eq. (6): transition time of the medium value of LH.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 74 -->
+    <!-- 75 -->
     <ScalarVariable name="RH.hip.transitionTime" valueReference="131" description="T of eq. (6): transition time of the medium value of RH.hip" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 75 -->
+    <!-- 76 -->
     <ScalarVariable name="RH.knee.transitionTime" valueReference="132" description="T of eq. (6): transition time of the medium value of RH.knee" causality="input" variability="continuous">
       <Real declaredType="Time" unit="s" min="0.001" max="1000" start="1"/>
     </ScalarVariable>
-    <!-- 76 -->
+    <!-- 77 -->
     <ScalarVariable name="omegaSwing" valueReference="133" description="omega_swing of eq. (3): oscillator frequency in swing (z &lt; 0)" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="0.01" max="100" start="12.566370614359172"/>
     </ScalarVariable>
-    <!-- 77 -->
+    <!-- 78 -->
     <ScalarVariable name="omegaStance" valueReference="134" description="omega_stance of eq. (3): oscillator frequency in stance (z &gt; 0)" causality="input" variability="continuous">
       <Real declaredType="AngularVelocity" unit="rad/s" min="0.01" max="100" start="4.1887902047863905"/>
     </ScalarVariable>
-    <!-- 78 -->
+    <!-- 79 -->
     <ScalarVariable name="gait" valueReference="135" description="the gait; a change starts a smooth transition of the phase lags" causality="input" variability="discrete">
       <Enumeration declaredType="Gait" min="1" max="4" start="1"/>
     </ScalarVariable>
-    <!-- 79 -->
+    <!-- 80 -->
     <ScalarVariable name="steer" valueReference="136" description="steering: left hip amplitudes x (1 - steer), right x (1 + steer); positive turns left" causality="input" variability="continuous">
       <Real min="-0.9" max="0.9" start="0"/>
     </ScalarVariable>
-    <!-- 80 -->
+    <!-- 81 -->
     <ScalarVariable name="gaitNumber" valueReference="137" description="the gait as an Integer, for importers that ignore Enumeration variables (libcosim, ecos): 0 = follow `gait`; 1 walk, 2 trot, 3 pace, 4 bound, which then overrides `gait`" causality="input" variability="discrete">
       <Integer min="0" max="4" start="0"/>
     </ScalarVariable>
-    <!-- 81 -->
+    <!-- 82 -->
     <ScalarVariable name="LF.footForce" valueReference="138" description="measured normal ground force on the foot of LF (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 82 -->
+    <!-- 83 -->
     <ScalarVariable name="RF.footForce" valueReference="139" description="measured normal ground force on the foot of RF (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 83 -->
+    <!-- 84 -->
     <ScalarVariable name="LH.footForce" valueReference="140" description="measured normal ground force on the foot of LH (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 84 -->
+    <!-- 85 -->
     <ScalarVariable name="RH.footForce" valueReference="141" description="measured normal ground force on the foot of RH (0 = unloaded or not connected); used by contactFeedback and touchdownSearch" causality="input" variability="continuous">
       <Real declaredType="Force" unit="N" min="0" max="10000" start="0"/>
     </ScalarVariable>
-    <!-- 85 -->
+    <!-- 86 -->
     <ScalarVariable name="roll" valueReference="142" description="measured trunk roll about +x (x forward), left side up positive; used only with levelling on" causality="input" variability="continuous">
       <Real declaredType="Angle" unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0"/>
     </ScalarVariable>
-    <!-- 86 -->
+    <!-- 87 -->
     <ScalarVariable name="LF.hip.command" valueReference="1000" description="LF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 87 -->
+    <!-- 88 -->
     <ScalarVariable name="LF.knee.command" valueReference="1001" description="LF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 88 -->
+    <!-- 89 -->
     <ScalarVariable name="RF.hip.command" valueReference="1002" description="RF.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 89 -->
+    <!-- 90 -->
     <ScalarVariable name="RF.knee.command" valueReference="1003" description="RF.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 90 -->
+    <!-- 91 -->
     <ScalarVariable name="LH.hip.command" valueReference="1004" description="LH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 91 -->
+    <!-- 92 -->
     <ScalarVariable name="LH.knee.command" valueReference="1005" description="LH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 92 -->
+    <!-- 93 -->
     <ScalarVariable name="RH.hip.command" valueReference="1006" description="RH.hip angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 93 -->
+    <!-- 94 -->
     <ScalarVariable name="RH.knee.command" valueReference="1007" description="RH.knee angle command" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 94 -->
+    <!-- 95 -->
     <ScalarVariable name="LF.hip.commandRate" valueReference="1008" description="time derivative of the LF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 95 -->
+    <!-- 96 -->
     <ScalarVariable name="LF.knee.commandRate" valueReference="1009" description="time derivative of the LF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 96 -->
+    <!-- 97 -->
     <ScalarVariable name="RF.hip.commandRate" valueReference="1010" description="time derivative of the RF.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 97 -->
+    <!-- 98 -->
     <ScalarVariable name="RF.knee.commandRate" valueReference="1011" description="time derivative of the RF.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 98 -->
+    <!-- 99 -->
     <ScalarVariable name="LH.hip.commandRate" valueReference="1012" description="time derivative of the LH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 99 -->
+    <!-- 100 -->
     <ScalarVariable name="LH.knee.commandRate" valueReference="1013" description="time derivative of the LH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 100 -->
+    <!-- 101 -->
     <ScalarVariable name="RH.hip.commandRate" valueReference="1014" description="time derivative of the RH.hip command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 101 -->
+    <!-- 102 -->
     <ScalarVariable name="RH.knee.commandRate" valueReference="1015" description="time derivative of the RH.knee command (pitch held constant)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="AngularVelocity" unit="rad/s"/>
     </ScalarVariable>
-    <!-- 102 -->
+    <!-- 103 -->
     <ScalarVariable name="LF.hip.torque" valueReference="1016" description="PD torque of LF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 103 -->
+    <!-- 104 -->
     <ScalarVariable name="LF.knee.torque" valueReference="1017" description="PD torque of LF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 104 -->
+    <!-- 105 -->
     <ScalarVariable name="RF.hip.torque" valueReference="1018" description="PD torque of RF.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 105 -->
+    <!-- 106 -->
     <ScalarVariable name="RF.knee.torque" valueReference="1019" description="PD torque of RF.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 106 -->
+    <!-- 107 -->
     <ScalarVariable name="LH.hip.torque" valueReference="1020" description="PD torque of LH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 107 -->
+    <!-- 108 -->
     <ScalarVariable name="LH.knee.torque" valueReference="1021" description="PD torque of LH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 108 -->
+    <!-- 109 -->
     <ScalarVariable name="RH.hip.torque" valueReference="1022" description="PD torque of RH.hip toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 109 -->
+    <!-- 110 -->
     <ScalarVariable name="RH.knee.torque" valueReference="1023" description="PD torque of RH.knee toward its command from the measured angle and velocity, saturated at torqueLimit" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Torque" unit="N.m"/>
     </ScalarVariable>
-    <!-- 110 -->
+    <!-- 111 -->
     <ScalarVariable name="LF.hip.medium" valueReference="1024" description="y of eq. (6): medium value of LF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 111 -->
+    <!-- 112 -->
     <ScalarVariable name="LF.knee.medium" valueReference="1025" description="y of eq. (6): medium value of LF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 112 -->
+    <!-- 113 -->
     <ScalarVariable name="RF.hip.medium" valueReference="1026" description="y of eq. (6): medium value of RF.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 113 -->
+    <!-- 114 -->
     <ScalarVariable name="RF.knee.medium" valueReference="1027" description="y of eq. (6): medium value of RF.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 114 -->
+    <!-- 115 -->
     <ScalarVariable name="LH.hip.medium" valueReference="1028" description="y of eq. (6): medium value of LH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 115 -->
+    <!-- 116 -->
     <ScalarVariable name="LH.knee.medium" valueReference="1029" description="y of eq. (6): medium value of LH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 116 -->
+    <!-- 117 -->
     <ScalarVariable name="RH.hip.medium" valueReference="1030" description="y of eq. (6): medium value of RH.hip" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 117 -->
+    <!-- 118 -->
     <ScalarVariable name="RH.knee.medium" valueReference="1031" description="y of eq. (6): medium value of RH.knee" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 118 -->
+    <!-- 119 -->
     <ScalarVariable name="LF.x" valueReference="1032" description="oscillator state x of LF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 119 -->
+    <!-- 120 -->
     <ScalarVariable name="RF.x" valueReference="1033" description="oscillator state x of RF (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 120 -->
+    <!-- 121 -->
     <ScalarVariable name="LH.x" valueReference="1034" description="oscillator state x of LH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 121 -->
+    <!-- 122 -->
     <ScalarVariable name="RH.x" valueReference="1035" description="oscillator state x of RH (drives the hip)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 122 -->
+    <!-- 123 -->
     <ScalarVariable name="LF.z" valueReference="1036" description="oscillator state z of LF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 123 -->
+    <!-- 124 -->
     <ScalarVariable name="RF.z" valueReference="1037" description="oscillator state z of RF (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 124 -->
+    <!-- 125 -->
     <ScalarVariable name="LH.z" valueReference="1038" description="oscillator state z of LH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 125 -->
+    <!-- 126 -->
     <ScalarVariable name="RH.z" valueReference="1039" description="oscillator state z of RH (&gt; 0 in stance)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 126 -->
+    <!-- 127 -->
     <ScalarVariable name="LF.amplitude" valueReference="1040" description="hip oscillation amplitude in effect for LF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 127 -->
+    <!-- 128 -->
     <ScalarVariable name="RF.amplitude" valueReference="1041" description="hip oscillation amplitude in effect for RF (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 128 -->
+    <!-- 129 -->
     <ScalarVariable name="LH.amplitude" valueReference="1042" description="hip oscillation amplitude in effect for LH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 129 -->
+    <!-- 130 -->
     <ScalarVariable name="RH.amplitude" valueReference="1043" description="hip oscillation amplitude in effect for RH (eq. 8, steering, limit)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 130 -->
+    <!-- 131 -->
     <ScalarVariable name="LF.legLength" valueReference="1044" description="L_cur of LF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 131 -->
+    <!-- 132 -->
     <ScalarVariable name="RF.legLength" valueReference="1045" description="L_cur of RF: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 132 -->
+    <!-- 133 -->
     <ScalarVariable name="LH.legLength" valueReference="1046" description="L_cur of LH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 133 -->
+    <!-- 134 -->
     <ScalarVariable name="RH.legLength" valueReference="1047" description="L_cur of RH: hip-to-foot length from the knee medium value" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 134 -->
+    <!-- 135 -->
     <ScalarVariable name="LF.stance" valueReference="1048" description="LF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 135 -->
+    <!-- 136 -->
     <ScalarVariable name="RF.stance" valueReference="1049" description="RF is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 136 -->
+    <!-- 137 -->
     <ScalarVariable name="LH.stance" valueReference="1050" description="LH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 137 -->
+    <!-- 138 -->
     <ScalarVariable name="RH.stance" valueReference="1051" description="RH is in stance (z &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 138 -->
+    <!-- 139 -->
     <ScalarVariable name="LF.amplitudeClamped" valueReference="1052" description="the hip amplitude of LF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 139 -->
+    <!-- 140 -->
     <ScalarVariable name="RF.amplitudeClamped" valueReference="1053" description="the hip amplitude of RF is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 140 -->
+    <!-- 141 -->
     <ScalarVariable name="LH.amplitudeClamped" valueReference="1054" description="the hip amplitude of LH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 141 -->
+    <!-- 142 -->
     <ScalarVariable name="RH.amplitudeClamped" valueReference="1055" description="the hip amplitude of RH is limited at amplitudeLimit (eq. 8 or steering asked for more)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 142 -->
+    <!-- 143 -->
     <ScalarVariable name="compensationPitch" valueReference="1056" description="the pitch the bias compensation subtracts from every hip command (the pitch filtered over pitchFilterTime, or the posture pitch with posturePitchCompensation on; 0 with biasCompensation off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Angle" unit="rad"/>
     </ScalarVariable>
-    <!-- 143 -->
+    <!-- 144 -->
     <ScalarVariable name="LF.held" valueReference="1057" description="the oscillator of LF is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 144 -->
+    <!-- 145 -->
     <ScalarVariable name="RF.held" valueReference="1058" description="the oscillator of RF is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 145 -->
+    <!-- 146 -->
     <ScalarVariable name="LH.held" valueReference="1059" description="the oscillator of LH is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 146 -->
+    <!-- 147 -->
     <ScalarVariable name="RH.held" valueReference="1060" description="the oscillator of RH is held at a stance/swing switch by the contact feedback (false with contactFeedback off)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <!-- 147 -->
+    <!-- 148 -->
     <ScalarVariable name="LF.levellingOffset" valueReference="1061" description="e of the levelling reflex for LF: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 148 -->
+    <!-- 149 -->
     <ScalarVariable name="RF.levellingOffset" valueReference="1062" description="e of the levelling reflex for RF: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 149 -->
+    <!-- 150 -->
     <ScalarVariable name="LH.levellingOffset" valueReference="1063" description="e of the levelling reflex for LH: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 150 -->
+    <!-- 151 -->
     <ScalarVariable name="RH.levellingOffset" valueReference="1064" description="e of the levelling reflex for RH: how far its foot is lowered (negative: raised) for the roll (0 with levelling off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 151 -->
+    <!-- 152 -->
     <ScalarVariable name="LF.searchDepth" valueReference="1065" description="s of the touch-down search for LF: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 152 -->
+    <!-- 153 -->
     <ScalarVariable name="RF.searchDepth" valueReference="1066" description="s of the touch-down search for RF: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 153 -->
+    <!-- 154 -->
     <ScalarVariable name="LH.searchDepth" valueReference="1067" description="s of the touch-down search for LH: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
-    <!-- 154 -->
+    <!-- 155 -->
     <ScalarVariable name="RH.searchDepth" valueReference="1068" description="s of the touch-down search for RH: how far its foot reaches below its commanded height (0 with touchdownSearch off)" causality="output" variability="continuous" initial="calculated">
       <Real declaredType="Length" unit="m"/>
     </ScalarVariable>
@@ -732,7 +736,6 @@
 
   <ModelStructure>
     <Outputs>
-      <Unknown index="86" dependencies=""/>
       <Unknown index="87" dependencies=""/>
       <Unknown index="88" dependencies=""/>
       <Unknown index="89" dependencies=""/>
@@ -801,9 +804,9 @@
       <Unknown index="152" dependencies=""/>
       <Unknown index="153" dependencies=""/>
       <Unknown index="154" dependencies=""/>
+      <Unknown index="155" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="86"/>
       <Unknown index="87"/>
       <Unknown index="88"/>
       <Unknown index="89"/>
@@ -872,6 +875,7 @@
       <Unknown index="152"/>
       <Unknown index="153"/>
       <Unknown index="154"/>
+      <Unknown index="155"/>
     </InitialUnknowns>
   </ModelStructure>
 

@@ -85,28 +85,32 @@ REFLEX_OPTIONS = {  # on the Hunt-Crossley contact with the reflexes
 
 
 def rows(group: str) -> dict:
-    """name -> (FMU parameters, RobotParams fields, mode, contact) of a group's rows."""
+    """name -> (FMU parameters, RobotParams fields, mode, contact, controller) of a group's rows. The groups
+    of the earlier results name their switches in the parameters, on the paper's CPG (``paper``); the
+    co-simulation's defaults are ``defaults``: the walking controller (with the trot's parts in a trot)."""
+    if group == "defaults":
+        return {k: (p, r, m, "rubber", "walking") for k, (p, r, m) in ENVELOPE.items()}
     if group == "envelope":
-        return {k: (p, r, m, "linear") for k, (p, r, m) in ENVELOPE.items()}
+        return {k: (p, r, m, "linear", "paper") for k, (p, r, m) in ENVELOPE.items()}
     if group == "reflexes-envelope":
-        return {k: ({**WALKING, **p}, r, m, "hunt-crossley") for k, (p, r, m) in ENVELOPE.items()}
+        return {k: ({**WALKING, **p}, r, m, "hunt-crossley", "paper") for k, (p, r, m) in ENVELOPE.items()}
     if group == "paper-on-hunt-crossley":
-        return {k: (p, r, m, "hunt-crossley") for k, (p, r, m) in list(ENVELOPE.items())[:2]}
+        return {k: (p, r, m, "hunt-crossley", "paper") for k, (p, r, m) in list(ENVELOPE.items())[:2]}
     if group == "options":
-        return {k: (p, {}, "position", "linear") for k, p in OPTIONS.items()}
+        return {k: (p, {}, "position", "linear", "paper") for k, p in OPTIONS.items()}
     if group == "reflex-options":
-        return {k: ({**WALKING, **p}, {}, "position", "hunt-crossley") for k, p in REFLEX_OPTIONS.items()}
+        return {k: ({**WALKING, **p}, {}, "position", "hunt-crossley", "paper") for k, p in REFLEX_OPTIONS.items()}
     raise SystemExit(f"unknown group {group!r}: one of {', '.join(GROUPS)}")
 
 
-GROUPS = ("envelope", "options", "reflexes-envelope", "paper-on-hunt-crossley", "reflex-options")
+GROUPS = ("defaults", "envelope", "options", "reflexes-envelope", "paper-on-hunt-crossley", "reflex-options")
 
 
 def run_row(args: tuple) -> dict:
-    group, name, (params, robot_fields, mode, contact), out = args
+    group, name, (params, robot_fields, mode, contact, controller), out = args
     robot = robot_with_contact(contact, replace(RobotParams(), **robot_fields))
     config = CosimConfig(duration=12.0, mode=mode, fmu_path=DEFAULT_FMU, parameters=params, robot=robot,
-                         heading=HeadingHold(), progress=False)
+                         heading=HeadingHold(), progress=False, controller=controller)
     result = run_cosim(config)
     v = expected_speed(params.get("mu", 0.0225), params.get("omegaStance", 4 * math.pi / 3))
     s = walk_summary(result.record, expected=v)

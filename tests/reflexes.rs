@@ -236,6 +236,31 @@ fn the_search_holds_in_the_second_half_of_the_stance() {
 }
 
 #[test]
+fn with_a_hold_time_a_held_reach_returns_in_the_second_half_of_the_stance() {
+    let p = Params {
+        search_hold_time_s: 0.25,
+        ..search()
+    };
+    let mut c = controller(p.clone(), Inputs::default());
+    let i = Leg::RH as usize;
+    let mut checked = 0;
+    let mut last = c.outputs();
+    for _ in 0..4000 {
+        c.step(H).unwrap();
+        let o = c.outputs();
+        if o.stance[i] && last.stance[i] && last.x[i] <= 0.0 {
+            // held (the second half of the stance): s e^(-H/holdTime) per step, no longer constant
+            let expected = last.search_depth_m[i] * (-H / p.search_hold_time_s).exp();
+            assert!((o.search_depth_m[i] - expected).abs() < 1e-15, "{o:?}");
+            assert!(o.search_depth_m[i] < last.search_depth_m[i]);
+            checked += 1;
+        }
+        last = o;
+    }
+    assert!(checked > 500, "{checked}");
+}
+
+#[test]
 fn the_posture_pitch_of_crouched_front_legs_is_the_formula_and_nose_down() {
     let mut inputs = Inputs::default();
     for leg in [Leg::LF, Leg::RF] {
@@ -318,6 +343,7 @@ fn all_on() -> (Params, Inputs) {
             posture_pitch_compensation: true,
             stance_height_compensation: true,
             constant_speed_sweep: true,
+            search_hold_time_s: 0.25,
             ..Params::default()
         },
         Inputs {

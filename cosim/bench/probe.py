@@ -10,7 +10,9 @@ or, in a tree whose package is flat (the baseline's), the old one (``cosim.model
     python cosim/bench/probe.py traverse DURATION                    # the first DURATION s of the traversal
                                                                      # (or a few ms more: same_step_division)
 
-SOLVER: a ``RobotParams.foot_contact_solver`` (a tree that has them; default: the tree's default).
+SOLVER: a ``RobotParams.foot_contact_solver`` (a tree that has them; default: the tree's default), or
+``earlier`` for a walk on the earlier defaults of a tree whose defaults are the walking controller on the
+floor that cannot pull: the adhesive linear contact and the paper's CPG.
 
 Prints one JSON object: wall_s and cpu_s (process time) of the run alone,
 simulated_s, and what the run gives to compare (distance, FMU time, clearances).
@@ -54,7 +56,11 @@ def walk(duration: float, commands_path: str, solver: str | None = None) -> dict
     master = _cosim("coupling.master")
     CosimConfig, HeadingHold, run_cosim = master.CosimConfig, master.HeadingHold, master.run_cosim
     commands: list = []
-    config = CosimConfig(duration=duration, heading=HeadingHold(), progress=False, **_robot(solver))
+    if solver == "earlier":
+        settings = {"robot": _cosim("experiments.presets").robot_with_contact("linear"), "controller": "paper"}
+    else:
+        settings = _robot(solver)
+    config = CosimConfig(duration=duration, heading=HeadingHold(), progress=False, **settings)
     c0 = time.process_time()
     result = run_cosim(config, on_step=lambda t, cmd, rate, tau: commands.append(np.concatenate([cmd, rate])))
     cpu = time.process_time() - c0

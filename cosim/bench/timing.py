@@ -10,7 +10,11 @@ Three figures, each as computing time per simulated second (s/s):
    scenario (approach, crouch and the trunk into the hole, with the wall contact).
 4. **walk_<solver>**, **floor_<solver>**: the walk and the floor with the other
    foot contact solver (``RobotParams.foot_contact_solver``; this tree only,
-   against the baseline's walk and floor).
+   against the baseline's walk and floor; Exudyn's contact objects apply only the
+   laws that pull, so on the adhesive linear contact).
+5. **walk_earlier_defaults**: the walk on the earlier defaults, the adhesive linear
+   contact and the paper's CPG, in this tree, against its default walk (the walking
+   controller on the floor that cannot pull) in the same pairs.
 
 Every figure is measured for this tree and for the baseline, a checkout of
 commit :data:`BASELINE_COMMIT` (issue 11's reference; ``make bench`` checks it
@@ -105,6 +109,7 @@ def run_bench(
     runs: dict[str, dict[str, list[dict]]] = {k: {t.name: [] for t in trees} for k in ("walk", "floor", "traversal")}
     other_walk, other_floor = f"walk_{OTHER_SOLVER}", f"floor_{OTHER_SOLVER}"
     runs[other_walk], runs[other_floor] = {"new": []}, {"new": []}
+    runs["walk_earlier_defaults"] = {"new": []}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(pairs):
             for tree in trees:
@@ -114,6 +119,8 @@ def run_bench(
             commands = str(Path(tmp) / f"{OTHER_SOLVER}-{i}.npy")
             runs[other_walk]["new"].append(trees[-1].probe("walk", str(duration), commands, OTHER_SOLVER))
             runs[other_floor]["new"].append(trees[-1].probe("floor", commands, OTHER_SOLVER))
+            commands = str(Path(tmp) / f"earlier-{i}.npy")
+            runs["walk_earlier_defaults"]["new"].append(trees[-1].probe("walk", str(duration), commands, "earlier"))
             for tree in trees:
                 runs["traversal"][tree.name].append(tree.probe("traverse", str(traversal_seconds)))
     if len(trees) == 2:  # the other solver's figures against the baseline's walk and floor
@@ -131,7 +138,7 @@ def run_bench(
         "foot_contact_solver": RobotParams().foot_contact_solver,
         "other_foot_contact_solver": OTHER_SOLVER,
     }
-    for kind in ("walk", "floor", "traversal", other_walk, other_floor):
+    for kind in ("walk", "floor", "traversal", other_walk, other_floor, "walk_earlier_defaults"):
         f = figures[kind]
         summary[f"{kind}_s_per_s"] = f["new_wall_s_per_s"]
         summary[f"{kind}_cpu_s_per_s"] = f["new_cpu_s_per_s"]
@@ -143,6 +150,8 @@ def run_bench(
         if kind in GOALS:
             ratio, absolute = GOALS[kind]
             summary[f"{kind}_goal"] = f">= {ratio:g}x, <= {absolute:g} s/s"
+    summary["walk_earlier_defaults_over_walk"] = (figures["walk_earlier_defaults"]["new_wall_s_per_s"]
+                                                  / figures["walk"]["new_wall_s_per_s"])
     summary["fmu_and_fmpy_share"] = fmu_share
     summary["fmu_and_fmpy_us_per_step"] = fmu_us
     summary["walk_distance_m"] = statistics.median(r["distance_m"] for r in walk_new)

@@ -779,7 +779,7 @@ impl Controller {
             self.state.levelling_weight = [0.0; LEG_COUNT];
         }
         if p.touchdown_search {
-            let release = (-h / p.search_release_time_s).exp();
+            let law = p.search_law();
             for ((s, q), &f) in self
                 .state
                 .search_m
@@ -793,7 +793,7 @@ impl Controller {
                     f,
                     p.search_force_n,
                 );
-                *s = search.advanced(*s, p.search_speed_m_s, p.search_depth_m, h, release);
+                *s = search.advanced(*s, &law, h);
             }
         } else {
             self.state.search_m = [0.0; LEG_COUNT];
@@ -1180,15 +1180,7 @@ impl Controller {
                 self.inputs.foot_force_n[i],
                 p.search_force_n,
             );
-            (
-                s,
-                search.rate(
-                    s,
-                    p.search_speed_m_s,
-                    p.search_depth_m,
-                    p.search_release_time_s,
-                ),
-            )
+            (s, search.rate(s, &p.search_law()))
         } else {
             (0.0, 0.0)
         };

@@ -148,6 +148,7 @@ pub mod ranges {
     pub const SEARCH_SPEED: Range = Range::new(0.0, 2.0, "m/s");
     pub const SEARCH_DEPTH: Range = Range::new(0.0, 0.2, "m");
     pub const SEARCH_FORCE: Range = Range::new(0.0, 1e4, "N");
+    pub const SEARCH_HOLD_TIME: Range = Range::new(0.0, 10.0, "s");
     pub const HIP_HALF_LENGTH: Range = Range::new(0.01, 5.0, "m");
 
     pub const PITCH: Range = Range::new(-FRAC_PI_2, FRAC_PI_2, "rad");
@@ -273,6 +274,9 @@ pub struct Params {
     /// posterior extreme, whose knee-held arc lifts it) reaches down too; off =
     /// the first half only (the study's touch-down search).
     pub search_whole_stance: bool,
+    /// Time constant of the return of a held reach of the touch-down search, s
+    /// (its ratchet: [`super::reflex`]); 0 = held as reached (the study's search).
+    pub search_hold_time_s: f64,
     /// Posture-pitch compensation ([`super::reflex::posture_pitch`]): the bias
     /// compensation subtracts the pitch that the medium values imply on level
     /// ground instead of the measured pitch (the study's second
@@ -330,6 +334,7 @@ impl Default for Params {
             search_force_n: 20.0,
             search_whole_stance: false,
             search_release_time_s: 0.06,
+            search_hold_time_s: 0.0,
             posture_pitch_compensation: false,
             hip_half_length_m: 0.45,
         }
@@ -349,6 +354,17 @@ impl Params {
             )));
         }
         Ok(())
+    }
+
+    /// The touch-down search's law ([`super::reflex::SearchLaw`]).
+    #[must_use]
+    pub fn search_law(&self) -> super::reflex::SearchLaw {
+        super::reflex::SearchLaw {
+            speed_m_s: self.search_speed_m_s,
+            depth_m: self.search_depth_m,
+            release_time_s: self.search_release_time_s,
+            hold_time_s: self.search_hold_time_s,
+        }
     }
 }
 
@@ -742,6 +758,11 @@ pub const PARAMS: &[Row<Params>] = &[
         live: true,
         value: switch!(search_whole_stance),
     },
+    fixed(
+        "searchHoldTime",
+        "touch-down search: time constant of the return of a held reach (loaded, or in the second half of the stance), so that the stance legs' common reach, which lifts the trunk and which each landing foot would reach again, returns; 0 = held as reached (the default)",
+        real!(search_hold_time_s, ranges::SEARCH_HOLD_TIME),
+    ),
 ];
 
 /// An input of one value per joint or leg, or one.

@@ -20,7 +20,12 @@
 //!   half of it (the hip sweep ahead of its medium value, x_i > 0) and its
 //!   foot force is below searchForce, its foot reaches down at searchSpeed, up
 //!   to searchDepth; the reach is held while loaded and in the second half of
-//!   the stance, and released in swing, ds_i/dt = −s_i/releaseTime. The study's
+//!   the stance, and released in swing, ds_i/dt = −s_i/releaseTime. With
+//!   searchHoldTime > 0 a held reach also returns, ds_i/dt = −s_i/holdTime: the
+//!   stance legs' common reach lifts the trunk by as much, and every landing
+//!   foot, commanded at the unreached height, then finds the ground that much
+//!   lower and reaches again, so without it nothing brings the common reach
+//!   back (a ratchet: the crouched trunk rode 13 mm above its plan). The study's
 //!   recommended form ("touch-down search only": 76–87 % of the stance loaded,
 //!   7–16 mm slip). With no force connected (all 0) every stance searches to
 //!   the cap: intended.
@@ -134,6 +139,19 @@ pub fn levelling_offset(
         .clamp(-limit_m, limit_m)
 }
 
+/// The touch-down search's law: how fast and how far it reaches, and how it lets go.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SearchLaw {
+    /// Speed of the reach, m/s.
+    pub speed_m_s: f64,
+    /// Largest reach, m.
+    pub depth_m: f64,
+    /// Time constant of the release in swing, s (> 0).
+    pub release_time_s: f64,
+    /// Time constant of the return of a held reach, s; 0: held as reached.
+    pub hold_time_s: f64,
+}
+
 /// What the touch-down search does now.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Search {
@@ -161,22 +179,26 @@ impl Search {
 
     /// ds/dt for the reach `s_m`, m/s.
     #[must_use]
-    pub fn rate(self, s_m: f64, speed_m_s: f64, depth_m: f64, release_time_s: f64) -> f64 {
+    pub fn rate(self, s_m: f64, law: &SearchLaw) -> f64 {
         match self {
-            Self::Reach if s_m < depth_m => speed_m_s,
-            Self::Reach | Self::Hold => 0.0,
-            Self::Release => -s_m / release_time_s,
+            Self::Reach if s_m < law.depth_m => law.speed_m_s,
+            Self::Reach => 0.0,
+            Self::Hold if law.hold_time_s > 0.0 => -s_m / law.hold_time_s,
+            Self::Hold => 0.0,
+            Self::Release => -s_m / law.release_time_s,
         }
     }
 
     /// The reach after `h` seconds in this state (exact: linear growth capped
-    /// at `depth_m`, or the exponential release; `release` = e^{−h/releaseTime}).
+    /// at the depth, or the exponential release or return).
     #[must_use]
-    pub fn advanced(self, s_m: f64, speed_m_s: f64, depth_m: f64, h: f64, release: f64) -> f64 {
+    pub fn advanced(self, s_m: f64, law: &SearchLaw, h: f64) -> f64 {
         match self {
-            Self::Reach if s_m < depth_m => (s_m + speed_m_s * h).min(depth_m),
-            Self::Reach | Self::Hold => s_m,
-            Self::Release => s_m * release,
+            Self::Reach if s_m < law.depth_m => (s_m + law.speed_m_s * h).min(law.depth_m),
+            Self::Reach => s_m,
+            Self::Hold if law.hold_time_s > 0.0 => s_m * (-h / law.hold_time_s).exp(),
+            Self::Hold => s_m,
+            Self::Release => s_m * (-h / law.release_time_s).exp(),
         }
     }
 }
@@ -341,10 +363,39 @@ mod tests {
         assert_eq!(Search::of(true, true, 20.0, 20.0), Search::Hold);
         assert_eq!(Search::of(true, false, 0.0, 20.0), Search::Hold);
         assert_eq!(Search::of(false, true, 0.0, 20.0), Search::Release);
+        let law = SearchLaw {
+            speed_m_s: 0.15,
+            depth_m: 0.025,
+            release_time_s: 0.06,
+            hold_time_s: 0.0,
+        };
         let r = Search::Reach;
-        assert_eq!(r.advanced(0.024, 0.15, 0.025, 0.01, 1.0), 0.025);
-        assert_eq!(r.rate(0.025, 0.15, 0.025, 0.06), 0.0);
-        assert_eq!(r.rate(0.01, 0.15, 0.025, 0.06), 0.15);
+        assert_eq!(r.advanced(0.024, &law, 0.01), 0.025);
+        assert_eq!(r.rate(0.025, &law), 0.0);
+        assert_eq!(r.rate(0.01, &law), 0.15);
+        // held as reached, released in swing
+        assert_eq!(Search::Hold.advanced(0.02, &law, 0.1), 0.02);
+        assert_eq!(Search::Hold.rate(0.02, &law), 0.0);
+        let swing = Search::Release.advanced(0.02, &law, 0.06);
+        assert!((swing - 0.02 / std::f64::consts::E).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_held_reach_returns_over_the_hold_time_and_its_rate_is_the_derivative() {
+        let law = SearchLaw {
+            speed_m_s: 0.15,
+            depth_m: 0.025,
+            release_time_s: 0.06,
+            hold_time_s: 0.4,
+        };
+        let s = Search::Hold.advanced(0.02, &law, 0.4);
+        assert!((s - 0.02 / std::f64::consts::E).abs() < 1e-15);
+        let h = 1e-7;
+        let d = (Search::Hold.advanced(0.02, &law, h) - 0.02) / h;
+        assert!((d - Search::Hold.rate(0.02, &law)).abs() < 1e-6, "{d}");
+        // the reach and the swing's release are as without it
+        assert_eq!(Search::Reach.advanced(0.024, &law, 0.01), 0.025);
+        assert_eq!(Search::Release.rate(0.02, &law), -0.02 / 0.06);
     }
 
     #[test]

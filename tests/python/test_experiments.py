@@ -229,6 +229,9 @@ def test_complete_approach_beats_the_basic_structure_on_cog_error(tmp_path):
     assert b["completed"] and c["completed"]
     # The COG error: the RMS of its distance to the preset trajectory, forward and height together.
     assert c["cog_rms_m"] < b["cog_rms_m"]
+    # issue 23's goals for the complete approach, on the defaults (18 s in the report: 3.03 cm, 0.48 cm,
+    # 0.56 cm; docs/experiments.md)
+    assert c["forward_rms_m"] <= 0.03 * 1.3 and c["height_rms_m"] <= 0.007 and c["setback_max_m"] <= 0.01
     for name in ("fig4_hip_signals.png", "fig5_cog.png", "cog_study.json"):
         assert (tmp_path / name).stat().st_size > 100
 

@@ -49,10 +49,12 @@ def paper_walk():
     return walk(robot=ADHESIVE, controller="paper")
 
 
-# Walks across the envelope with the co-simulation's defaults (docs/walking.md; the trot below duty
-# 0.7 is too slow on this floor, a measured gap: test_the_slow_trot_at_duty_0_5_is_a_measured_gap).
+# Walks across the envelope with the co-simulation's defaults (docs/walking.md; the trot at T 0.8 s is
+# too slow on this floor, a measured gap: test_the_slow_trot_at_duty_0_5_is_a_measured_gap).
+TROT = GAITS["trot"]
 ENVELOPE = {
-    "trot, T 0.8 s, duty 0.7": ({"gait": GAITS["trot"], **gait_frequencies(0.8, 0.7)}, None, "position"),
+    "trot, T 0.6 s, duty 0.5": ({"gait": TROT, **gait_frequencies(0.6, 0.5)}, None, "position"),
+    "trot, T 0.8 s, duty 0.7": ({"gait": TROT, **gait_frequencies(0.8, 0.7)}, None, "position"),
     "torque mode": ({}, None, "torque"),
     "trunk mass +20 %": ({}, RobotParams(trunk_mass=1.2 * RobotParams().trunk_mass), "position"),
     "friction 0.5": ({}, RobotParams(friction=0.5), "position"),
@@ -98,14 +100,24 @@ def test_on_the_floor_that_cannot_pull_the_paper_cpg_steps_in_place(default_walk
     assert paper["stance_loaded_share"] < s["stance_loaded_share"] - 0.2
 
 
-def test_the_slow_trot_at_duty_0_5_is_a_measured_gap():
-    # Issue 23's trot goal (>= 0.85 of the kinematic speed at duty 0.5-0.6) is not met by the walking
-    # controller on this floor: T 0.8 s, duty 0.5 goes at 0.55-0.57, rolling about the support
-    # diagonal (docs/walking.md). This holds the gap as measured, so that a change that closes it (or
-    # makes it worse) shows here.
-    s, r = walk({"gait": GAITS["trot"], **gait_frequencies(0.8, 0.5)})
+def test_a_trot_at_duty_0_5_goes_at_its_speed_with_the_trunk_level():
+    # Issue 23's trot goals at T 0.6 s, duty 0.5: measured over 12 s 0.91 of the speed, 0.02 m of drift,
+    # pitch 0.03 and roll 0.04 rad, with the walking controller's trot parts (docs/walking.md, "The trot")
+    s, r = walk({"gait": TROT, **gait_frequencies(0.6, 0.5)})
     assert r.completed
-    assert 0.3 < s["speed_ratio"] < 0.85
+    assert s["speed_ratio"] >= 0.85
+    assert s["max_abs_pitch_rad"] < 0.1 and s["max_abs_roll_rad"] < 0.1 and abs(s["lateral_drift_m"]) < 0.2
+    assert r.config.fmu_parameters["stanceHeightCompensation"] is True
+
+
+def test_the_slow_trot_at_t_0_8_s_is_a_measured_gap():
+    # Issue 23's trot goal (>= 0.85 of the kinematic speed) is not met at T 0.8 s: duty 0.5 goes at
+    # 0.78-0.80 over 12 s, level and without drift, its hind feet landing early (docs/walking.md, "The
+    # trot"). This holds the gap as measured, so that a change that closes it (or makes it worse) shows.
+    s, r = walk({"gait": TROT, **gait_frequencies(0.8, 0.5)})
+    assert r.completed
+    assert 0.6 < s["speed_ratio"] < 0.85
+    assert s["max_abs_pitch_rad"] < 0.1 and s["max_abs_roll_rad"] < 0.1
 
 
 def test_contact_feedback_loads_more_of_the_commanded_stance(paper_walk):
