@@ -484,7 +484,8 @@ def cmd_traverse(args) -> int:
 
     params = dict(args.param)
     try:
-        check_values(read_variables(args.fmu), {**controller_parameters(args.controller), **params})
+        controller = controller_parameters(args.controller, scenario="traverse")
+        check_values(read_variables(args.fmu), {**controller, **params})
         _plan_or_fail(args, params)
     except (FmuError, PlanError) as e:
         return _fail(str(e))

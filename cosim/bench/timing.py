@@ -126,6 +126,7 @@ def run_bench(
     if len(trees) == 2:  # the other solver's figures against the baseline's walk and floor
         runs[other_walk]["baseline"] = runs["walk"]["baseline"]
         runs[other_floor]["baseline"] = runs["floor"]["baseline"]
+        runs["walk_earlier_defaults"]["baseline"] = runs["walk"]["baseline"]
     figures = {kind: _figure(r) for kind, r in runs.items()}
     walk_new = runs["walk"]["new"]
     fmu_share = statistics.median(r["fmu_s"] / r["wall_s"] for r in walk_new)

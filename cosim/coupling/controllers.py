@@ -35,24 +35,37 @@ WALKING: Mapping[str, bool] = MappingProxyType({
 #: fixed at its start, so a run that changes its gait later keeps its first gait's set.
 TROT: Mapping[str, object] = MappingProxyType({"levellingPitchGain": 1.0, "stanceHeightCompensation": True})
 
+#: FMU parameters the walking controller adds in the traversal (``scenario`` "traverse"), for its crouched
+#: walk (docs/traversal.md, "The crouched walk on the floor that cannot pull"): the touch-down search's
+#: reach returns while held (``searchHoldTime``, a third of the walk's 0.75 s stance), which breaks the
+#: search's ratchet that lifted the crouched trunk 13 mm above the plan, and the levelling on the pitch at
+#: full gain, which halves the crouched trunk's pitching. Over the envelope of walks the two cost load and
+#: slip, so they are the traversal's only.
+CROUCH: Mapping[str, object] = MappingProxyType({"searchHoldTime": 0.25, "levellingPitchGain": 1.0})
+
 #: the controllers by name: ``walking`` (the default) and ``paper``, the FMU's defaults
 CONTROLLERS: Mapping[str, Mapping[str, object]] = MappingProxyType({"walking": WALKING, "paper": MappingProxyType({})})
 #: what a controller adds in a gait (by the FMU's gait value: 1 walk, 2 trot, 3 pace, 4 bound)
 GAIT_ADDITIONS: Mapping[str, Mapping[int, Mapping[str, object]]] = MappingProxyType({"walking": {2: TROT}})
+#: what a controller adds in a scenario ("walk", "traverse")
+SCENARIO_ADDITIONS: Mapping[str, Mapping[str, Mapping[str, object]]] = MappingProxyType(
+    {"walking": {"traverse": CROUCH}})
 DEFAULT_CONTROLLER = "walking"
 
 #: one line each, for summaries and --help
 DESCRIPTIONS: Mapping[str, str] = MappingProxyType({
     "walking": "the walking controller: the paper's CPG with the levelling and touch-down search reflexes, the "
                "constant-speed sweep, the posture-pitch compensation and the swing-lift scaling; in a trot also "
-               "the levelling on the pitch and the stance-height compensation",
+               "the levelling on the pitch and the stance-height compensation; in the traversal the search's "
+               "hold time and the levelling on the pitch",
     "paper": "the paper's CPG: the FMU's defaults, no addition",
 })
 
 
-def controller_parameters(name: str, gait: int = 1) -> dict:
-    """The FMU parameters of the controller ``name`` in the gait ``gait`` (the FMU's value);
-    ValueError naming the controllers otherwise."""
+def controller_parameters(name: str, gait: int = 1, scenario: str = "walk") -> dict:
+    """The FMU parameters of the controller ``name`` in the gait ``gait`` (the FMU's value) and the
+    scenario ``scenario``; ValueError naming the controllers otherwise."""
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}: one of {', '.join(CONTROLLERS)}")
-    return {**CONTROLLERS[name], **GAIT_ADDITIONS.get(name, {}).get(int(gait), {})}
+    return {**CONTROLLERS[name], **GAIT_ADDITIONS.get(name, {}).get(int(gait), {}),
+            **SCENARIO_ADDITIONS.get(name, {}).get(scenario, {})}

@@ -37,6 +37,7 @@ from .controllers import DEFAULT_CONTROLLER, controller_parameters
 from .records import Record, Recorder
 
 MODES = ("position", "torque")
+SCENARIOS = ("walk", "traverse")
 
 
 @dataclass(frozen=True)
@@ -148,6 +149,8 @@ class CosimConfig:
     fmu_path: Path = DEFAULT_FMU
     #: the controller (cosim.coupling.controllers.CONTROLLERS): "walking", or "paper" for the paper's CPG
     controller: str = DEFAULT_CONTROLLER
+    #: what the run is ("walk" or "traverse"), for what the controller adds in it (CONTROLLERS' additions)
+    scenario: str = "walk"
     #: FMU parameters/input start values by name, on top of the controller's
     parameters: dict = field(default_factory=dict)
     events: list = field(default_factory=list)  #: list[Event]
@@ -171,6 +174,8 @@ class CosimConfig:
         if self.mode not in MODES:
             raise ValueError(f"mode {self.mode!r} is not one of {', '.join(MODES)}")
         controller_parameters(self.controller)
+        if self.scenario not in SCENARIOS:
+            raise ValueError(f"scenario {self.scenario!r} is not one of {', '.join(SCENARIOS)}")
         if self.record_every < 1:
             raise ValueError("record_every must be >= 1")
         if not self.speed_window > 0:
@@ -189,7 +194,8 @@ class CosimConfig:
     @property
     def fmu_parameters(self) -> dict:
         """The FMU's start values: the controller's switches in the run's first gait, then ``parameters``."""
-        return {**controller_parameters(self.controller, self.parameters.get("gait", 1)), **self.parameters}
+        return {**controller_parameters(self.controller, self.parameters.get("gait", 1), self.scenario),
+                **self.parameters}
 
 
 @dataclass
@@ -224,6 +230,7 @@ class CosimResult:
             "mode": c.mode,
             "fmu": str(c.fmu_path),
             "controller": c.controller,
+            "scenario": c.scenario,
             "foot_contact": describe_foot_contact(c.robot),
             "fmu_parameters": c.fmu_parameters,
             "events": [

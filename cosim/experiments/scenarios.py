@@ -378,6 +378,7 @@ def run_traversal(
         mode=mode,
         fmu_path=Path(fmu_path),
         controller=controller,
+        scenario="traverse",
         parameters={**STRUCTURES["complete"], **params},
         events=events,
         robot=robot,

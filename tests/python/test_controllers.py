@@ -1,0 +1,48 @@
+"""The co-simulation's controllers (cosim.coupling.controllers): the walking controller by default, the
+paper's CPG by name, and what each adds in a gait or a scenario; the same defaults wherever a user meets
+them (the Python API, the command line, the sweep)."""
+
+from __future__ import annotations
+
+import pytest
+
+from cosim.coupling.controllers import CONTROLLERS, CROUCH, TROT, WALKING, controller_parameters
+from cosim.coupling.master import CosimConfig
+from cosim.fmi.contract import GAITS
+from cosim.fmi.description import DEFAULT_FMU, read_variables, start_value
+from cosim.plant.robot import RobotParams
+from cosim.sweep.spec import FACTORS
+
+
+def test_the_papers_cpg_is_the_fmus_defaults_in_every_gait_and_scenario():
+    for gait in GAITS.values():
+        for scenario in ("walk", "traverse"):
+            assert controller_parameters("paper", gait, scenario) == {}
+
+
+def test_the_walking_controller_adds_the_trots_and_the_traversals_parts():
+    assert controller_parameters("walking") == dict(WALKING)
+    assert controller_parameters("walking", GAITS["trot"]) == {**WALKING, **TROT}
+    assert controller_parameters("walking", scenario="traverse") == {**WALKING, **CROUCH}
+    # every part is an FMU switch or parameter whose default is the paper's (off or 0)
+    variables = read_variables(DEFAULT_FMU)
+    for name in {**WALKING, **TROT, **CROUCH}:
+        assert start_value(variables, name) in (False, 0.0), name
+
+
+def test_the_defaults_are_the_same_wherever_a_user_meets_them():
+    config = CosimConfig()
+    assert config.controller == "walking" and config.robot == RobotParams() and RobotParams().contact_no_tension
+    assert config.fmu_parameters == dict(WALKING)
+    assert FACTORS["controller"].default == "walking" and FACTORS["contact"].default == "rubber"
+    # a run's own parameters win over its controller's
+    own = CosimConfig(parameters={"levelling": False, "gait": GAITS["trot"]}).fmu_parameters
+    assert own["levelling"] is False and own["stanceHeightCompensation"] is True
+
+
+def test_an_unknown_controller_or_scenario_is_refused_with_the_choices():
+    with pytest.raises(ValueError, match="unknown controller 'reflexes': one of walking, paper"):
+        CosimConfig(controller="reflexes").validate()
+    with pytest.raises(ValueError, match="scenario 'run' is not one of walk, traverse"):
+        CosimConfig(scenario="run").validate()
+    assert set(CONTROLLERS) == {"walking", "paper"}
