@@ -246,16 +246,21 @@ def test_a_case_past_its_time_limit_and_a_dead_worker_are_recorded_and_retried_o
 
 # --------------------------------------------------------------------------- a cluster started by hand
 def test_the_readmes_cluster_recipe_runs_from_another_folder(tmp_path):
-    """As the README shows it: a scheduler and a worker started by hand in a folder where ``import cosim``
+    """As the README shows it: a scheduler and two workers started by hand in a folder where ``import cosim``
     fails, the package shipped by the client. Every case needs what the shipped package carries (the
-    native foot contact of the default solver among it)."""
+    native foot contact of the default solver among it). One worker process is killed in the middle of the
+    study: every case still ends with exactly one row, and the study ends."""
+    import signal
     import socket
     import subprocess
     import sys
     import time
     from pathlib import Path
 
+    import psutil
     from distributed import Client
+
+    from cosim.fmi.description import REPO_ROOT
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -267,23 +272,44 @@ def test_the_readmes_cluster_recipe_runs_from_another_folder(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     probe = subprocess.run([sys.executable, "-c", "import cosim"], cwd=elsewhere, env=env, capture_output=True)
     assert probe.returncode != 0, "the workers' folder must not see the repository's package"
+    quiet = {"cwd": elsewhere, "env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     procs = [subprocess.Popen([str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], cwd=elsewhere, env=env, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]
+                               "--no-dashboard"], **quiet)]
     try:
         time.sleep(2.0)
-        procs.append(subprocess.Popen([str(bin_dir / "dask"), "worker", address, "--nworkers", "1", "--nthreads",
-                                       "1", "--no-dashboard"], cwd=elsewhere, env=env, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.DEVNULL))
+        # as the README starts them: a nanny (which unpacks the shipped package) with two worker processes
+        nanny = subprocess.Popen([str(bin_dir / "dask"), "worker", address, "--nworkers", "2", "--nthreads", "1",
+                                  "--no-dashboard"], **quiet)
+        procs.append(nanny)
         with Client(address, timeout=60) as c:
-            c.wait_for_workers(1, timeout=120)
+            c.wait_for_workers(2, timeout=120)
         out = tmp_path / "sweep"
-        assert main(["sweep", "--scheduler", address, "--factor", "scenario=walk", "--factor", "duration_s=1",
-                     "--out", str(out), "--no-progress"]) == 0
-        rows = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
-        assert [r["status"] for r in rows] == ["success"], rows[0].get("error")
+        study = subprocess.Popen([sys.executable, "-m", "cosim", "sweep", "--scheduler", address, "--factor",
+                                  "scenario=walk", "--factor", "duration_s=2", "--factor", "friction=0.5:1.0:6",
+                                  "--out", str(out), "--no-progress"], cwd=REPO_ROOT, stdout=subprocess.PIPE,
+                                 stderr=subprocess.STDOUT, text=True)
+        results = out / "results.jsonl"
+        deadline = time.monotonic() + 300
+        while not (results.is_file() and results.read_text().strip()) and time.monotonic() < deadline:
+            assert study.poll() is None, study.communicate()[0]
+            time.sleep(0.2)
+        assert results.is_file(), "no case finished"
+        # mid-study (the first row is in, five are not): one worker process killed, which its nanny restarts
+        worker_processes = [p for p in psutil.Process(nanny.pid).children(recursive=True)
+                            if "spawn_main" in " ".join(p.cmdline())]
+        assert len(worker_processes) >= 2, [p.cmdline() for p in worker_processes]
+        worker_processes[0].send_signal(signal.SIGKILL)
+        finished_before = len(results.read_text().splitlines())
+        assert finished_before < 6, "the study ended before the kill"
+        output, _ = study.communicate(timeout=600)
+        assert study.returncode == 0, output
+        rows = [json.loads(line) for line in results.read_text().splitlines()]
+        keys = [r["key"] for r in rows]
+        assert len(rows) == 6 and len(set(keys)) == 6, keys  # none lost, none duplicated
+        assert all(r["status"] == "success" for r in rows), [(r["status"], r.get("first_error")) for r in rows]
     finally:
         for p in reversed(procs):
-            p.terminate()
+            if p.poll() is None:
+                p.terminate()
         for p in procs:
             p.wait(timeout=30)
