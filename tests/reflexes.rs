@@ -217,9 +217,10 @@ fn an_unloaded_early_stance_foot_reaches_down_at_search_speed_and_holds_when_loa
     }
 }
 
-#[test]
-fn the_search_holds_in_the_second_half_of_the_stance() {
-    let mut c = controller(search(), Inputs::default());
+/// 4 s of `p` with no force connected, `check(before, after)` at every step RH takes in the second
+/// half of its stance (where the search holds its reach); how many there were.
+fn second_half_stance_steps(p: Params, mut check: impl FnMut(&Outputs, &Outputs)) -> usize {
+    let mut c = controller(p, Inputs::default());
     let i = Leg::RH as usize;
     let mut checked = 0;
     let mut last = c.outputs();
@@ -227,11 +228,20 @@ fn the_search_holds_in_the_second_half_of_the_stance() {
         c.step(H).unwrap();
         let o = c.outputs();
         if o.stance[i] && last.stance[i] && last.x[i] <= 0.0 {
-            assert_eq!(o.search_depth_m[i], last.search_depth_m[i]);
+            check(&last, &o);
             checked += 1;
         }
         last = o;
     }
+    checked
+}
+
+#[test]
+fn the_search_holds_in_the_second_half_of_the_stance() {
+    let i = Leg::RH as usize;
+    let checked = second_half_stance_steps(search(), |last, o| {
+        assert_eq!(o.search_depth_m[i], last.search_depth_m[i]);
+    });
     assert!(checked > 500, "{checked}");
 }
 
@@ -241,22 +251,14 @@ fn with_a_hold_time_a_held_reach_returns_in_the_second_half_of_the_stance() {
         search_hold_time_s: 0.25,
         ..search()
     };
-    let mut c = controller(p.clone(), Inputs::default());
     let i = Leg::RH as usize;
-    let mut checked = 0;
-    let mut last = c.outputs();
-    for _ in 0..4000 {
-        c.step(H).unwrap();
-        let o = c.outputs();
-        if o.stance[i] && last.stance[i] && last.x[i] <= 0.0 {
-            // held (the second half of the stance): s e^(-H/holdTime) per step, no longer constant
-            let expected = last.search_depth_m[i] * (-H / p.search_hold_time_s).exp();
-            assert!((o.search_depth_m[i] - expected).abs() < 1e-15, "{o:?}");
-            assert!(o.search_depth_m[i] < last.search_depth_m[i]);
-            checked += 1;
-        }
-        last = o;
-    }
+    let hold = p.search_hold_time_s;
+    let checked = second_half_stance_steps(p, |last, o| {
+        // held (the second half of the stance): s e^(-H/holdTime) per step, no longer constant
+        let expected = last.search_depth_m[i] * (-H / hold).exp();
+        assert!((o.search_depth_m[i] - expected).abs() < 1e-15, "{o:?}");
+        assert!(o.search_depth_m[i] < last.search_depth_m[i]);
+    });
     assert!(checked > 500, "{checked}");
 }
 

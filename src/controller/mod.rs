@@ -780,6 +780,7 @@ impl Controller {
         }
         if p.touchdown_search {
             let law = p.search_law();
+            let step = law.step(h);
             for ((s, q), &f) in self
                 .state
                 .search_m
@@ -793,7 +794,7 @@ impl Controller {
                     f,
                     p.search_force_n,
                 );
-                *s = search.advanced(*s, &law, h);
+                *s = search.advanced(*s, &law, &step);
             }
         } else {
             self.state.search_m = [0.0; LEG_COUNT];

@@ -152,6 +152,34 @@ pub struct SearchLaw {
     pub hold_time_s: f64,
 }
 
+/// One step of the search: its length and what the release and the return leave of a reach over it,
+/// e^{−h/releaseTime} and e^{−h/holdTime} (1 when held as reached), computed once for every leg.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SearchStep {
+    /// The step, s.
+    pub h: f64,
+    /// e^{−h/releaseTime}.
+    pub release: f64,
+    /// e^{−h/holdTime}, or 1.
+    pub hold: f64,
+}
+
+impl SearchLaw {
+    /// The factors of a step of `h` seconds.
+    #[must_use]
+    pub fn step(&self, h: f64) -> SearchStep {
+        SearchStep {
+            h,
+            release: (-h / self.release_time_s).exp(),
+            hold: if self.hold_time_s > 0.0 {
+                (-h / self.hold_time_s).exp()
+            } else {
+                1.0
+            },
+        }
+    }
+}
+
 /// What the touch-down search does now.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Search {
@@ -189,16 +217,16 @@ impl Search {
         }
     }
 
-    /// The reach after `h` seconds in this state (exact: linear growth capped
+    /// The reach after the step `step` in this state (exact: linear growth capped
     /// at the depth, or the exponential release or return).
     #[must_use]
-    pub fn advanced(self, s_m: f64, law: &SearchLaw, h: f64) -> f64 {
+    pub fn advanced(self, s_m: f64, law: &SearchLaw, step: &SearchStep) -> f64 {
         match self {
-            Self::Reach if s_m < law.depth_m => (s_m + law.speed_m_s * h).min(law.depth_m),
+            Self::Reach if s_m < law.depth_m => (s_m + law.speed_m_s * step.h).min(law.depth_m),
             Self::Reach => s_m,
-            Self::Hold if law.hold_time_s > 0.0 => s_m * (-h / law.hold_time_s).exp(),
+            Self::Hold if law.hold_time_s > 0.0 => s_m * step.hold,
             Self::Hold => s_m,
-            Self::Release => s_m * (-h / law.release_time_s).exp(),
+            Self::Release => s_m * step.release,
         }
     }
 }
@@ -370,13 +398,13 @@ mod tests {
             hold_time_s: 0.0,
         };
         let r = Search::Reach;
-        assert_eq!(r.advanced(0.024, &law, 0.01), 0.025);
+        assert_eq!(r.advanced(0.024, &law, &law.step(0.01)), 0.025);
         assert_eq!(r.rate(0.025, &law), 0.0);
         assert_eq!(r.rate(0.01, &law), 0.15);
         // held as reached, released in swing
-        assert_eq!(Search::Hold.advanced(0.02, &law, 0.1), 0.02);
+        assert_eq!(Search::Hold.advanced(0.02, &law, &law.step(0.1)), 0.02);
         assert_eq!(Search::Hold.rate(0.02, &law), 0.0);
-        let swing = Search::Release.advanced(0.02, &law, 0.06);
+        let swing = Search::Release.advanced(0.02, &law, &law.step(0.06));
         assert!((swing - 0.02 / std::f64::consts::E).abs() < 1e-15);
     }
 
@@ -388,13 +416,13 @@ mod tests {
             release_time_s: 0.06,
             hold_time_s: 0.4,
         };
-        let s = Search::Hold.advanced(0.02, &law, 0.4);
+        let s = Search::Hold.advanced(0.02, &law, &law.step(0.4));
         assert!((s - 0.02 / std::f64::consts::E).abs() < 1e-15);
         let h = 1e-7;
-        let d = (Search::Hold.advanced(0.02, &law, h) - 0.02) / h;
+        let d = (Search::Hold.advanced(0.02, &law, &law.step(h)) - 0.02) / h;
         assert!((d - Search::Hold.rate(0.02, &law)).abs() < 1e-6, "{d}");
         // the reach and the swing's release are as without it
-        assert_eq!(Search::Reach.advanced(0.024, &law, 0.01), 0.025);
+        assert_eq!(Search::Reach.advanced(0.024, &law, &law.step(0.01)), 0.025);
         assert_eq!(Search::Release.rate(0.02, &law), -0.02 / 0.06);
     }
 
