@@ -444,7 +444,7 @@ def cmd_fig2(args) -> int:
 
 
 def cmd_cog_study(args) -> int:
-    from .coupling.controllers import controller_parameters
+    from .coupling.master import CosimConfig
     from .experiments.scenarios import run_cog_study
     from .fmi.description import check_values, read_variables
 
@@ -452,7 +452,8 @@ def cmd_cog_study(args) -> int:
         return _fail(f"FMU not found: {args.fmu} (build it with `make fmu`)")
     params = dict(args.param)
     try:
-        check_values(read_variables(args.fmu), {**controller_parameters(args.controller), **params})
+        fmu_parameters = CosimConfig(controller=args.controller, parameters=params).fmu_parameters
+        check_values(read_variables(args.fmu), fmu_parameters)
     except FmuError as e:
         return _fail(str(e))
     r = run_cog_study(
@@ -477,15 +478,15 @@ def cmd_cog_study(args) -> int:
 
 
 def cmd_traverse(args) -> int:
-    from .coupling.controllers import controller_parameters
+    from .coupling.master import CosimConfig
     from .experiments.planner import PlanError
     from .experiments.scenarios import run_traversal
     from .fmi.description import check_values, read_variables
 
     params = dict(args.param)
     try:
-        controller = controller_parameters(args.controller, scenario="traverse")
-        check_values(read_variables(args.fmu), {**controller, **params})
+        config = CosimConfig(controller=args.controller, scenario="traverse", parameters=params)
+        check_values(read_variables(args.fmu), config.fmu_parameters)
         _plan_or_fail(args, params)
     except (FmuError, PlanError) as e:
         return _fail(str(e))

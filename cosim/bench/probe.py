@@ -20,6 +20,7 @@ simulated_s, and what the run gives to compare (distance, FMU time, clearances).
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import sys
@@ -49,7 +50,7 @@ def _robot(solver: str | None):
     robot = _cosim("plant.robot").RobotParams()
     if solver == "exudyn" and getattr(robot, "contact_no_tension", False):
         robot = _cosim("experiments.presets").robot_with_contact("linear")
-    return {"robot": type(robot)(**{**robot.__dict__, "foot_contact_solver": solver})}
+    return {"robot": dataclasses.replace(robot, foot_contact_solver=solver)}
 
 
 def walk(duration: float, commands_path: str, solver: str | None = None) -> dict:
@@ -123,8 +124,6 @@ class _Stop(Exception):
 
 
 def traverse(duration: float) -> dict:
-    import dataclasses
-
     scenarios = _cosim("experiments.scenarios")
 
     real_run = scenarios.run_cosim
