@@ -35,13 +35,19 @@ def _parse_param(text: str) -> tuple[str, object]:
         raise argparse.ArgumentTypeError(f"--param {name}: {value!r} is not a number or true/false") from None
 
 
+#: the planner settings that take a word (the others take a number, true/false or none)
+_WORD_SETTINGS = ("margins", "excursion_table")
+
+
 def _parse_setting(text: str) -> tuple[str, object]:
-    """NAME=VALUE of a planner setting: a number, true/false or none."""
+    """NAME=VALUE of a planner setting: a number, true/false or none; a word for margins and excursion_table."""
     if "=" not in text:
         raise argparse.ArgumentTypeError(f"--planner wants NAME=VALUE, got {text!r}")
     name, value = text.split("=", 1)
     if value.strip().lower() == "none":
         return name.strip(), None
+    if name.strip() in _WORD_SETTINGS:
+        return name.strip(), value.strip()
     try:
         return _parse_param(text)
     except argparse.ArgumentTypeError:
@@ -184,6 +190,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="time each posture change by the plan's clock (its transition time; default) or by the measured "
         "progress (over the distance the plan gives it, at the trunk's measured speed)",
     )
+    tr.add_argument(
+        "--heading-gains",
+        choices=("traversal", "walk"),
+        default="traversal",
+        help="the heading and lateral hold's gains: the traversal's stiffer ones (k_yaw = k_lateral = 8; default) "
+        "or a walk's (2, 5: the lateral line lightly damped in the crouch; docs/traversal.md)",
+    )
     _add_walking_options(tr)
     _add_common(tr, "results/traversal")
 
@@ -310,7 +323,8 @@ def _add_obstacle_args(p: argparse.ArgumentParser) -> None:
         default=[],
         metavar="NAME=VALUE",
         help="a cosim.experiments.planner.PlannerSettings field, e.g. level_stand_up=false extension_time=3 for the "
-        "paper's staged stand-up at the crouches' speed (repeatable; docs/traversal.md)",
+        "paper's staged stand-up at the crouches' speed, margins=fixed for the earlier planner's fixed margins "
+        "(repeatable; docs/traversal.md)",
     )
 
 
@@ -480,7 +494,7 @@ def cmd_cog_study(args) -> int:
 def cmd_traverse(args) -> int:
     from .coupling.master import CosimConfig
     from .experiments.planner import PlanError
-    from .experiments.scenarios import run_traversal
+    from .experiments.scenarios import HOLDS, run_traversal
     from .fmi.description import check_values, read_variables
 
     params = dict(args.param)
@@ -503,6 +517,7 @@ def cmd_traverse(args) -> int:
         envelope=_envelope(args),
         transition_timing=args.transition_timing,
         controller=args.controller,
+        heading=HOLDS[args.heading_gains],
     )
     m = r["metrics"]
     from .analysis.metrics import format_summary
@@ -621,11 +636,15 @@ def cmd_sweep(args) -> int:
             print(f"{c.key}  {c.label()}")
         print(f"{len(cases)} cases ({spec.design})")
         return 0
+    from .sweep.runner import WorkerEnvironmentError
     from .sweep.study import format_summary, run_study
 
-    outcome = run_study(spec, args.out, args.fmu, scheduler=args.scheduler, n_workers=args.workers, ship=args.ship,
-                        retry_failed=args.retry_failed, progress=not args.no_progress,
-                        keep_case_files=args.keep_case_files)
+    try:
+        outcome = run_study(spec, args.out, args.fmu, scheduler=args.scheduler, n_workers=args.workers,
+                            ship=args.ship, retry_failed=args.retry_failed, progress=not args.no_progress,
+                            keep_case_files=args.keep_case_files)
+    except WorkerEnvironmentError as e:
+        return _fail(str(e))
     print(format_summary(outcome.summary))
     print("wrote " + ", ".join(str(p) for p in outcome.files.values()))
     unanswered = sum(outcome.summary["counts"][s] for s in ("error", "timeout", "worker-died"))

@@ -104,6 +104,13 @@ class HeadingHold:
     The integral (off by default) removes the steady lateral offset that a gait's
     asymmetry leaves against the proportional terms; it stops integrating while
     the output is saturated (anti-windup).
+
+    A steer yaws the trunk about a point ahead of its centre (the front feet hold,
+    the hind feet slide), so it first crabs the trunk the other way, by d = 0.3 m
+    (standing) to 0.39 m (crouched) per rad of yaw (docs/traversal.md): the lateral
+    line is held only while k_yaw > d·k_lateral, and it is damped by the difference.
+    The defaults (2, 5) suit the walks; the traversal holds its hole's centre line
+    with stiffer gains (:data:`cosim.experiments.scenarios.TRAVERSAL_HOLD`).
     """
 
     k_yaw: float = 2.0
@@ -123,6 +130,7 @@ class HeadingHold:
         self._integral = 0.0
 
     def steer(self, yaw: float, y: float, dt: float = 1e-3) -> float:
+        """The steer input for the measured yaw (rad) and COG y (m), ``dt`` s after the last call."""
         if self._filtered is None or self.filter_time <= 0:
             self._filtered = (yaw, y)
         else:

@@ -45,15 +45,18 @@ from typing import Optional
 
 import numpy as np
 
+from ..analysis.excursion import Excursion
 from ..analysis.metrics import expected_speed
 from ..fmi.contract import AMPLITUDE_LIMIT, FRONT_LEGS, HIND_LEGS, TC, leg_length, posture_targets
 from ..plant.obstacle import Wall, trunk_clearance
 from ..plant.robot import RobotParams
+from .excursion_model import QUANTILES, ExcursionModel, default_model
 
 __all__ = [
     "PlanError",
     "Obstacle",
     "PlannerSettings",
+    "MARGINS",
     "TraversalEnvelope",
     "ENVELOPE",
     "Phase",
@@ -73,6 +76,11 @@ __all__ = [
 
 class PlanError(ValueError):
     """A geometry the robot cannot pass, with the reason."""
+
+
+#: how the plan chooses the crouch and the sweep: by the clearance its excursion model predicts (issue 20), or by
+#: the fixed margins of the earlier planner (``top_margin``, ``preferred_top_margin``, ``max_stance_rise``)
+MARGINS = ("predicted", "fixed")
 
 
 @dataclass(frozen=True)
@@ -125,6 +133,21 @@ class PlannerSettings:
     #: (docs/traversal.md). The default, 12.6 mm, is a standing leg's at A 0.20 rad, the widest sweep of the
     #: walking envelope: the crouched walk bumps no more than a walk the envelope covers. None: eq. (8)'s sweep.
     max_stance_rise: Optional[float] = 0.0126
+    #: "predicted": the crouch and the sweep that leave the most clearance by the excursion model, which bounds the
+    #: trunk's heave, pitch, roll, sway and yaw in the hole (:mod:`cosim.experiments.excursion_model`); a hole where
+    #: it predicts none is refused. "fixed": the margins above choose them (the earlier planner, docs/traversal.md)
+    margins: str = "predicted"
+    required_top_clearance: float = 0.02  #: m, predicted trunk-to-lintel clearance the plan aims at (issue 20's goal)
+    required_side_clearance: float = 0.01  #: m, each side, likewise
+    #: the excursion model's table (studies/fit_excursion.py writes one); None: the one the package ships
+    excursion_table: Optional[str] = None
+    #: the plan's predicted excursion bounds this share of the model's fitted cases, component by component (one of
+    #: cosim.experiments.excursion_model.QUANTILES): the crouch and sweep are chosen by it, and it is reported
+    excursion_quantile: float = 0.9
+    #: a hole is refused when the excursion this share of the fitted cases stayed within leaves no clearance
+    refusal_quantile: float = 0.5
+    crouch_step: float = 0.005  #: m, step of the "predicted" search over crouch depths
+    sweep_step: float = 0.01  #: rad, step of the "predicted" search over the crouched hip amplitude
 
     def __post_init__(self) -> None:
         """PlanError naming the first field out of its valid range."""
@@ -142,6 +165,10 @@ class PlannerSettings:
             "entry_margin": (0.0, 1.0, True),
             "stage_overlap": (0.0, 1.0, True),
             "max_stance_rise": (0.0, 1.0, False),
+            "required_top_clearance": (0.0, 1.0, True),
+            "required_side_clearance": (0.0, 1.0, True),
+            "crouch_step": (0.0, 0.1, False),
+            "sweep_step": (0.0, 0.5, False),
         }
         optional = {f.name for f in fields(self) if f.type.startswith("Optional[")}
         for name, (lo, hi, lo_in) in ranges.items():
@@ -154,6 +181,21 @@ class PlannerSettings:
                 raise PlanError(f"planner setting {name} = {v!r} is out of its valid range {bracket}{lo:g}, {hi:g}]")
         if not isinstance(self.level_stand_up, bool):
             raise PlanError(f"planner setting level_stand_up = {self.level_stand_up!r}: true or false")
+        if self.margins not in MARGINS:
+            raise PlanError(f"planner setting margins = {self.margins!r}: one of {', '.join(MARGINS)}")
+        for name in ("excursion_quantile", "refusal_quantile"):
+            if getattr(self, name) not in QUANTILES:
+                raise PlanError(f"planner setting {name} = {getattr(self, name)!r}: one of "
+                                f"{', '.join(map(str, QUANTILES))}")
+        if self.excursion_table is not None and not isinstance(self.excursion_table, str):
+            raise PlanError(f"planner setting excursion_table = {self.excursion_table!r}: a file's path or None")
+
+    def excursion_model(self) -> Optional[ExcursionModel]:
+        """The excursion model of ``excursion_table`` (PlanError when it cannot be read); None: none shipped."""
+        try:
+            return default_model() if self.excursion_table is None else ExcursionModel.load(self.excursion_table)
+        except (OSError, ValueError, KeyError) as e:
+            raise PlanError(f"planner setting excursion_table: {e}") from e
 
 
 @dataclass(frozen=True)
@@ -228,6 +270,15 @@ class TraversalPlan:
     #: (:func:`thigh_amplitude_limit`) and the stance feet's rise within ``max_stance_rise``
     #: (:func:`stance_rise_amplitude_limit`), never below the standing amplitude; None: eq. (8)'s amplitude
     amplitude_limit: Optional[float] = None
+    crouch_amplitude: float = math.nan  #: rad, the crouched hip amplitude: eq. (8)'s, within ``amplitude_limit``
+    margins: str = "predicted"  #: how the crouch and sweep were chosen (:data:`MARGINS`)
+    #: the trunk's excursion in the hole the excursion model predicts for this crouch and sweep, at the share
+    #: ``excursion_quantile`` of its fitted cases (None: no model)
+    predicted_excursion: Optional[Excursion] = None
+    excursion_quantile: float = math.nan
+    #: m, the trunk's clearance to the lintel and to each side the excursion model predicts (nan: no model)
+    predicted_top_clearance: float = math.nan
+    predicted_side_clearance: float = math.nan
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -333,44 +384,23 @@ def plan_traversal(
             f"the hole is {obstacle.hole_width:.3f} m wide but the robot is {robot_width:.3f} m wide "
             f"(a side margin of at least {settings.min_side_margin:.3f} m is required): it cannot pass"
         )
-    crouch_leg = min(stand_leg, obstacle.hole_height - settings.top_margin - top_above_hip)
     lowest_leg = leg_length(l1, l2, settings.max_knee)
     lowest_hole = lowest_leg + top_above_hip + settings.top_margin
-    if crouch_leg < lowest_leg:
-        raise PlanError(
-            f"the hole is {obstacle.hole_height:.3f} m high but the lowest crouch (knee {settings.max_knee:.2f} rad, "
-            f"hip height {lowest_leg:.3f} m) needs {lowest_hole:.3f} m with the trunk ({top_above_hip:.3f} m above "
-            f"the hips) and a {settings.top_margin:.3f} m margin: it cannot pass"
-        )
-    amplitude_cap = settings.amplitude_limit - settings.min_foot_amplitude_margin
-    eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)
-    if eq8_amplitude > amplitude_cap:
-        raise PlanError(
-            f"crouched to {crouch_leg:.3f} m the legs would need a hip amplitude of {eq8_amplitude:.3f} rad (eq. 8) "
-            f"to keep the step length, above the limit {settings.amplitude_limit:.3f} rad less a margin: lower mu"
-        )
-    if settings.preferred_top_margin is not None and settings.preferred_top_margin > settings.top_margin:
-        # Deeper, where the knee and eq. 8's amplitude allow it (the amplitude grows as the leg shortens).
-        shortest = max(lowest_leg, stand_leg * math.sin(math.sqrt(mu)) / math.sin(amplitude_cap))
-        preferred = obstacle.hole_height - settings.preferred_top_margin - top_above_hip
-        crouch_leg = min(crouch_leg, max(preferred, shortest))
+    model = settings.excursion_model()
+    if settings.margins == "fixed":
+        crouch_leg, amplitude_limit = _fixed_crouch(robot, obstacle, settings, mu, stand_leg, top_above_hip)
+    elif model is None:
+        raise PlanError("margins = \"predicted\" needs an excursion model, and the package ships none: fit one with "
+                        "studies/fit_excursion.py (excursion_table), or plan with margins = \"fixed\"")
+    else:
+        crouch_leg, amplitude_limit = _predicted_crouch(model, robot, obstacle, settings, mu, stand_leg,
+                                                        top_above_hip, side_margin)
     crouch_knee = knee_for_length(l1, l2, crouch_leg)
     crouch_hip = hip_for_knee(robot, crouch_knee)
-    eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)  # of the final crouch
-    amplitude_limit = thigh_amplitude_limit(robot, obstacle.hole_height, crouch_leg, crouch_hip, settings.top_margin)
-    if amplitude_limit is not None and amplitude_limit >= eq8_amplitude:
-        amplitude_limit = None  # eq. (8)'s sweep keeps the knees low enough
-    if amplitude_limit is not None and amplitude_limit < math.sqrt(mu):
-        raise PlanError(
-            f"crouched to {crouch_leg:.3f} m the knees would rise within {settings.top_margin:.3f} m of the "
-            f"{obstacle.hole_height:.3f} m hole's top even at the standing hip amplitude {math.sqrt(mu):.3f} rad "
-            f"(at most {max(amplitude_limit, 0.0):.3f} rad): lower mu"
-        )
-    if settings.max_stance_rise is not None:
-        # Never narrower than the standing sweep: the limit keeps eq. (8) from widening it, no more.
-        rise_limit = max(stance_rise_amplitude_limit(crouch_leg, settings.max_stance_rise), math.sqrt(mu))
-        if rise_limit < eq8_amplitude:
-            amplitude_limit = rise_limit if amplitude_limit is None else min(amplitude_limit, rise_limit)
+    eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)
+    sweep = eq8_amplitude if amplitude_limit is None else min(amplitude_limit, eq8_amplitude)
+    excursion = (model.predict(stand_leg - crouch_leg, sweep, settings.excursion_quantile) if model is not None
+                 else None)
     v = expected_speed(mu, omega_stance, stand_leg)
 
     x_front0 = robot.trunk_length / 2
@@ -489,7 +519,122 @@ def plan_traversal(
         duration=(end_x - x_centre0) / v,
         x_front0=x_front0,
         amplitude_limit=amplitude_limit,
+        crouch_amplitude=sweep,
+        margins=settings.margins,
+        predicted_excursion=excursion,
+        excursion_quantile=settings.excursion_quantile,
+        predicted_top_clearance=(obstacle.hole_height - (crouch_leg + top_above_hip) - excursion.top_rise(robot)
+                                 if excursion is not None else math.nan),
+        predicted_side_clearance=side_margin - excursion.side_intrusion(robot) if excursion is not None else math.nan,
     )
+
+
+def _fixed_crouch(robot: RobotParams, obstacle: Obstacle, settings: PlannerSettings, mu: float, stand_leg: float,
+                  top_above_hip: float) -> tuple[float, Optional[float]]:
+    """m, rad: the crouch's hip height and the FMU's amplitudeLimit (None: eq. 8's sweep) by the fixed margins
+    (``margins = "fixed"``): the trunk ``preferred_top_margin`` below the hole where the knee allows, else
+    ``top_margin``; the sweep narrowed for the knees and for ``max_stance_rise``."""
+    l1, l2 = robot.thigh_length, robot.shank_length
+    crouch_leg = min(stand_leg, obstacle.hole_height - settings.top_margin - top_above_hip)
+    lowest_leg = leg_length(l1, l2, settings.max_knee)
+    lowest_hole = lowest_leg + top_above_hip + settings.top_margin
+    if crouch_leg < lowest_leg:
+        raise PlanError(
+            f"the hole is {obstacle.hole_height:.3f} m high but the lowest crouch (knee {settings.max_knee:.2f} rad, "
+            f"hip height {lowest_leg:.3f} m) needs {lowest_hole:.3f} m with the trunk ({top_above_hip:.3f} m above "
+            f"the hips) and a {settings.top_margin:.3f} m margin: it cannot pass"
+        )
+    amplitude_cap = settings.amplitude_limit - settings.min_foot_amplitude_margin
+    eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)
+    if eq8_amplitude > amplitude_cap:
+        raise PlanError(
+            f"crouched to {crouch_leg:.3f} m the legs would need a hip amplitude of {eq8_amplitude:.3f} rad (eq. 8) "
+            f"to keep the step length, above the limit {settings.amplitude_limit:.3f} rad less a margin: lower mu"
+        )
+    if settings.preferred_top_margin is not None and settings.preferred_top_margin > settings.top_margin:
+        # Deeper, where the knee and eq. 8's amplitude allow it (the amplitude grows as the leg shortens).
+        shortest = max(lowest_leg, stand_leg * math.sin(math.sqrt(mu)) / math.sin(amplitude_cap))
+        preferred = obstacle.hole_height - settings.preferred_top_margin - top_above_hip
+        crouch_leg = min(crouch_leg, max(preferred, shortest))
+    crouch_knee = knee_for_length(l1, l2, crouch_leg)
+    crouch_hip = hip_for_knee(robot, crouch_knee)
+    eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)  # of the final crouch
+    amplitude_limit = thigh_amplitude_limit(robot, obstacle.hole_height, crouch_leg, crouch_hip, settings.top_margin)
+    if amplitude_limit is not None and amplitude_limit >= eq8_amplitude:
+        amplitude_limit = None  # eq. (8)'s sweep keeps the knees low enough
+    if amplitude_limit is not None and amplitude_limit < math.sqrt(mu):
+        raise PlanError(
+            f"crouched to {crouch_leg:.3f} m the knees would rise within {settings.top_margin:.3f} m of the "
+            f"{obstacle.hole_height:.3f} m hole's top even at the standing hip amplitude {math.sqrt(mu):.3f} rad "
+            f"(at most {max(amplitude_limit, 0.0):.3f} rad): lower mu"
+        )
+    if settings.max_stance_rise is not None:
+        # Never narrower than the standing sweep: the limit keeps eq. (8) from widening it, no more.
+        rise_limit = max(stance_rise_amplitude_limit(crouch_leg, settings.max_stance_rise), math.sqrt(mu))
+        if rise_limit < eq8_amplitude:
+            amplitude_limit = rise_limit if amplitude_limit is None else min(amplitude_limit, rise_limit)
+    return crouch_leg, amplitude_limit
+
+
+def _predicted_crouch(model: ExcursionModel, robot: RobotParams, obstacle: Obstacle, settings: PlannerSettings,
+                      mu: float, stand_leg: float, top_above_hip: float,
+                      side_margin: float) -> tuple[float, Optional[float]]:
+    """m, rad: the crouch's hip height and the FMU's amplitudeLimit (None: eq. 8's sweep) that leave the most
+    predicted clearance (``margins = "predicted"``): over hip heights from the hole's top down to the deepest knee
+    and crouched hip amplitudes from the standing one up to eq. (8)'s (within the FMU's limit less its margin, the
+    model's fitted sweeps and the knees' room under the lintel), the largest least slack of the predicted top and
+    side clearances over their required values, by the excursion at ``excursion_quantile``; of near ties (within
+    2 mm), the widest sweep, then the shallowest crouch. PlanError when the best leaves no clearance by the
+    excursion at ``refusal_quantile``."""
+    l1, l2 = robot.thigh_length, robot.shank_length
+    lowest_leg = leg_length(l1, l2, settings.max_knee)
+    highest_leg = min(stand_leg, obstacle.hole_height - top_above_hip)
+    a0 = math.sqrt(mu)
+    if highest_leg < lowest_leg:
+        raise PlanError(
+            f"the hole is {obstacle.hole_height:.3f} m high but the lowest crouch (knee {settings.max_knee:.2f} rad, "
+            f"hip height {lowest_leg:.3f} m) puts the trunk's top {lowest_leg + top_above_hip:.3f} m high: it cannot "
+            f"pass"
+        )
+    cap = settings.amplitude_limit - settings.min_foot_amplitude_margin
+    best = None  # (score, leg, sweep, top, side, excursion)
+    n_legs = max(0, int(math.floor((highest_leg - lowest_leg) / settings.crouch_step + 1e-9))) + 1
+    for i in range(n_legs):
+        leg = highest_leg - i * settings.crouch_step
+        hip = hip_for_knee(robot, knee_for_length(l1, l2, leg))
+        # no wider than the model's fitted sweeps: it does not extrapolate
+        widest = max(a0, min(crouch_amplitude(stand_leg, leg, mu), cap, model.ranges["crouch_amplitude_rad"][1]))
+        n_sweeps = int(math.floor((widest - a0) / settings.sweep_step + 1e-9)) + 1 if widest >= a0 else 0
+        for sweep in sorted({widest, *(a0 + j * settings.sweep_step for j in range(n_sweeps))}, reverse=True):
+            e = model.predict(stand_leg - leg, sweep, settings.excursion_quantile)
+            top = obstacle.hole_height - (leg + top_above_hip) - e.top_rise(robot)
+            knees = thigh_amplitude_limit(robot, obstacle.hole_height, leg, hip,
+                                          settings.required_top_clearance + e.top_rise(robot))
+            if knees is not None and sweep > knees:
+                continue  # the knees would rise into the lintel's margin at the stroke's front
+            side = side_margin - e.side_intrusion(robot)
+            slack = min(top - settings.required_top_clearance, side - settings.required_side_clearance)
+            score = (math.floor(slack / 0.002), sweep, leg)
+            if best is None or score > best[0]:
+                best = (score, leg, sweep, top, side, e)
+    if best is None:
+        raise PlanError(
+            f"no crouch between hip heights {lowest_leg:.3f} and {highest_leg:.3f} m keeps the knees under the "
+            f"{obstacle.hole_height:.3f} m hole's top at the standing hip amplitude {a0:.3f} rad: it cannot pass"
+        )
+    _, leg, sweep, *_ = best
+    e = model.predict(stand_leg - leg, sweep, settings.refusal_quantile)
+    top = obstacle.hole_height - (leg + top_above_hip) - e.top_rise(robot)
+    side = side_margin - e.side_intrusion(robot)
+    if top < 0 or side < 0:
+        raise PlanError(
+            f"the excursion model predicts no clearance in this hole: at best (hip height {leg:.3f} m, hip amplitude "
+            f"{sweep:.3f} rad), with the excursion {settings.refusal_quantile:.0%} of its cases stayed within "
+            f"(heave {e.heave_m * 1e3:.0f} mm, pitch {e.pitch_rad:.3f}, roll {e.roll_rad:.3f} rad, sway "
+            f"{e.sway_m * 1e3:.0f} mm, yaw {e.yaw_rad:.3f} rad), top {top * 1e3:.0f} mm, each side "
+            f"{side * 1e3:.0f} mm: it cannot pass"
+        )
+    return leg, (None if sweep >= crouch_amplitude(stand_leg, leg, mu) - 1e-12 else sweep)
 
 
 def _check_obstacle(o: Obstacle) -> None:

@@ -186,8 +186,10 @@ def write_report(out_dir: Path | str, fig2: Optional[dict], cog: Optional[dict],
                   "", "![Fig. 7](traversal/fig7_snapshots.png)", "", "![traversal](traversal/traversal.gif)", "",
                   "![Fig. 8](traversal/fig8_joint_signals.png)", "", "![Fig. 9](traversal/fig9_cog.png)", "",
                   "![clearance](traversal/clearance.png)", "",
+                  *prediction_section(m),
                   _table(["metric", "value"], [[k, _traversal_value(k, v)] for k, v in m.items()
-                                               if k != "events_fired"]), "",
+                                               if k not in ("events_fired", "predicted_excursion",
+                                                            "measured_excursion")]), "",
                   f"FMU settings beside the defaults: {_settings_text(traversal)}.", "",
                   ("Result: **success** (no body touched the wall, the robot came out and stands at "
                    f"{STANDING_HIP_HEIGHT:.3f} ± {STAND_TOLERANCE} m)." if m["success"]
@@ -223,6 +225,27 @@ def amplitude_section(traversal: Optional[dict], other: Optional[dict], paper: O
                     "right (mm)", "setback (cm)", "result"], rows),
             "", *[f"![clearance]({folder}/clearance.png)" for folder, run in (
                 ("traversal_default_amplitude", other), ("traversal_paper", paper)) if run is not None], ""]
+
+
+#: an excursion's components as the report names them, with their unit's scale
+_EXCURSION_ROWS = (("heave_m", "heave (mm)", 1e3), ("pitch_rad", "pitch (rad)", 1.0), ("roll_rad", "roll (rad)", 1.0),
+                   ("sway_m", "sway (mm)", 1e3), ("yaw_rad", "yaw (rad)", 1.0))
+
+
+def prediction_section(m: dict) -> list[str]:
+    """The traversal's clearances and the trunk's excursion in the hole, the plan's prediction beside the
+    measurement (issue 20)."""
+    predicted, measured = m.get("predicted_excursion"), m.get("measured_excursion")
+    rows = [["lintel clearance (mm)", _clearance_mm(m.get("predicted_top_clearance_m")),
+             _clearance_mm(m.get("min_top_clearance_m"))]]
+    rows += [[f"{side} clearance (mm)", _clearance_mm(m.get("predicted_side_clearance_m")),
+              _clearance_mm(m.get(f"min_{side}_clearance_m"))] for side in ("left", "right")]
+    for key, label, scale in _EXCURSION_ROWS:
+        rows.append([label] + [f"{d[key] * scale:.{1 if scale > 1 else 3}f}" if d else "none"
+                               for d in (predicted, measured)])
+    return [f"Predicted by the plan ({m.get('margins', 'predicted')} margins; its excursion model's bound) and "
+            "measured while the trunk was in the wall:", "",
+            _table(["", "predicted", "measured"], rows), ""]
 
 
 def _clearance_mm(value) -> str:

@@ -43,6 +43,13 @@ STAND_TOLERANCE = 0.02
 #: the measured pitch: with the measured pitch, the paper's RBC, the stand-up after the
 #: hole walked the robot back 0.26-0.28 m on the adhesive floor; docs/traversal.md.)
 TRAVERSAL_PARAMETERS = {"mu": 0.01}
+#: The traversal's heading and lateral hold: its hole's centre line held stiffer than a walk's (HeadingHold's
+#: defaults, k_yaw 2, k_lateral 5, which damp the lateral line by k_yaw - d·k_lateral = 0.08 in the crouch, where a
+#: steer crabs the trunk by d = 0.39 m per rad of yaw: a slow oscillation of up to 9 cm). k_yaw = k_lateral = 8 damp
+#: it at about 0.5 (crouched, standing 0.5 too) with the lateral line's period 20 s; docs/traversal.md.
+TRAVERSAL_HOLD = HeadingHold(k_yaw=8.0, k_lateral=8.0)
+#: the holds a traversal may use (the sweep's factor ``heading_gains``, ``cosim traverse --heading-gains``)
+HOLDS = {"traversal": TRAVERSAL_HOLD, "walk": HeadingHold()}
 
 #: The three control structures of Fig. 5 (FMU switches).
 PAPER_STRUCTURES = {
@@ -343,10 +350,11 @@ def run_traversal(
 
     Raises PlanError before any simulation when the geometry cannot be passed or is
     outside ``envelope`` (None: no envelope). ``heading``: the heading and lateral
-    hold (default HeadingHold(); its y_ref is set to the hole's centre).
+    hold (default :data:`TRAVERSAL_HOLD`; its y_ref is set to the hole's centre).
     ``transition_timing``: see :data:`TRANSITION_TIMINGS`.
     """
     from ..analysis.drawing import animation_gif, snapshot_strip
+    from ..analysis.excursion import measured_excursion
     from ..analysis.plots import plot_traversal
 
     robot = robot or RobotParams()
@@ -383,7 +391,7 @@ def run_traversal(
         events=events,
         robot=robot,
         wall=wall,
-        heading=replace(heading or HeadingHold(), y_ref=wall.hole_center_y),
+        heading=replace(heading or TRAVERSAL_HOLD, y_ref=wall.hole_center_y),
         progress=progress,
         end_after_last_event=last_T + settle_time,
     )
@@ -396,6 +404,8 @@ def run_traversal(
     hip_height_end = float(np.mean(rec["trunk.z"][tail]) - robot.hip_z)
     rear_x_end = float(rec["trunk.x"][-1] - robot.trunk_length / 2)
     c = result.min_clearance or {}
+    excursion = measured_excursion(rec, wall, plan.crouch_hip_height, robot)
+    predicted = plan.predicted_excursion
     metrics = {
         "completed": result.completed,
         "fell_at_s": result.fell_at,
@@ -403,6 +413,14 @@ def run_traversal(
         "min_top_clearance_m": c.get("top"),
         "min_left_clearance_m": c.get("left"),
         "min_right_clearance_m": c.get("right"),
+        # the plan's prediction beside the measurement (issue 20): the clearances and the excursion in the hole
+        "predicted_top_clearance_m": plan.predicted_top_clearance,
+        "predicted_side_clearance_m": plan.predicted_side_clearance,
+        "predicted_excursion": predicted.to_json() if predicted is not None else None,
+        "measured_excursion": excursion.to_json() if excursion is not None else None,
+        "crouch_hip_height_m": plan.crouch_hip_height,
+        "crouch_amplitude_rad": plan.crouch_amplitude,
+        "margins": plan.margins,
         "trunk_touched_wall": bool(min(c.get("top", np.inf), c.get("left", np.inf), c.get("right", np.inf)) <= 0.0),
         "wall_contact": result.wall_contact,
         "touched_wall": bool(result.wall_contact and result.wall_contact["steps"]),

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import ctypes
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -120,6 +121,12 @@ def describe_foot_contact(p: RobotParams) -> str:
 
 _ERRORS = {-1: "a null pointer", -2: "a non-finite state", -3: "a panic in the computation"}
 _library = None
+
+
+def native_library() -> Path:
+    """The native library's path, loaded: FileNotFoundError saying what to build when it is missing."""
+    _load()
+    return LIBRARY
 
 
 def _load() -> ctypes.CDLL:

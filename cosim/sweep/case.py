@@ -85,6 +85,17 @@ class ResultRow:
     min_top_clearance_m: Optional[float] = None  #: traverse: trunk to the hole's top (< 0: into the lintel)
     min_left_clearance_m: Optional[float] = None
     min_right_clearance_m: Optional[float] = None
+    #: traverse: the clearances the plan's excursion model predicts (each side: the same for both)
+    predicted_top_clearance_m: Optional[float] = None
+    predicted_side_clearance_m: Optional[float] = None
+    crouch_hip_height_m: Optional[float] = None  #: traverse: the plan's crouch
+    crouch_amplitude_rad: Optional[float] = None  #: traverse: the plan's crouched hip amplitude
+    #: traverse: the trunk's largest excursions while in the wall (cosim.analysis.excursion)
+    excursion_heave_m: Optional[float] = None
+    excursion_pitch_rad: Optional[float] = None
+    excursion_roll_rad: Optional[float] = None
+    excursion_sway_m: Optional[float] = None
+    excursion_yaw_rad: Optional[float] = None
     final_hip_height_m: Optional[float] = None  #: mean over the last 1 s
     steady_speed_m_s: Optional[float] = None  #: fitted after the start-up
     expected_speed_m_s: Optional[float] = None

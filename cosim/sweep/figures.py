@@ -6,6 +6,7 @@
   worker) as black crosses; ``k/n`` written where several cases share a point.
 - :func:`clearance_margins`: the trunk's smallest clearance to the hole's top,
   left and right side of every simulated traversal against one factor.
+- :func:`predicted_clearance`: the clearances the plans predicted against those measured.
 """
 
 from __future__ import annotations
@@ -109,6 +110,44 @@ def clearance_margins(rows: Sequence[ResultRow], x: Optional[str], path: Path | 
     axes[0].set_ylabel("mm (< 0: the trunk in the wall)")
     axes[0].legend(fontsize=8)
     fig.suptitle(title or "clearance margins of the traversals", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def predicted_clearance(rows: Sequence[ResultRow], path: Path | str, title: str = "") -> Optional[Path]:
+    """The clearance each traversal's plan predicted against the one measured, at the lintel and at the nearer
+    side (issue 20); None when no row has both. A point below the diagonal: the trunk came closer than predicted."""
+    pairs = {
+        "top": [(r.predicted_top_clearance_m, r.min_top_clearance_m, r.success) for r in rows
+                if r.predicted_top_clearance_m is not None and r.min_top_clearance_m is not None],
+        "side": [(r.predicted_side_clearance_m, min(r.min_left_clearance_m, r.min_right_clearance_m), r.success)
+                 for r in rows if r.predicted_side_clearance_m is not None
+                 and r.min_left_clearance_m is not None and r.min_right_clearance_m is not None],
+    }
+    if not any(pairs.values()):
+        return None
+    path = Path(path)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+    for ax, (name, pts) in zip(axes, pairs.items()):
+        for want, colour, label in ((True, "tab:green", "success"), (False, "tab:red", "not a success")):
+            sel = [(p * 1e3, m * 1e3) for p, m, ok in pts if ok == want]
+            if sel:
+                ax.scatter(*zip(*sel), c=colour, s=22, label=label)
+        if pts:
+            values = [v * 1e3 for p, m, _ in pts for v in (p, m)]
+            lo, hi = min(values + [0.0]), max(values)
+            ax.plot([lo, hi], [lo, hi], "k--", lw=0.8, label="measured = predicted")
+            below = sum(m < p for p, m, _ in pts)
+            ax.set_title(f"{'lintel' if name == 'top' else 'nearer side'}: {below}/{len(pts)} closer than predicted",
+                         fontsize=10)
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_xlabel("predicted clearance, mm (the plan's excursion model)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("measured smallest clearance, mm")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title or "predicted against measured clearance", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

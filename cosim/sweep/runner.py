@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Callable, Iterator, Optional
 
 from .case import UNFINISHED_STATUSES, Case, ResultRow
-from .task import START_TOPIC, FmuRef, run_case
+from .task import START_TOPIC, FmuRef, check_worker, run_case
 
 #: s, a worker that dies this long after the runner restarted it (for another case's time limit) is not the
 #: fault of the cases it held: they are resubmitted without using their retry
@@ -75,8 +75,29 @@ def open_client(scheduler: Optional[str] = None, n_workers: Optional[int] = None
         cluster.close()
 
 
+class WorkerEnvironmentError(RuntimeError):
+    """Workers that cannot run a case, and why: said once, before any case runs."""
+
+
+def check_workers(client, fmu: FmuRef) -> None:
+    """WorkerEnvironmentError naming the workers of ``client`` that cannot run a case (:func:`check_worker`) and
+    their reasons, each reason once; nothing when every worker can."""
+    hint = ("; ship the package and the FMU to the workers (--ship, the default with --scheduler) or install "
+            "cosim there with its native library (make native)")
+    try:
+        answers = client.run(check_worker, fmu, on_error="return")
+    except Exception as e:  # the check itself did not reach them
+        raise WorkerEnvironmentError(f"the workers cannot run a case: {type(e).__name__}: {e}{hint}") from e
+    bad = {address: a for address, a in answers.items() if isinstance(a, BaseException)}
+    if bad:
+        reasons = sorted({f"{type(e).__name__}: {e}" for e in bad.values()})
+        raise WorkerEnvironmentError(f"{len(bad)} of {len(answers)} workers cannot run a case "
+                                     f"({', '.join(sorted(bad))}): {'; '.join(reasons)}{hint}")
+
+
 def package_files(fmu: Optional[FmuRef] = None) -> dict[str, Path]:
-    """What a worker needs, by the path it gets in the upload: the package's sources, the model description
+    """What a worker needs, by the path it gets in the upload: the package's sources and data (the planner's
+    excursion table), the model description
     (read by :mod:`cosim.fmi.contract`), the native foot contact (the default solver's; it goes where the
     shipped package looks for it, relative to its root: the workers must be of the client's platform) and
     the FMU as ``fmu/<sha>.fmu``."""
@@ -84,7 +105,7 @@ def package_files(fmu: Optional[FmuRef] = None) -> dict[str, Path]:
     from ..plant.foot_contact import LIBRARY
 
     root = Path(__file__).resolve().parents[1]
-    files = {str(Path("cosim") / p.relative_to(root)): p for p in sorted(root.rglob("*.py"))
+    files = {str(Path("cosim") / p.relative_to(root)): p for p in sorted([*root.rglob("*.py"), *root.rglob("*.json")])
              if "__pycache__" not in p.parts}
     files["modelDescription.xml"] = MODEL_DESCRIPTION
     if LIBRARY.is_file():  # else a worker says what to build, as a local run does

@@ -93,6 +93,9 @@ FACTORS: dict[str, Factor] = {
                choices=("position", "torque"), kind="choice"),
         Factor("controller", "controller", "the controller (cosim.coupling.controllers.CONTROLLERS): walking, "
                "or paper for the paper's CPG", DEFAULT_CONTROLLER, choices=tuple(CONTROLLERS), kind="choice"),
+        Factor("heading_gains", "controller", "the traversal's heading and lateral hold "
+               "(cosim.experiments.scenarios.HOLDS): its own stiffer gains, or a walk's", "traversal",
+               choices=("traversal", "walk"), kind="choice", scenarios=("traverse",)),
         Factor("transition_timing", "scenario", "how the traversal's posture changes are timed "
                "(cosim.experiments.scenarios.TRANSITION_TIMINGS)", "clock", choices=("clock", "progress"),
                kind="choice", scenarios=("traverse",)),
@@ -352,9 +355,10 @@ def _check_value(name: str, value: Any, variables) -> Any:
 
 def _field_choices() -> dict:
     """(owner, field) -> the values a string field takes, where they are few."""
+    from ..experiments.planner import MARGINS
     from ..plant.foot_contact import FOOT_CONTACT_SOLVERS
 
-    return {("RobotParams", "foot_contact_solver"): FOOT_CONTACT_SOLVERS}
+    return {("RobotParams", "foot_contact_solver"): FOOT_CONTACT_SOLVERS, ("PlannerSettings", "margins"): MARGINS}
 
 
 def _field_value(name: str, fname: str, value: Any, types: dict, owner: str) -> Any:

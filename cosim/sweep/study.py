@@ -64,7 +64,7 @@ def run_study(spec: StudySpec, out_dir: Path | str, fmu_path, *, scheduler: Opti
     """Runs the study and writes its results. ``cases``: instead of the spec's (tests of the runner);
     ``client``: a Dask client to use instead of opening one (``scheduler``, ``n_workers`` and ``ship`` then
     unused)."""
-    from .runner import DaskRunner, open_client
+    from .runner import DaskRunner, check_workers, open_client
 
     store = ResultStore(out_dir)
     cases = cases if cases is not None else spec.cases(fmu_path)
@@ -95,6 +95,7 @@ def run_study(spec: StudySpec, out_dir: Path | str, fmu_path, *, scheduler: Opti
         opened = contextlib.nullcontext(client) if client is not None else open_client(scheduler, n_workers,
                                                                                          fmu=fmu, ship=ship)
         with opened as client:
+            check_workers(client, fmu)  # a worker that cannot run a case says so once, before any runs
             workers = sum(client.nthreads().values())
             say(f"Dask: {len(client.nthreads())} workers, {workers} threads ({scheduler or 'LocalCluster'})")
             t0 = time.perf_counter()
@@ -131,7 +132,7 @@ def run_study(spec: StudySpec, out_dir: Path | str, fmu_path, *, scheduler: Opti
 
 
 def write_outputs(store: ResultStore, rows: list[ResultRow], spec: StudySpec) -> dict:
-    from .figures import clearance_margins, success_map
+    from .figures import clearance_margins, predicted_clearance, success_map
 
     x, y = spec.axes()
     ok = sum(r.success for r in rows)
@@ -141,6 +142,9 @@ def write_outputs(store: ResultStore, rows: list[ResultRow], spec: StudySpec) ->
     c = clearance_margins(rows, x, store.dir / "clearance.png")
     if c is not None:
         files["clearance"] = c
+    p = predicted_clearance(rows, store.dir / "predicted_clearance.png")
+    if p is not None:
+        files["predicted_clearance"] = p
     return files
 
 
@@ -254,6 +258,8 @@ def markdown_section(study_dir: Path, s: dict, level: int = 2, rel: str = "") ->
     parts += [f"![success map]({rel}success_map.png)", ""]
     if (Path(study_dir) / "clearance.png").is_file():
         parts += [f"![clearance margins]({rel}clearance.png)", ""]
+    if (Path(study_dir) / "predicted_clearance.png").is_file():
+        parts += [f"![predicted against measured clearance]({rel}predicted_clearance.png)", ""]
     parts += [f"Rows: `{rel}results.csv` (one per case).", ""]
     return parts
 

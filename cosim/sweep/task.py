@@ -72,6 +72,19 @@ def resolve_fmu(ref: FmuRef) -> Path:
                             f"{shipped}")
 
 
+def check_worker(fmu: FmuRef) -> str:
+    """Raises, with the reason, when this worker lacks what a case needs (the study's FMU, the native foot
+    contact of the default solver, Exudyn, fmpy); else the FMU's path here. The runner asks every worker once
+    before the study (:func:`cosim.sweep.runner.check_workers`)."""
+    import exudyn  # noqa: F401
+    import fmpy  # noqa: F401
+
+    from ..plant.foot_contact import native_library
+
+    native_library()
+    return str(resolve_fmu(fmu))
+
+
 def announce_start(dask_key: str) -> None:
     """Tell the client this task started (for its time limit); nothing outside a Dask worker."""
     try:
@@ -229,12 +242,13 @@ def _walk(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> ResultR
 
 def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> ResultRow:
     from ..analysis.gait import gait_metrics
-    from ..experiments.scenarios import STAND_TOLERANCE, run_traversal
+    from ..experiments.scenarios import HOLDS, STAND_TOLERANCE, run_traversal
     from ..fmi.contract import STANDING_HIP_HEIGHT
 
     r = run_traversal(out, obstacle_of(case), fmu_path, mode=case["mode"], progress=False, animate=False,
                       settings=planner_of(case), parameters=params, robot=robot,
-                      transition_timing=case["transition_timing"], controller=case["controller"])
+                      transition_timing=case["transition_timing"], controller=case["controller"],
+                      heading=HOLDS[case["heading_gains"]])
     m, result = r["metrics"], r["result"]
     g = gait_metrics(result.record)
     fell = m["fell_at_s"] is not None
@@ -262,7 +276,12 @@ def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> Res
         reason="" if success else "; ".join(causes) or "not a success",
         completed=bool(m["completed"]), fell=fell, fell_at_s=m["fell_at_s"], came_out=bool(m["came_out"]),
         min_top_clearance_m=_finite(m["min_top_clearance_m"]), min_left_clearance_m=_finite(m["min_left_clearance_m"]),
-        min_right_clearance_m=_finite(m["min_right_clearance_m"]), final_hip_height_m=m["final_hip_height_m"],
+        min_right_clearance_m=_finite(m["min_right_clearance_m"]),
+        predicted_top_clearance_m=_finite(m["predicted_top_clearance_m"]),
+        predicted_side_clearance_m=_finite(m["predicted_side_clearance_m"]),
+        crouch_hip_height_m=m["crouch_hip_height_m"], crouch_amplitude_rad=_finite(m["crouch_amplitude_rad"]),
+        **{f"excursion_{k}": v for k, v in (m["measured_excursion"] or {}).items()},
+        final_hip_height_m=m["final_hip_height_m"],
         steady_speed_m_s=m["measured_speed_m_s"], expected_speed_m_s=m["predicted_speed_m_s"],
         lateral_drift_m=m["lateral_drift_m"], max_abs_pitch_rad=m["max_abs_pitch_rad"],
         max_abs_roll_rad=m["max_abs_roll_rad"], stance_loaded_share=g["loaded_stance_share"],

@@ -5,6 +5,7 @@ import json
 import math
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,9 @@ from cosim.experiments.report import amplitude_section  # noqa: E402
 from cosim.experiments.scenarios import run_cog_study, run_fig2, run_traversal  # noqa: E402
 from cosim.plant.model import RobotParams, trunk_clearance  # noqa: E402
 
+#: the earlier planner's fixed margins, which the tests of its geometry use
+FIXED = PlannerSettings(margins="fixed")
+
 
 @pytest.fixture(scope="module")
 def traversal(tmp_path_factory):
@@ -34,7 +38,7 @@ def traversal(tmp_path_factory):
 
 
 def test_planner_crouches_by_inverse_kinematics_below_the_hole():
-    plan = plan_traversal()
+    plan = plan_traversal(settings=FIXED)
     robot = RobotParams()
     top = plan.crouch_hip_height + robot.trunk_height / 2
     assert top == pytest.approx(0.4 - 0.08)  # the preferred margin, which the legs allow in this hole
@@ -61,7 +65,8 @@ def test_planner_stands_up_level_and_slowly_behind_the_wall():
 
 
 def test_planner_keeps_the_papers_staged_extension_and_its_margin_on_request():
-    settings = PlannerSettings(level_stand_up=False, extension_time=None, preferred_top_margin=None)
+    settings = PlannerSettings(level_stand_up=False, extension_time=None, preferred_top_margin=None,
+                               margins="fixed")
     plan = plan_traversal(settings=settings)
     assert plan.crouch_hip_height + RobotParams().trunk_height / 2 == pytest.approx(0.4 - 0.05)
     p4, p5 = plan.phases[3], plan.phases[4]
@@ -71,7 +76,7 @@ def test_planner_keeps_the_papers_staged_extension_and_its_margin_on_request():
 
 @pytest.mark.parametrize("height", [0.343, 0.35, 0.37])
 def test_planner_crouches_deeper_only_as_far_as_the_knee_allows(height):
-    settings = PlannerSettings()
+    settings = FIXED
     plan = plan_traversal(Obstacle(hole_height=height), settings=settings)
     margin = height - plan.crouch_hip_height - RobotParams().trunk_height / 2
     assert settings.top_margin <= margin <= settings.preferred_top_margin + 1e-12
@@ -98,12 +103,12 @@ def test_planner_crouches_deeper_only_as_far_as_the_knee_allows(height):
 )
 def test_planner_refuses_impossible_holes(obstacle, reason):
     with pytest.raises(PlanError, match=reason):
-        plan_traversal(obstacle)
+        plan_traversal(obstacle, settings=FIXED)
 
 
 def test_planner_narrows_the_crouched_sweep_to_keep_the_knees_below_the_hole():
-    robot, settings = RobotParams(), PlannerSettings()
-    low = plan_traversal(Obstacle(hole_height=0.345), mu=0.15**2)
+    robot, settings = RobotParams(), FIXED
+    low = plan_traversal(Obstacle(hole_height=0.345), mu=0.15**2, settings=FIXED)
     # eq. (8) would sweep the crouched hips by 0.5 rad: at its front the knee would rise above the hole's top
     assert crouch_amplitude(0.632, low.crouch_hip_height, 0.15**2) > 0.45
     assert low.amplitude_limit == pytest.approx(0.342, abs=1e-3)
@@ -111,25 +116,25 @@ def test_planner_narrows_the_crouched_sweep_to_keep_the_knees_below_the_hole():
     knee_top = low.crouch_hip_height - robot.thigh_length * math.cos(thigh) + robot.link_radius
     assert knee_top == pytest.approx(0.345 - settings.top_margin)
     # the main job's hole and amplitude need no limit
-    assert plan_traversal(mu=0.01).amplitude_limit is None
-    assert plan_traversal(Obstacle(hole_height=0.345), mu=0.01).amplitude_limit is None
+    assert plan_traversal(mu=0.01, settings=FIXED).amplitude_limit is None
+    assert plan_traversal(Obstacle(hole_height=0.345), mu=0.01, settings=FIXED).amplitude_limit is None
 
 
 def test_planner_keeps_the_crouched_stance_feet_within_the_rise_of_a_standing_walk():
-    settings = PlannerSettings()
+    settings = FIXED
     standing_rise = 0.632 * (1 - math.cos(0.20))  # the walking envelope's widest sweep, standing
     assert settings.max_stance_rise == pytest.approx(standing_rise, abs=1e-4)
-    plan = plan_traversal(mu=0.15**2)  # the paper's wall at the FMU's default amplitude
+    plan = plan_traversal(mu=0.15**2, settings=FIXED)  # the paper's wall at the FMU's default amplitude
     crouched = plan.crouch_hip_height
     # eq. (8) would sweep the crouched legs by 0.40 rad: 19 mm of rise at the stroke's ends
     assert crouched * (1 - math.cos(crouch_amplitude(0.632, crouched, 0.15**2))) > 0.018
     assert crouched * (1 - math.cos(plan.amplitude_limit)) == pytest.approx(settings.max_stance_rise)
     assert plan.amplitude_limit > 0.15  # wider than the standing sweep: a limit on eq. (8) only
     # the paper's sweep on request, and no limit where eq. (8)'s own sweep stays within the rise (A 0.10 rad)
-    assert plan_traversal(mu=0.15**2, settings=PlannerSettings(max_stance_rise=None)).amplitude_limit is None
-    assert plan_traversal(mu=0.01).amplitude_limit is None
+    assert plan_traversal(mu=0.15**2, settings=replace(FIXED, max_stance_rise=None)).amplitude_limit is None
+    assert plan_traversal(mu=0.01, settings=FIXED).amplitude_limit is None
     # never narrower than the standing sweep, even for a rise that a standing leg exceeds
-    wide = plan_traversal(mu=0.15**2, settings=PlannerSettings(max_stance_rise=0.001))
+    wide = plan_traversal(mu=0.15**2, settings=replace(FIXED, max_stance_rise=0.001))
     assert wide.amplitude_limit == pytest.approx(0.15)
 
 

@@ -41,3 +41,5 @@ def test_integral_grows_on_a_steady_offset_and_does_not_wind_up():
     assert abs(hold_for(hold, 0.01, 0.0, 0.0)) < hold.limit
     hold.reset()
     assert hold_for(hold, DT, 0.0, 0.0) == 0.0
+
+

@@ -248,8 +248,9 @@ def test_a_case_past_its_time_limit_and_a_dead_worker_are_recorded_and_retried_o
 def test_the_readmes_cluster_recipe_runs_from_another_folder(tmp_path):
     """As the README shows it: a scheduler and two workers started by hand in a folder where ``import cosim``
     fails, the package shipped by the client. Every case needs what the shipped package carries (the
-    native foot contact of the default solver among it). One worker process is killed in the middle of the
-    study: every case still ends with exactly one row, and the study ends."""
+    native foot contact of the default solver among it). Not shipped, the workers cannot run a case, and the
+    study says so once before any runs. One worker process is killed in the middle of the shipped study: every
+    case still ends with exactly one row, and the study ends."""
     import signal
     import socket
     import subprocess
@@ -283,6 +284,16 @@ def test_the_readmes_cluster_recipe_runs_from_another_folder(tmp_path):
         procs.append(nanny)
         with Client(address, timeout=60) as c:
             c.wait_for_workers(2, timeout=120)
+        # not shipped, the workers cannot import cosim: the study says so once, before any case, and records none
+        unshipped = tmp_path / "unshipped"
+        refused = subprocess.run([sys.executable, "-m", "cosim", "sweep", "--scheduler", address, "--no-ship",
+                                  "--factor", "scenario=walk", "--factor", "duration_s=2", "--factor",
+                                  "friction=0.5:1.0:6", "--out", str(unshipped), "--no-progress"], cwd=REPO_ROOT,
+                                 capture_output=True, text=True, timeout=300)
+        assert refused.returncode == 2, refused.stdout + refused.stderr
+        assert refused.stderr.count("cannot run a case") == 1, refused.stderr
+        assert "2 of 2 workers" in refused.stderr and "cosim" in refused.stderr, refused.stderr
+        assert not (unshipped / "results.jsonl").is_file() or not (unshipped / "results.jsonl").read_text().strip()
         out = tmp_path / "sweep"
         study = subprocess.Popen([sys.executable, "-m", "cosim", "sweep", "--scheduler", address, "--factor",
                                   "scenario=walk", "--factor", "duration_s=2", "--factor", "friction=0.5:1.0:6",
