@@ -13,8 +13,15 @@ export LIBCLANG_PATH = $(shell ls -d $(CURDIR)/$(VENV)/lib/python3*/site-package
 export BINDGEN_EXTRA_CLANG_ARGS := -I$(shell gcc -print-file-name=include)
 
 FMU := target/fmu/QuadrupedCpg.fmu
+# The FMU every target below builds first: with the Windows binary (fmu-all) whenever
+# fmu-all is asked for, so that no target packs a Linux-only FMU over it in the same run;
+# otherwise the Linux-only one (fmu), which is quicker.
+FMU_RULE := $(if $(filter fmu-all,$(MAKECMDGOALS)),fmu-all,fmu)
+# Debian's packages for the Windows build (fmu/windows.py).
+WINDOWS_BUILD_PACKAGES := rustc-web>=1.89 cargo-web rust-web-src gcc-mingw-w64-x86-64
 
-.PHONY: setup demo test lint test-rust test-python test-valgrind fmu native model-description bench clean
+.PHONY: setup demo test lint test-rust test-python test-valgrind fmu fmu-all native \
+	model-description bench clean
 
 $(VENV)/.installed: requirements.txt
 	$(PYTHON_BOOT) -m venv $(VENV)
@@ -25,7 +32,7 @@ setup: $(VENV)/.installed
 
 # The main job: Fig. 2, experiment 1 (COG study) and the traversal of the hole,
 # with the figures, CSVs, a GIF and results/report.md.
-demo: setup fmu native
+demo: setup $(FMU_RULE) native
 	$(PY) -m cosim report --out results
 
 test: lint test-rust test-python test-valgrind
@@ -37,14 +44,14 @@ lint: setup
 	$(VENV)/bin/ruff check cosim tests studies
 
 # The Rust tests load the packaged FMU (tests/fmu.rs): build it first.
-test-rust: setup fmu
+test-rust: setup $(FMU_RULE)
 	cargo test --release --workspace
 
-test-python: setup fmu native
+test-python: setup $(FMU_RULE) native
 	$(PY) -m pytest -q tests/python
 
 # valgrind memcheck of a short fmpy run of the FMU (about a minute).
-test-valgrind: setup fmu
+test-valgrind: setup $(FMU_RULE)
 	tests/valgrind/run.sh
 
 # The co-simulation model's native foot contact (contact/; RobotParams.foot_contact_solver="linearized").
@@ -54,6 +61,12 @@ native: setup
 # target/fmu/QuadrupedCpg.fmu: binary, the committed modelDescription.xml, documentation.
 fmu: setup
 	$(PY) fmu/package.py
+
+# The same FMU with binaries/win64/QuadrupedCpg.dll too (fmu/windows.py): cross-built by
+# Debian's rustc-web with the target's std from source, cached in target/win64.
+fmu-all: setup
+	fmu/debian-packages.sh $(foreach p,$(WINDOWS_BUILD_PACKAGES),'$(p)')
+	$(PY) fmu/package.py --win64
 
 # Regenerates modelDescription.xml from the variable table in src/fmi2/variables.rs, then
 # docs/variables.md (the variable reference) from modelDescription.xml.
@@ -71,7 +84,7 @@ $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu:
 	ln -sfn $(CURDIR)/$(VENV) $(BENCH_BASE)/.venv
 	cd $(BENCH_BASE) && $(CURDIR)/$(PY) fmu/package.py
 
-bench: setup fmu native $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu
+bench: setup $(FMU_RULE) native $(BENCH_BASE)/target/fmu/QuadrupedCpg.fmu
 	cargo bench --bench controller_step
 	benches/callgrind.sh results/controller_bench.json
 	$(PY) -m cosim bench --out results/bench.json

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Builds target/fmu/QuadrupedCpg.fmu (FMI 2.0 co-simulation), deterministically.
 
-    python fmu/package.py            # what `make fmu` runs
+    python fmu/package.py            # what `make fmu` runs: binaries/linux64
+    python fmu/package.py --win64    # what `make fmu-all` runs: binaries/linux64 and binaries/win64
 
 0. Checks that modelDescription.xml is the one generated from the variable
    table (a unit test of src/fmi2/model_description.rs), and that
@@ -12,6 +13,8 @@
    the cdylib that cargo links is not used), RPATH $ORIGIN.
 2. Checks the binary: it exports exactly the FMI 2.0 common and co-simulation
    functions, and needs nothing beyond libc, libm, libgcc_s and the loader.
+   With --win64, also binaries/win64/QuadrupedCpg.dll, built and checked by
+   fmu/windows.py (the same exports; only DLLs of every Windows 10+).
 3. Writes documentation/index.html (variable tables from modelDescription.xml
    by fmu/reference.py, the same as docs/variables.md;
    conventions, an fmpy example) and documentation/licenses/.
@@ -22,6 +25,7 @@
 
 from __future__ import annotations
 
+import argparse
 import html
 import os
 import shutil
@@ -32,6 +36,7 @@ import zipfile
 from pathlib import Path
 
 import reference  # fmu/reference.py, beside this script: the variable tables (also docs/variables.md)
+import windows  # fmu/windows.py: binaries/win64
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL_IDENTIFIER = "QuadrupedCpg"
@@ -92,29 +97,54 @@ def check_binary(so: Path) -> None:
         fail(f"{so.name} has no RPATH $ORIGIN")
 
 
-def third_party() -> str:
-    tree = run(
-        "cargo", "tree", "--quiet", "-e", "normal", "--prefix", "none", "-f", "{p}|{l}",
-        "--target", "x86_64-unknown-linux-gnu", capture_output=True,
-    ).stdout
+# The Rust target of each platform folder.
+RUST_TARGETS = {"linux64": "x86_64-unknown-linux-gnu", "win64": windows.TARGET}
+
+
+def third_party(platforms: list[str]) -> str:
     rows = set()
-    for line in tree.splitlines():
-        package, _, licence = line.replace(" (*)", "").partition("|")
-        if licence and "proc-macro" not in package and not package.startswith("quadruped-cpg "):
-            rows.add(f"{package} | {licence}")
+    for platform in platforms:
+        tree = run(
+            "cargo", "tree", "--quiet", "-e", "normal", "--prefix", "none", "-f", "{p}|{l}",
+            "--target", RUST_TARGETS[platform], capture_output=True,
+        ).stdout
+        for line in tree.splitlines():
+            package, _, licence = line.replace(" (*)", "").partition("|")
+            if licence and "proc-macro" not in package and not package.startswith("quadruped-cpg "):
+                rows.add(f"{package} | {licence}")
+    binaries = " and ".join(f"binaries/{p}/" for p in platforms)
     lines = [
-        "Rust crates linked into binaries/linux64/QuadrupedCpg.so (name version | license),",
+        f"Rust crates linked into the binaries in {binaries} (name version | license),",
         "besides the Rust standard library (MIT OR Apache-2.0). Their texts: LICENSE-MIT,",
         "LICENSE-APACHE here, and each crate's own repository. The FMI 2.0 headers",
         "(BSD-2-Clause, Modelica Association) are used at compile time only.",
-        "",
     ]
-    return "\n".join(lines + sorted(rows)) + "\n"
+    if "win64" in platforms:
+        lines += [
+            "binaries/win64/QuadrupedCpg.dll also holds, linked statically, parts of the GCC runtime",
+            "(libgcc, libgcc_eh: GPL-3.0 with the GCC Runtime Library Exception) and the MinGW-w64",
+            "runtime's DLL start-up code (ZPL-2.1 and public domain).",
+        ]
+    return "\n".join(lines + [""] + sorted(rows)) + "\n"
 
 
-def documentation(md: ET.Element) -> str:
+PLATFORM_NAMES = {"linux64": "Linux x86-64", "win64": "Windows x86-64, 10 and later"}
+WIN64_TESTED = (
+    " The <code>win64</code> binary is tested under Wine with a C importer, against the <code>linux64</code> one;"
+    " it needs only DLLs of every Windows 10 and later (kernel32, ntdll, msvcrt, the API set of WaitOnAddress)."
+)
+
+
+def platform_text(platforms: list[str]) -> str:
+    return ("platforms " if len(platforms) > 1 else "platform ") + ", ".join(
+        f"<code>{p}</code> ({PLATFORM_NAMES[p]})" for p in platforms
+    )
+
+
+def documentation(md: ET.Element, platforms: list[str]) -> str:
     guid = md.get("guid")
     version = md.get("version")
+    win64_tested = WIN64_TESTED if "win64" in platforms else ""
     return f"""<!DOCTYPE html>
 <html lang="en">
 <head>
@@ -133,8 +163,8 @@ pre {{ padding: 0.6em; }}
 <h1>QuadrupedCpg {html.escape(version)}</h1>
 <p>{html.escape(md.get("description", ""))}.</p>
 <p>FMI 2.0 co-simulation, <code>modelIdentifier="QuadrupedCpg"</code>, GUID <code>{html.escape(guid)}</code>,
-platform <code>linux64</code>. Tested with fmpy, libcosimpy (libcosim, Open Simulation Platform) and the Rust
-<code>fmi</code> crate; checked by <code>fmpy validate</code> and <code>fmutool -check</code>.</p>
+{platform_text(platforms)}. Tested with fmpy, libcosimpy (libcosim, Open Simulation Platform) and the Rust
+<code>fmi</code> crate; checked by <code>fmpy validate</code> and <code>fmutool -check</code>.{win64_tested}</p>
 
 <h2>Usage with fmpy</h2>
 <pre>fmpy info QuadrupedCpg.fmu
@@ -267,6 +297,12 @@ def check_model_description() -> None:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description="Builds target/fmu/QuadrupedCpg.fmu.")
+    parser.add_argument("--win64", action="store_true", help="also binaries/win64/QuadrupedCpg.dll (fmu/windows.py)")
+    args = parser.parse_args()
+    platforms = ["linux64", "win64"] if args.win64 else ["linux64"]
+    if args.win64:
+        windows.require_tools()  # before the long part, not after it
     check_model_description()
     problem = reference.check()
     if problem:
@@ -280,15 +316,25 @@ def main() -> None:
     so = STAGE / "binaries" / "linux64" / f"{MODEL_IDENTIFIER}.so"
     build_binary(so)
     check_binary(so)
+    binaries = [so]
+    if args.win64:
+        dll = STAGE / "binaries" / "win64" / f"{MODEL_IDENTIFIER}.dll"
+        windows.build(dll, FMI2_FUNCTIONS)
+        try:
+            windows.check(dll, FMI2_FUNCTIONS)
+        except windows.CheckError as e:
+            fail(str(e))
+        binaries.append(dll)
     shutil.copyfile(md_path, STAGE / "modelDescription.xml")
     doc = STAGE / "documentation"
     (doc / "licenses").mkdir(parents=True)
-    (doc / "index.html").write_text(documentation(md), encoding="utf-8")
+    (doc / "index.html").write_text(documentation(md, platforms), encoding="utf-8")
     for name in ("LICENSE-MIT", "LICENSE-APACHE"):
         shutil.copyfile(ROOT / "fmu" / "licenses" / name, doc / "licenses" / name)
-    (doc / "licenses" / "THIRD-PARTY.txt").write_text(third_party(), encoding="utf-8")
+    (doc / "licenses" / "THIRD-PARTY.txt").write_text(third_party(platforms), encoding="utf-8")
     zip_dir(STAGE, FMU)
-    print(f"{FMU.relative_to(ROOT)}: {FMU.stat().st_size} bytes (binary {so.stat().st_size} bytes)")
+    sizes = ", ".join(f"{b.relative_to(STAGE)} {b.stat().st_size} bytes" for b in binaries)
+    print(f"{FMU.relative_to(ROOT)}: {FMU.stat().st_size} bytes ({sizes})")
 
 
 if __name__ == "__main__":
