@@ -14,13 +14,14 @@ export BINDGEN_EXTRA_CLANG_ARGS := -I$(shell gcc -print-file-name=include)
 
 FMU := target/fmu/QuadrupedCpg.fmu
 # The FMU every target below builds first: with the Windows binary (fmu-all) whenever
-# fmu-all is asked for, so that no target packs a Linux-only FMU over it in the same run;
-# otherwise the Linux-only one (fmu), which is quicker.
-FMU_RULE := $(if $(filter fmu-all,$(MAKECMDGOALS)),fmu-all,fmu)
-# Debian's packages for the Windows build (fmu/windows.py).
+# `make test`, test-windows or fmu-all is asked for, so that no target packs a Linux-only
+# FMU over it in the same run; otherwise the Linux-only one (fmu), which is quicker.
+FMU_RULE := $(if $(filter test test-windows fmu-all,$(MAKECMDGOALS)),fmu-all,fmu)
+# Debian's packages for the Windows build (fmu/windows.py) and its test under Wine.
 WINDOWS_BUILD_PACKAGES := rustc-web>=1.89 cargo-web rust-web-src gcc-mingw-w64-x86-64
+WINDOWS_TEST_PACKAGES := wine wine64
 
-.PHONY: setup demo test lint test-rust test-python test-valgrind fmu fmu-all native \
+.PHONY: setup demo test lint test-rust test-python test-valgrind test-windows fmu fmu-all native \
 	model-description bench clean
 
 $(VENV)/.installed: requirements.txt
@@ -35,7 +36,7 @@ setup: $(VENV)/.installed
 demo: setup $(FMU_RULE) native
 	$(PY) -m cosim report --out results
 
-test: lint test-rust test-python test-valgrind
+test: lint test-rust test-python test-valgrind test-windows
 
 # Format and lint gates: rustfmt, clippy (warnings are errors) and ruff (the Python package, its tests, the study scripts).
 lint: setup
@@ -53,6 +54,11 @@ test-python: setup $(FMU_RULE) native
 # valgrind memcheck of a short fmpy run of the FMU (about a minute).
 test-valgrind: setup $(FMU_RULE)
 	tests/valgrind/run.sh
+
+# The Windows DLL of the FMU under Wine, against the Linux library (tests/windows/run.py).
+test-windows: setup fmu-all
+	fmu/debian-packages.sh $(WINDOWS_TEST_PACKAGES)
+	$(PY) tests/windows/run.py
 
 # The co-simulation model's native foot contact (contact/; RobotParams.foot_contact_solver="linearized").
 native: setup
