@@ -7,7 +7,7 @@
    No toolchain is downloaded. Everything goes to target/win64, so a second build is quick.
 2. The DLL linked from it by mingw-w64 with a .def file written from the 34 FMI 2.0 names
    (a PE DLL exports what the .def lists; the ELF version script does not apply), libgcc
-   static (no libgcc_s_seh-1.dll beside it).
+   static (no libgcc_s_seh-1.dll beside it), reproducibly (no timestamp, no symbol table).
 3. The checks: it exports exactly those names and imports only DLLs of every Windows 10+.
 """
 
@@ -97,9 +97,11 @@ def link(archive: Path, dest: Path, exports: list[str]) -> None:
     definition.write_text("EXPORTS\n" + "".join(f"    {name}\n" for name in exports), encoding="ascii")
     run(
         CC, "-shared", "-o", str(dest), str(definition), str(archive),
-        "-static-libgcc", "-Wl,--gc-sections", "-Wl,-O1", "-Wl,--strip-debug",
+        "-static-libgcc", "-Wl,--gc-sections", "-Wl,-O1",
         "-Wl,--dynamicbase", "-Wl,--nxcompat", "-Wl,--high-entropy-va",
-        "-Wl,--no-insert-timestamp",  # the same sources give the same bytes, as for the .so
+        # The same sources give the same bytes, as for the .so: no timestamp, and no COFF symbol
+        # table (for debuggers only; it differed between two cold builds, the loaded sections did not).
+        "-Wl,--no-insert-timestamp", "-Wl,--strip-all",
         *NATIVE_LIBS,
     )
 
