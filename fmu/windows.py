@@ -18,6 +18,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,17 +94,18 @@ def build_archive() -> Path:
 def link(archive: Path, dest: Path, exports: list[str]) -> None:
     """Links dest from the staticlib; the .def file lists exports, and the DLL exports nothing else."""
     dest.parent.mkdir(parents=True, exist_ok=True)
-    definition = TARGET_DIR / f"{dest.stem}.def"
-    definition.write_text("EXPORTS\n" + "".join(f"    {name}\n" for name in exports), encoding="ascii")
-    run(
-        CC, "-shared", "-o", str(dest), str(definition), str(archive),
-        "-static-libgcc", "-Wl,--gc-sections", "-Wl,-O1",
-        "-Wl,--dynamicbase", "-Wl,--nxcompat", "-Wl,--high-entropy-va",
-        # The same sources give the same bytes, as for the .so: no timestamp, and no COFF symbol
-        # table (for debuggers only; it differed between two cold builds, the loaded sections did not).
-        "-Wl,--no-insert-timestamp", "-Wl,--strip-all",
-        *NATIVE_LIBS,
-    )
+    with tempfile.TemporaryDirectory() as tmp:
+        definition = Path(tmp) / f"{dest.stem}.def"
+        definition.write_text("EXPORTS\n" + "".join(f"    {name}\n" for name in exports), encoding="ascii")
+        run(
+            CC, "-shared", "-o", str(dest), str(definition), str(archive),
+            "-static-libgcc", "-Wl,--gc-sections", "-Wl,-O1",
+            "-Wl,--dynamicbase", "-Wl,--nxcompat", "-Wl,--high-entropy-va",
+            # The same sources give the same bytes, as for the .so: no timestamp, and no COFF symbol
+            # table (for debuggers only; it differed between two cold builds, the loaded sections did not).
+            "-Wl,--no-insert-timestamp", "-Wl,--strip-all",
+            *NATIVE_LIBS,
+        )
 
 
 def build(dest: Path, exports: list[str]) -> None:
