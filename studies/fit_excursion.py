@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 from dataclasses import fields
@@ -23,20 +24,29 @@ if str(ROOT) not in sys.path:
 from cosim.analysis.excursion import Excursion  # noqa: E402
 from cosim.experiments.excursion_model import FEATURES, QUANTILES, ExcursionModel  # noqa: E402
 from cosim.fmi.contract import STANDING_LEG_LENGTH  # noqa: E402
+from cosim.plant.robot import RobotParams  # noqa: E402
 from cosim.sweep.store import ResultStore  # noqa: E402
 
 
-def study_cases(study: Path) -> tuple[list[list[float]], list[Excursion]]:
-    """The features and measured excursions of the study's traversals that entered the wall."""
-    features, excursions = [], []
+def study_cases(study: Path) -> tuple[list[list[float]], list[Excursion], list[list[float]]]:
+    """The features, measured excursions and clearance losses of the study's traversals that entered the wall,
+    with the default robot's trunk (the study's robots differ in mass and friction only)."""
+    robot = RobotParams()
+    width = max(robot.trunk_width, 2 * (robot.hip_y + robot.link_radius))
+    features, excursions, losses = [], [], []
     names = [f.name for f in fields(Excursion)]
     for row in ResultStore(study).load().values():
         values = [getattr(row, f"excursion_{n}", None) for n in names]
-        if row.crouch_hip_height_m is None or row.crouch_amplitude_rad is None or None in values:
+        clearances = (row.min_top_clearance_m, row.min_left_clearance_m, row.min_right_clearance_m)
+        if row.crouch_hip_height_m is None or row.crouch_amplitude_rad is None or None in values + list(clearances):
             continue
-        features.append([STANDING_LEG_LENGTH - row.crouch_hip_height_m, row.crouch_amplitude_rad])
+        step = row.crouch_hip_height_m * math.sin(row.crouch_amplitude_rad)
+        features.append([STANDING_LEG_LENGTH - row.crouch_hip_height_m, step])
         excursions.append(Excursion(*values))
-    return features, excursions
+        planned_top = row.inputs["hole_height_m"] - row.crouch_hip_height_m - (robot.trunk_height / 2 - robot.hip_z)
+        side_margin = (row.inputs["hole_width_m"] - width) / 2
+        losses.append([planned_top - clearances[0], side_margin - min(clearances[1:])])
+    return features, excursions, losses
 
 
 def main(argv=None) -> int:
@@ -46,14 +56,14 @@ def main(argv=None) -> int:
                     help="the table to write (the planner's: cosim/experiments/crouched_excursion.json)")
     args = ap.parse_args(argv)
     spec = json.loads((args.study / "study.json").read_text()) if (args.study / "study.json").is_file() else {}
-    features, excursions = study_cases(args.study)
+    features, excursions, losses = study_cases(args.study)
     if not excursions:
         print(f"error: {args.study} has no traversal that entered the wall with its excursion", file=sys.stderr)
         return 2
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip()
     source = {"study": args.study.name, "seed": spec.get("spec", {}).get("study", {}).get("seed"), "commit": commit}
-    model = ExcursionModel.fit(features, excursions, source)
+    model = ExcursionModel.fit(features, excursions, losses, source)
     print(f"{len(excursions)} cases; features {', '.join(FEATURES)}; ranges {model.ranges}")
     for name, c in model.components.items():
         coefficients = ", ".join(f"{v:+.4f}" for v in c.coefficients)

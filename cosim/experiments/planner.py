@@ -147,6 +147,9 @@ class PlannerSettings:
     #: a hole is refused when the excursion this share of the fitted cases stayed within leaves no clearance
     refusal_quantile: float = 0.5
     crouch_step: float = 0.005  #: m, step of the "predicted" search over crouch depths
+    #: m, the "predicted" search's hip heights lie within this of the fixed margins' crouch, where the model's study
+    #: had its cases (its depth and step are confounded with the hole's height there: it is not trusted far off)
+    crouch_search: float = 0.03
     sweep_step: float = 0.01  #: rad, step of the "predicted" search over the crouched hip amplitude
 
     def __post_init__(self) -> None:
@@ -168,6 +171,7 @@ class PlannerSettings:
             "required_top_clearance": (0.0, 1.0, True),
             "required_side_clearance": (0.0, 1.0, True),
             "crouch_step": (0.0, 0.1, False),
+            "crouch_search": (0.0, 1.0, True),
             "sweep_step": (0.0, 0.5, False),
         }
         optional = {f.name for f in fields(self) if f.type.startswith("Optional[")}
@@ -399,8 +403,11 @@ def plan_traversal(
     crouch_hip = hip_for_knee(robot, crouch_knee)
     eq8_amplitude = crouch_amplitude(stand_leg, crouch_leg, mu)
     sweep = eq8_amplitude if amplitude_limit is None else min(amplitude_limit, eq8_amplitude)
-    excursion = (model.predict(stand_leg - crouch_leg, sweep, settings.excursion_quantile) if model is not None
-                 else None)
+    excursion, losses = None, (math.nan, math.nan)
+    if model is not None:
+        step = crouch_leg * math.sin(sweep)
+        excursion = model.predict(stand_leg - crouch_leg, step, settings.excursion_quantile)
+        losses = model.predict_losses(stand_leg - crouch_leg, step, settings.excursion_quantile)
     v = expected_speed(mu, omega_stance, stand_leg)
 
     x_front0 = robot.trunk_length / 2
@@ -523,9 +530,8 @@ def plan_traversal(
         margins=settings.margins,
         predicted_excursion=excursion,
         excursion_quantile=settings.excursion_quantile,
-        predicted_top_clearance=(obstacle.hole_height - (crouch_leg + top_above_hip) - excursion.top_rise(robot)
-                                 if excursion is not None else math.nan),
-        predicted_side_clearance=side_margin - excursion.side_intrusion(robot) if excursion is not None else math.nan,
+        predicted_top_clearance=obstacle.hole_height - (crouch_leg + top_above_hip) - losses[0],
+        predicted_side_clearance=side_margin - losses[1],
     )
 
 
@@ -580,16 +586,22 @@ def _predicted_crouch(model: ExcursionModel, robot: RobotParams, obstacle: Obsta
                       mu: float, stand_leg: float, top_above_hip: float,
                       side_margin: float) -> tuple[float, Optional[float]]:
     """m, rad: the crouch's hip height and the FMU's amplitudeLimit (None: eq. 8's sweep) that leave the most
-    predicted clearance (``margins = "predicted"``): over hip heights from the hole's top down to the deepest knee
-    and crouched hip amplitudes from the standing one up to eq. (8)'s (within the FMU's limit less its margin, the
-    model's fitted sweeps and the knees' room under the lintel), the largest least slack of the predicted top and
-    side clearances over their required values, by the excursion at ``excursion_quantile``; of near ties (within
-    2 mm), the widest sweep, then the shallowest crouch. PlanError when the best leaves no clearance by the
-    excursion at ``refusal_quantile``."""
+    predicted clearance (``margins = "predicted"``). The search: hip heights from the hole's top down to the
+    deepest knee, within ``crouch_search`` of the fixed margins' crouch; crouched hip amplitudes from the standing
+    one up to eq. (8)'s, within the FMU's limit less its margin, the model's fitted steps and the knees' room under
+    the lintel. The choice: the largest least slack of the predicted top and side clearances over their required
+    values, by the excursion at ``excursion_quantile``; of near ties (within 2 mm), the longest step, then the
+    shallowest crouch. PlanError when the choice leaves no clearance by the excursion at ``refusal_quantile``."""
     l1, l2 = robot.thigh_length, robot.shank_length
     lowest_leg = leg_length(l1, l2, settings.max_knee)
     highest_leg = min(stand_leg, obstacle.hole_height - top_above_hip)
     a0 = math.sqrt(mu)
+    try:  # near the crouch the fixed margins take, where the model was fitted
+        fixed_leg, _ = _fixed_crouch(robot, obstacle, settings, mu, stand_leg, top_above_hip)
+        lowest_leg = max(lowest_leg, fixed_leg - settings.crouch_search)
+        highest_leg = min(highest_leg, fixed_leg + settings.crouch_search)
+    except PlanError:
+        pass  # the fixed margins refuse it: the whole range
     if highest_leg < lowest_leg:
         raise PlanError(
             f"the hole is {obstacle.hole_height:.3f} m high but the lowest crouch (knee {settings.max_knee:.2f} rad, "
@@ -602,30 +614,33 @@ def _predicted_crouch(model: ExcursionModel, robot: RobotParams, obstacle: Obsta
     for i in range(n_legs):
         leg = highest_leg - i * settings.crouch_step
         hip = hip_for_knee(robot, knee_for_length(l1, l2, leg))
-        # no wider than the model's fitted sweeps: it does not extrapolate
-        widest = max(a0, min(crouch_amplitude(stand_leg, leg, mu), cap, model.ranges["crouch_amplitude_rad"][1]))
+        # no longer a step than the model's fitted ones: it does not extrapolate
+        longest = math.asin(min(1.0, model.ranges["crouch_step_m"][1] / leg))
+        widest = max(a0, min(crouch_amplitude(stand_leg, leg, mu), cap, longest))
         n_sweeps = int(math.floor((widest - a0) / settings.sweep_step + 1e-9)) + 1 if widest >= a0 else 0
         for sweep in sorted({widest, *(a0 + j * settings.sweep_step for j in range(n_sweeps))}, reverse=True):
-            e = model.predict(stand_leg - leg, sweep, settings.excursion_quantile)
-            top = obstacle.hole_height - (leg + top_above_hip) - e.top_rise(robot)
+            step = leg * math.sin(sweep)
+            top_loss, side_loss = model.predict_losses(stand_leg - leg, step, settings.excursion_quantile)
+            top = obstacle.hole_height - (leg + top_above_hip) - top_loss
             knees = thigh_amplitude_limit(robot, obstacle.hole_height, leg, hip,
-                                          settings.required_top_clearance + e.top_rise(robot))
+                                          settings.required_top_clearance + top_loss)
             if knees is not None and sweep > knees:
                 continue  # the knees would rise into the lintel's margin at the stroke's front
-            side = side_margin - e.side_intrusion(robot)
+            side = side_margin - side_loss
             slack = min(top - settings.required_top_clearance, side - settings.required_side_clearance)
-            score = (math.floor(slack / 0.002), sweep, leg)
+            score = (math.floor(slack / 0.002), round(step, 4), leg)
             if best is None or score > best[0]:
-                best = (score, leg, sweep, top, side, e)
+                best = (score, leg, sweep)
     if best is None:
         raise PlanError(
             f"no crouch between hip heights {lowest_leg:.3f} and {highest_leg:.3f} m keeps the knees under the "
             f"{obstacle.hole_height:.3f} m hole's top at the standing hip amplitude {a0:.3f} rad: it cannot pass"
         )
-    _, leg, sweep, *_ = best
-    e = model.predict(stand_leg - leg, sweep, settings.refusal_quantile)
-    top = obstacle.hole_height - (leg + top_above_hip) - e.top_rise(robot)
-    side = side_margin - e.side_intrusion(robot)
+    _, leg, sweep = best
+    e = model.predict(stand_leg - leg, leg * math.sin(sweep), settings.refusal_quantile)
+    top_loss, side_loss = model.predict_losses(stand_leg - leg, leg * math.sin(sweep), settings.refusal_quantile)
+    top = obstacle.hole_height - (leg + top_above_hip) - top_loss
+    side = side_margin - side_loss
     if top < 0 or side < 0:
         raise PlanError(
             f"the excursion model predicts no clearance in this hole: at best (hip height {leg:.3f} m, hip amplitude "
