@@ -23,7 +23,7 @@ if str(ROOT) not in sys.path:
 
 from cosim.analysis.excursion import Excursion  # noqa: E402
 from cosim.experiments.excursion_model import FEATURES, QUANTILES, ExcursionModel  # noqa: E402
-from cosim.fmi.contract import STANDING_LEG_LENGTH  # noqa: E402
+from cosim.fmi.contract import leg_length  # noqa: E402
 from cosim.plant.robot import RobotParams  # noqa: E402
 from cosim.sweep.store import ResultStore  # noqa: E402
 
@@ -33,6 +33,7 @@ def study_cases(study: Path) -> tuple[list[list[float]], list[Excursion], list[l
     with the default robot's trunk (the study's robots differ in mass and friction only)."""
     robot = RobotParams()
     width = max(robot.trunk_width, 2 * (robot.hip_y + robot.link_radius))
+    stand = leg_length(robot.thigh_length, robot.shank_length, robot.knee0)  # the planner's initial hip height
     features, excursions, losses = [], [], []
     names = [f.name for f in fields(Excursion)]
     for row in ResultStore(study).load().values():
@@ -41,7 +42,7 @@ def study_cases(study: Path) -> tuple[list[list[float]], list[Excursion], list[l
         if row.crouch_hip_height_m is None or row.crouch_amplitude_rad is None or None in values + list(clearances):
             continue
         step = row.crouch_hip_height_m * math.sin(row.crouch_amplitude_rad)
-        features.append([STANDING_LEG_LENGTH - row.crouch_hip_height_m, step])
+        features.append([stand - row.crouch_hip_height_m, step])
         excursions.append(Excursion(*values))
         planned_top = row.inputs["hole_height_m"] - row.crouch_hip_height_m - (robot.trunk_height / 2 - robot.hip_z)
         side_margin = (row.inputs["hole_width_m"] - width) / 2

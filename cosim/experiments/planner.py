@@ -148,8 +148,10 @@ class PlannerSettings:
     refusal_quantile: float = 0.5
     crouch_step: float = 0.005  #: m, step of the "predicted" search over crouch depths
     #: m, the "predicted" search's hip heights lie within this of the fixed margins' crouch, where the model's study
-    #: had its cases (its depth and step are confounded with the hole's height there: it is not trusted far off)
-    crouch_search: float = 0.03
+    #: had its cases: there the depth is the hole height's (the study's depth effects are confounded with it), and
+    #: 3 cm deeper crouches rolled more and stalled a 0.358 m hole's walk (docs/traversal.md); 0: the fixed crouch,
+    #: the prediction choosing the sweep and refusing
+    crouch_search: float = 0.0
     sweep_step: float = 0.01  #: rad, step of the "predicted" search over the crouched hip amplitude
 
     def __post_init__(self) -> None:
@@ -588,10 +590,11 @@ def _predicted_crouch(model: ExcursionModel, robot: RobotParams, obstacle: Obsta
     """m, rad: the crouch's hip height and the FMU's amplitudeLimit (None: eq. 8's sweep) that leave the most
     predicted clearance (``margins = "predicted"``). The search: hip heights from the hole's top down to the
     deepest knee, within ``crouch_search`` of the fixed margins' crouch; crouched hip amplitudes from the standing
-    one up to eq. (8)'s, within the FMU's limit less its margin, the model's fitted steps and the knees' room under
-    the lintel. The choice: the largest least slack of the predicted top and side clearances over their required
-    values, by the excursion at ``excursion_quantile``; of near ties (within 2 mm), the longest step, then the
-    shallowest crouch. PlanError when the choice leaves no clearance by the excursion at ``refusal_quantile``."""
+    one up to eq. (8)'s, within the FMU's limit less its margin, ``max_stance_rise``, the model's fitted steps and
+    the knees' room under the lintel. The choice: the largest least slack of the predicted top and side clearances
+    over their required values, by the excursion at ``excursion_quantile``; of near ties (within 2 mm), the longest
+    step, then the shallowest crouch. PlanError when the choice leaves no clearance by the excursion at
+    ``refusal_quantile``."""
     l1, l2 = robot.thigh_length, robot.shank_length
     lowest_leg = leg_length(l1, l2, settings.max_knee)
     highest_leg = min(stand_leg, obstacle.hole_height - top_above_hip)
@@ -614,9 +617,13 @@ def _predicted_crouch(model: ExcursionModel, robot: RobotParams, obstacle: Obsta
     for i in range(n_legs):
         leg = highest_leg - i * settings.crouch_step
         hip = hip_for_knee(robot, knee_for_length(l1, l2, leg))
-        # no longer a step than the model's fitted ones: it does not extrapolate
+        # no longer a step than the model's fitted ones (it does not extrapolate), nor a wider sweep than
+        # max_stance_rise allows (a kinematic limit the model cannot see: the step is eq. 8's either way)
         longest = math.asin(min(1.0, model.ranges["crouch_step_m"][1] / leg))
-        widest = max(a0, min(crouch_amplitude(stand_leg, leg, mu), cap, longest))
+        widest = min(crouch_amplitude(stand_leg, leg, mu), cap, longest)
+        if settings.max_stance_rise is not None:
+            widest = min(widest, stance_rise_amplitude_limit(leg, settings.max_stance_rise))
+        widest = max(a0, widest)
         n_sweeps = int(math.floor((widest - a0) / settings.sweep_step + 1e-9)) + 1 if widest >= a0 else 0
         for sweep in sorted({widest, *(a0 + j * settings.sweep_step for j in range(n_sweeps))}, reverse=True):
             step = leg * math.sin(sweep)

@@ -47,17 +47,24 @@ def _synthetic(n=30, seed=0):
     features = np.column_stack([rng.uniform(0.05, 0.3, n), rng.uniform(0.1, 0.3, n)])
     noise = rng.uniform(0.0, 0.004, n)
     excursions = [Excursion(heave_m=0.002, pitch_rad=0.01 + 0.1 * d, roll_rad=0.02 + 0.2 * d + 0.1 * a + w,
-                            sway_m=0.03, yaw_rad=0.01 + 0.05 * a) for (d, a), w in zip(features, noise)]
-    return features, excursions, noise
+                            sway_m=0.03 + w, yaw_rad=0.01 + 0.05 * a) for (d, a), w in zip(features, noise)]
+    losses = np.column_stack([0.01 + 0.2 * features[:, 0] + noise, 0.04 - 0.1 * features[:, 1] + noise])
+    return features, excursions, losses, noise
 
 
 def test_the_model_recovers_a_linear_excursion_and_bounds_every_case_of_its_fit():
-    features, excursions, noise = _synthetic()
-    model = ExcursionModel.fit(features, excursions, {"study": "synthetic"})
+    features, excursions, losses, noise = _synthetic()
+    model = ExcursionModel.fit(features, excursions, losses, {"study": "synthetic"})
     assert model.components["pitch_rad"].coefficients == pytest.approx((0.01, 0.1, 0.0), abs=1e-9)
     assert model.components["pitch_rad"].residual_quantiles == pytest.approx((0.0,) * 5, abs=1e-9)
     roll = model.components["roll_rad"]
     assert roll.coefficients[1:] == pytest.approx((0.2, 0.1), abs=0.02)
+    # a feature the fit cannot tell from zero is left out: the sway's noise does not depend on the crouch
+    assert model.components["sway_m"].coefficients[1:] == (0.0, 0.0)
+    assert model.components["side_loss_m"].coefficients[1] == 0.0
+    assert model.components["side_loss_m"].coefficients[2] == pytest.approx(-0.1, abs=0.02)
+    top, side = model.predict_losses(0.1, 0.2, quantile=1.0)
+    assert top >= 0.01 + 0.2 * 0.1 and side >= 0.04 - 0.1 * 0.2
     for (d, a), e in zip(features, excursions):
         p = model.predict(d, a, quantile=1.0)
         assert p.roll_rad >= e.roll_rad - 1e-12 and p.pitch_rad >= e.pitch_rad - 1e-12
@@ -75,8 +82,8 @@ def test_the_model_recovers_a_linear_excursion_and_bounds_every_case_of_its_fit(
 
 
 def test_a_table_round_trips_and_a_bad_one_is_refused(tmp_path):
-    features, excursions, _ = _synthetic()
-    model = ExcursionModel.fit(features, excursions, {"study": "synthetic"})
+    features, excursions, losses, _ = _synthetic()
+    model = ExcursionModel.fit(features, excursions, losses, {"study": "synthetic"})
     path = tmp_path / "table.json"
     path.write_text(json.dumps(model.to_json()))
     assert ExcursionModel.load(path) == model
@@ -89,66 +96,75 @@ def test_a_table_round_trips_and_a_bad_one_is_refused(tmp_path):
     with pytest.raises(ValueError, match="needs the components"):
         ExcursionModel.from_json(bad)
     with pytest.raises(ValueError, match="too few"):
-        ExcursionModel.fit(features[:3], excursions[:3], {})
+        ExcursionModel.fit(features[:3], excursions[:3], losses[:3], {})
 
 
 def _table(tmp_path, name, **components):
     """A table whose components are constants (m, rad) unless given as (intercept, per m of depth, per rad)."""
     comps = {}
-    for f in ("heave_m", "pitch_rad", "roll_rad", "sway_m", "yaw_rad"):
+    for f in ("heave_m", "pitch_rad", "roll_rad", "sway_m", "yaw_rad", "top_loss_m", "side_loss_m"):
         c = components.get(f, 0.0)
         coefficients = list(c) if isinstance(c, tuple) else [c, 0.0, 0.0]
         comps[f] = {"coefficients": coefficients, "residual_quantiles": [0.0] * 5}
     path = tmp_path / f"{name}.json"
     path.write_text(json.dumps({"features": list(FEATURES), "quantiles": [0.5, 0.75, 0.9, 0.95, 1.0],
                                 "components": comps, "source": {"study": name},
-                                "ranges": {"crouch_depth_m": [0.0, 0.4], "crouch_amplitude_rad": [0.0, 0.5]}}))
+                                "ranges": {"crouch_depth_m": [0.0, 0.5], "crouch_step_m": [0.0, 0.2]}}))
     return str(path)
 
 
-def test_the_plan_takes_the_crouch_and_sweep_that_leave_the_most_predicted_clearance(tmp_path):
-    from cosim.experiments.planner import Obstacle, PlannerSettings, plan_traversal
+def test_the_plan_takes_the_crouch_and_step_that_leave_the_most_predicted_clearance(tmp_path):
+    from cosim.experiments.planner import Obstacle, PlannerSettings, crouch_amplitude, leg_length, plan_traversal
 
-    # the trunk rolls more the deeper it crouches and the wider it sweeps: 0.02 rad + 0.3 rad/m + 0.2 per rad
-    table = _table(tmp_path, "rolling", roll_rad=(0.02, 0.3, 0.2), sway_m=0.01)
-    settings = PlannerSettings(excursion_table=table)
-    obstacle = Obstacle(hole_height=0.45, hole_width=0.8)
-    plan = plan_traversal(obstacle, mu=0.01, settings=settings)
-    robot = RobotParams()
-    top_above = robot.trunk_height / 2
-    e = plan.predicted_excursion
-    assert plan.predicted_top_clearance == pytest.approx(0.45 - plan.crouch_hip_height - top_above - e.top_rise(robot))
-    assert plan.predicted_side_clearance == pytest.approx(0.04 - e.side_intrusion(robot))
+    # the lintel's loss grows with the crouch's depth (2 cm + 0.2 m/m), the side's with the step (1 cm + 0.5 m/m)
+    table = _table(tmp_path, "stepping", top_loss_m=(0.02, 0.2, 0.0), side_loss_m=(0.01, 0.0, 0.5))
+    # searching depths too (3 cm about the fixed crouch; the default searches the sweep only), eq. (8)'s sweep
+    settings = PlannerSettings(excursion_table=table, crouch_search=0.03, max_stance_rise=None)
+    fixed = plan_traversal(Obstacle(hole_height=0.45, hole_width=0.8), mu=0.01,
+                           settings=PlannerSettings(margins="fixed", excursion_table=table))
+    plan = plan_traversal(Obstacle(hole_height=0.45, hole_width=0.8), mu=0.01, settings=settings)
+    top_above = RobotParams().trunk_height / 2
+    stand = leg_length(0.35, 0.38, RobotParams().knee0)  # the initial posture's hip height, 0.632 m
+    depth, step = stand - plan.crouch_hip_height, plan.crouch_hip_height * math.sin(plan.crouch_amplitude)
+    assert plan.predicted_top_clearance == pytest.approx(0.45 - plan.crouch_hip_height - top_above - 0.02 - 0.2 * depth)
+    assert plan.predicted_side_clearance == pytest.approx(0.04 - 0.01 - 0.5 * step)
+    assert abs(plan.crouch_hip_height - fixed.crouch_hip_height) <= settings.crouch_search + 1e-9
 
-    def slack(top, side):
+    def slack(leg, sweep):
+        top = 0.45 - leg - top_above - 0.02 - 0.2 * (stand - leg)
+        side = 0.04 - 0.01 - 0.5 * leg * math.sin(sweep)
         return min(top - settings.required_top_clearance, side - settings.required_side_clearance)
 
-    best = slack(plan.predicted_top_clearance, plan.predicted_side_clearance)
-    # no other crouch and sweep on a coarse grid leaves more (within the search's 2 mm ties)
-    model = settings.excursion_model()
-    from cosim.experiments.planner import crouch_amplitude
-
-    for leg in np.arange(0.26, 0.375, 0.01):
-        for sweep in np.arange(0.1, crouch_amplitude(0.632, leg, 0.01), 0.02):
-            p = model.predict(0.632 - leg, sweep)
-            assert slack(0.45 - leg - top_above - p.top_rise(robot), 0.04 - p.side_intrusion(robot)) <= best + 2e-3
-    # the sweep is narrowed below eq. (8)'s where the roll it brings costs clearance
+    best = slack(plan.crouch_hip_height, plan.crouch_amplitude)
+    # no other crouch and sweep of the search leaves more (within its 2 mm ties)
+    for leg in np.arange(fixed.crouch_hip_height - 0.03, fixed.crouch_hip_height + 0.03, 0.005):
+        for sweep in np.arange(0.1, crouch_amplitude(0.632, leg, 0.01), 0.01):
+            assert slack(leg, sweep) <= best + 2e-3
+    # a step that costs side clearance is shortened below eq. (8)'s, which keeps the standing step
     assert plan.amplitude_limit is not None and plan.crouch_amplitude == pytest.approx(plan.amplitude_limit)
     assert plan.crouch_amplitude < crouch_amplitude(0.632, plan.crouch_hip_height, 0.01)
+    # where a longer step keeps the trunk closer to the line, eq. (8)'s full sweep
+    longer = plan_traversal(Obstacle(hole_height=0.45, hole_width=0.8), mu=0.01, settings=PlannerSettings(
+        excursion_table=_table(tmp_path, "striding", side_loss_m=(0.03, 0.0, -0.5)), max_stance_rise=None))
+    assert longer.amplitude_limit is None
+    # by default at the fixed margins' crouch, within their stance-rise limit
+    default = plan_traversal(Obstacle(hole_height=0.45, hole_width=0.8), mu=0.01, settings=PlannerSettings(
+        excursion_table=_table(tmp_path, "flat", top_loss_m=0.01, side_loss_m=0.01)))
+    assert default.crouch_hip_height == fixed.crouch_hip_height
 
 
 def test_the_plan_refuses_a_hole_where_the_prediction_leaves_no_clearance(tmp_path):
     from cosim.experiments.planner import Obstacle, PlanError, PlannerSettings, plan_traversal
 
-    settings = PlannerSettings(excursion_table=_table(tmp_path, "swaying", sway_m=0.05))
-    # 0.04 m of room each side against 0.05 m of sway: refused, with the prediction
+    settings = PlannerSettings(excursion_table=_table(tmp_path, "swaying", sway_m=0.05, side_loss_m=0.05))
+    # 0.04 m of room each side against 0.05 m lost: refused, with the prediction
     with pytest.raises(PlanError, match=r"predicts no clearance in this hole: .* sway 50 mm, .* each side -10 mm"):
         plan_traversal(Obstacle(hole_width=0.8), mu=0.01, settings=settings)
     wide = plan_traversal(Obstacle(hole_width=1.0), mu=0.01, settings=settings)
     assert wide.predicted_side_clearance == pytest.approx(0.14 - 0.05)
     # the earlier planner's fixed margins do not refuse it, and still state the prediction
-    fixed = plan_traversal(Obstacle(hole_width=0.8), mu=0.01, settings=PlannerSettings(margins="fixed",
-                                                                                         excursion_table=settings.excursion_table))
+    fixed = plan_traversal(Obstacle(hole_width=0.8), mu=0.01,
+                           settings=PlannerSettings(margins="fixed", excursion_table=settings.excursion_table))
     assert fixed.predicted_side_clearance == pytest.approx(-0.01)
     with pytest.raises(PlanError, match="excursion_table"):
         plan_traversal(settings=PlannerSettings(excursion_table=str(tmp_path / "missing.json")))

@@ -199,6 +199,29 @@ def test_traversal_passes_at_the_fmus_default_amplitude(traversal, tmp_path):
     assert text.count("**success**") == 2 and "| 0.150 | 0.322 |" in text and "| 0.100 | eq. (8) |" in text
 
 
+def test_the_traversal_reports_its_predicted_clearance_beside_the_measured(traversal):
+    """Issue 20: the plan's predicted clearances and excursion beside the measured ones; and the measured
+    excursion bounds the clearance the trunk lost (top_rise, side_intrusion)."""
+    from cosim.analysis.excursion import Excursion
+    from cosim.experiments.report import prediction_section
+
+    out, r = traversal
+    m, plan = r["metrics"], r["plan"]
+    saved = json.loads((out / "traversal.json").read_text())
+    for k in ("predicted_top_clearance_m", "predicted_side_clearance_m", "predicted_excursion", "measured_excursion"):
+        assert saved[k] == m[k] and m[k] is not None, k
+    assert m["predicted_top_clearance_m"] == plan.predicted_top_clearance > 0
+    assert m["predicted_side_clearance_m"] == plan.predicted_side_clearance > 0
+    robot = RobotParams()
+    measured = Excursion(**m["measured_excursion"])
+    planned_top = plan.obstacle.hole_height - plan.crouch_hip_height - robot.trunk_height / 2
+    assert m["min_top_clearance_m"] >= planned_top - measured.top_rise(robot) - 1e-9
+    side = min(m["min_left_clearance_m"], m["min_right_clearance_m"])
+    assert side >= plan.side_margin - measured.side_intrusion(robot) - 1e-9
+    text = "\n".join(prediction_section(m))
+    assert "| lintel clearance (mm) |" in text and "| sway (mm) |" in text and "predicted margins" in text
+
+
 def test_traversal_writes_its_figures(traversal):
     out, _ = traversal
     for name in (
