@@ -521,9 +521,12 @@ def cmd_traverse(args) -> int:
     )
     m = r["metrics"]
     from .analysis.metrics import format_summary
+    from .experiments.report import prediction_section
 
     print(f"{DESCRIPTIONS[args.controller]}; foot contact {args.contact}")
-    print(format_summary({k: v for k, v in m.items() if k != "events_fired" and v is not None}))
+    print(format_summary({k: v for k, v in m.items() if v is not None and k not in (
+        "events_fired", "predicted_excursion", "measured_excursion")}))
+    print("\n".join(prediction_section(m)))
     print(f"wrote {args.out}")
     return 0 if m["success"] else 1
 

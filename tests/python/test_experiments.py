@@ -173,12 +173,14 @@ def test_traversal_passes_the_hole_without_touching_it(traversal):
     m = r["metrics"]
     print(json.dumps({k: v for k, v in m.items() if k != "events_fired"}, indent=1))
     assert m["completed"] and m["came_out"]
-    assert m["min_top_clearance_m"] > 0 and m["min_left_clearance_m"] > 0 and m["min_right_clearance_m"] > 0
+    # issue 20's margins: 2 cm at the lintel, 1 cm at each side (measured 28.0, 13.9, 18.0 mm)
+    assert m["min_top_clearance_m"] >= 0.02
+    assert m["min_left_clearance_m"] >= 0.01 and m["min_right_clearance_m"] >= 0.01
     assert not m["trunk_touched_wall"]
     assert m["wall_contact"]["steps"] == 0  # no body (trunk or leg) touched the wall
     # issue 9: no posture change walks the COG back by more than 2 cm (the paper's RBC with the
     # measured pitch walked it back 0.26-0.28 m after the stand-up; TRAVERSAL_PARAMETERS)
-    assert m["cog_setback_m"] <= 0.02
+    assert m["cog_setback_m"] <= 0.01  # issue 20: a step back of at most 1 cm
     assert abs(m["final_hip_height_m"] - 0.632) <= 0.02
     assert m["max_abs_pitch_rad"] < 0.6 and m["max_abs_roll_rad"] < 0.2
     assert [e["label"][:7] for e in m["events_fired"]] == ["phase 1", "phase 2", "phase 4", "phase 5"]
@@ -193,8 +195,9 @@ def test_traversal_passes_at_the_fmus_default_amplitude(traversal, tmp_path):
     assert r["plan"].amplitude_limit == pytest.approx(0.322, abs=2e-3)
     assert r["result"].config.parameters["amplitudeLimit"] == r["plan"].amplitude_limit
     assert m["success"] and m["wall_contact"]["steps"] == 0
-    assert min(m["min_left_clearance_m"], m["min_right_clearance_m"]) > 0.005
-    assert m["cog_setback_m"] <= 0.02
+    # issue 20's margins (measured 29.2, 16.9, 14.5 mm) and step back (at most 1 cm)
+    assert m["min_top_clearance_m"] >= 0.02 and min(m["min_left_clearance_m"], m["min_right_clearance_m"]) >= 0.01
+    assert m["cog_setback_m"] <= 0.01
     text = "\n".join(amplitude_section(traversal[1], r))
     assert text.count("**success**") == 2 and "| 0.150 | 0.322 |" in text and "| 0.100 | eq. (8) |" in text
 
