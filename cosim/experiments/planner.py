@@ -629,8 +629,9 @@ def _predicted_crouch(model: ExcursionModel, robot: RobotParams, obstacle: Obsta
             step = leg * math.sin(sweep)
             top_loss, side_loss = model.predict_losses(stand_leg - leg, step, settings.excursion_quantile)
             top = obstacle.hole_height - (leg + top_above_hip) - top_loss
-            knees = thigh_amplitude_limit(robot, obstacle.hole_height, leg, hip,
-                                          settings.required_top_clearance + top_loss)
+            # the knees' margin as the fixed margins' (the trunk's predicted loss, mostly its corners' roll and
+            # pitch, narrowed the deepest crouches' sweeps until they stalled in the hole: docs/traversal.md)
+            knees = thigh_amplitude_limit(robot, obstacle.hole_height, leg, hip, settings.top_margin)
             if knees is not None and sweep > knees:
                 continue  # the knees would rise into the lintel's margin at the stroke's front
             side = side_margin - side_loss
