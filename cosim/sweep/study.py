@@ -204,7 +204,7 @@ def _cause_class(status: str, cause: str) -> str:
         text = cause.split(":")[0]
         if "envelope" in cause:
             return f"refused (outside the envelope: {cause.split(' =')[0]})"
-        for key in ("wide", "high", "too close", "amplitude", "schedule", "range"):
+        for key in ("predicts no clearance", "wide", "high", "too close", "amplitude", "schedule", "range"):
             if key in cause:
                 return f"refused ({key})"
         return f"refused: {text[:60]}"
