@@ -47,7 +47,7 @@ TRAVERSAL_PARAMETERS = {"mu": 0.01}
 #: defaults, k_yaw 2, k_lateral 5, which damp the lateral line by k_yaw - d·k_lateral = 0.08 in the crouch, where a
 #: steer crabs the trunk by d = 0.39 m per rad of yaw: a slow oscillation of up to 9 cm). k_yaw = k_lateral = 8 damp
 #: it at about 0.5 (crouched, standing 0.5 too) with the lateral line's period 20 s; docs/traversal.md.
-TRAVERSAL_HOLD = HeadingHold(k_yaw=8.0, k_lateral=8.0)
+TRAVERSAL_HOLD = HeadingHold(k_yaw=8, k_lateral=8)  # 1/rad, 1/m
 #: the holds a traversal may use (the sweep's factor ``heading_gains``, ``cosim traverse --heading-gains``)
 HOLDS = {"traversal": TRAVERSAL_HOLD, "walk": HeadingHold()}
 
