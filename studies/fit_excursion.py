@@ -23,6 +23,7 @@ if str(ROOT) not in sys.path:
 
 from cosim.analysis.excursion import Excursion  # noqa: E402
 from cosim.experiments.excursion_model import FEATURES, QUANTILES, ExcursionModel  # noqa: E402
+from cosim.experiments.planner import overall_width, trunk_top_above_hips  # noqa: E402
 from cosim.fmi.contract import leg_length  # noqa: E402
 from cosim.plant.robot import RobotParams  # noqa: E402
 from cosim.sweep.store import ResultStore  # noqa: E402
@@ -32,7 +33,7 @@ def study_cases(study: Path) -> tuple[list[list[float]], list[Excursion], list[l
     """The features, measured excursions and clearance losses of the study's traversals that entered the wall,
     with the default robot's trunk (the study's robots differ in mass and friction only)."""
     robot = RobotParams()
-    width = max(robot.trunk_width, 2 * (robot.hip_y + robot.link_radius))
+    width, top_above_hips = overall_width(robot), trunk_top_above_hips(robot)
     stand = leg_length(robot.thigh_length, robot.shank_length, robot.knee0)  # the planner's initial hip height
     features, excursions, losses = [], [], []
     names = [f.name for f in fields(Excursion)]
@@ -44,7 +45,7 @@ def study_cases(study: Path) -> tuple[list[list[float]], list[Excursion], list[l
         step = row.crouch_hip_height_m * math.sin(row.crouch_amplitude_rad)
         features.append([stand - row.crouch_hip_height_m, step])
         excursions.append(Excursion(*values))
-        planned_top = row.inputs["hole_height_m"] - row.crouch_hip_height_m - (robot.trunk_height / 2 - robot.hip_z)
+        planned_top = row.inputs["hole_height_m"] - row.crouch_hip_height_m - top_above_hips
         side_margin = (row.inputs["hole_width_m"] - width) / 2
         losses.append([planned_top - clearances[0], side_margin - min(clearances[1:])])
     return features, excursions, losses

@@ -1,7 +1,8 @@
 """The trunk's excursion from its planned pose while it is in a wall's hole: what the traversal's margins must
-cover (issue 20). :func:`measured_excursion` takes it from a record; the planner predicts it
-(:mod:`cosim.experiments.excursion_model`) and both turn it into clearances the same way
-(:meth:`Excursion.top_rise`, :meth:`Excursion.side_intrusion`)."""
+cover (issue 20). :func:`measured_excursion` takes it from a record, and the planner predicts it
+(:mod:`cosim.experiments.excursion_model`). :meth:`Excursion.top_rise` and :meth:`Excursion.side_intrusion` bound
+the clearance an excursion can cost; the plan's clearances come from the model of the clearance lost itself, which
+stays 15-20 % inside that bound (docs/traversal.md)."""
 
 from __future__ import annotations
 

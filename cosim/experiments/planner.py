@@ -67,6 +67,8 @@ __all__ = [
     "thigh_amplitude_limit",
     "stance_rise_amplitude_limit",
     "knee_for_length",
+    "trunk_top_above_hips",
+    "overall_width",
     "thigh_to_leg_angle",
     "hip_for_knee",
     "eq7_share",
@@ -317,6 +319,16 @@ def stance_rise_amplitude_limit(leg: float, rise: float) -> float:
     return math.acos(max(-1.0, 1.0 - rise / leg))
 
 
+def trunk_top_above_hips(robot: RobotParams) -> float:
+    """m, the trunk's top above its hip axes."""
+    return robot.trunk_height / 2 - robot.hip_z
+
+
+def overall_width(robot: RobotParams) -> float:
+    """m, the robot's width: its trunk's, or its legs' (the thigh rods outside the hips) if wider."""
+    return max(robot.trunk_width, 2 * (robot.hip_y + robot.link_radius))
+
+
 def knee_for_length(l1: float, l2: float, length: float) -> float:
     """rad, the knee flexion of leg length ``length``; PlanError if unreachable."""
     c = (length * length - l1 * l1 - l2 * l2) / (2 * l1 * l2)
@@ -381,8 +393,8 @@ def plan_traversal(
     _check_obstacle(obstacle)
     l1, l2 = robot.thigh_length, robot.shank_length
     stand_leg = leg_length(l1, l2, robot.knee0)
-    top_above_hip = robot.trunk_height / 2 - robot.hip_z
-    robot_width = max(robot.trunk_width, 2 * (robot.hip_y + robot.link_radius))
+    top_above_hip = trunk_top_above_hips(robot)
+    robot_width = overall_width(robot)
 
     side_margin = (obstacle.hole_width - robot_width) / 2
     if side_margin < settings.min_side_margin:

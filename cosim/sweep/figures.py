@@ -87,6 +87,14 @@ def success_map(rows: Sequence[ResultRow], x: Optional[str], y: Optional[str], p
     return path
 
 
+def _scatter_by_success(ax, points: Sequence[tuple[float, float, bool]], size: float) -> None:
+    """(x, y, success) points, successes green and the others red, each labelled once."""
+    for want, colour, label in ((True, "tab:green", "success"), (False, "tab:red", "not a success")):
+        sel = [(x, y) for x, y, ok in points if ok == want]
+        if sel:
+            ax.scatter(*zip(*sel), c=colour, s=size, label=label)
+
+
 def clearance_margins(rows: Sequence[ResultRow], x: Optional[str], path: Path | str, title: str = "") -> Optional[Path]:
     """None when no row has a clearance (walks only)."""
     rows = [r for r in rows if r.min_top_clearance_m is not None or r.min_left_clearance_m is not None]
@@ -96,11 +104,8 @@ def clearance_margins(rows: Sequence[ResultRow], x: Optional[str], path: Path | 
     xs, xticks, xlabel = _axis(rows, x)
     fig, axes = plt.subplots(1, 3, figsize=(12, 4), sharey=True)
     for ax, side in zip(axes, ("top", "left", "right")):
-        for want, colour, label in ((True, "tab:green", "success"), (False, "tab:red", "not a success")):
-            pts = [(a, getattr(r, f"min_{side}_clearance_m") * 1e3) for a, r in zip(xs, rows)
-                   if r.success == want and getattr(r, f"min_{side}_clearance_m") is not None]
-            if pts:
-                ax.scatter(*zip(*pts), c=colour, s=25, label=label)
+        _scatter_by_success(ax, [(a, getattr(r, f"min_{side}_clearance_m") * 1e3, r.success) for a, r in zip(xs, rows)
+                                 if getattr(r, f"min_{side}_clearance_m") is not None], size=25)
         ax.axhline(0.0, color="k", lw=0.8)
         ax.set_title(f"smallest {side} clearance")
         ax.set_xlabel(xlabel)
@@ -131,10 +136,7 @@ def predicted_clearance(rows: Sequence[ResultRow], path: Path | str, title: str 
     path = Path(path)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
     for ax, (name, pts) in zip(axes, pairs.items()):
-        for want, colour, label in ((True, "tab:green", "success"), (False, "tab:red", "not a success")):
-            sel = [(p * 1e3, m * 1e3) for p, m, ok in pts if ok == want]
-            if sel:
-                ax.scatter(*zip(*sel), c=colour, s=22, label=label)
+        _scatter_by_success(ax, [(p * 1e3, m * 1e3, ok) for p, m, ok in pts], size=22)
         if pts:
             values = [v * 1e3 for p, m, _ in pts for v in (p, m)]
             lo, hi = min(values + [0.0]), max(values)

@@ -209,6 +209,18 @@ static double sine(double x) {
 }
 
 /* The measured values of tests/fmu.rs's sequence: pitch 0.05 sin 3t, angles 0.5 + 0.1 sin(2t + j). */
+/* An instance of the plan's GUID, set up and initialized with the plan's mu and gait. */
+static fmi2Component start(const char *name, const char *resources, const fmi2CallbackFunctions *callbacks) {
+    fmi2Component c = fmi.instantiate(name, fmi2CoSimulation, plan.guid, resources, callbacks, fmi2False, fmi2False);
+    if (!c) die("fmi2Instantiate(%s) returned NULL", name);
+    ok(fmi.setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
+    ok(fmi.enterInitializationMode(c), "fmi2EnterInitializationMode");
+    ok(fmi.setReal(c, &plan.mu, 1, &plan.mu_value), "fmi2SetReal(mu)");
+    ok(fmi.setInteger(c, &plan.gait, 1, &plan.gait_value), "fmi2SetInteger(gait)");
+    ok(fmi.exitInitializationMode(c), "fmi2ExitInitializationMode");
+    return c;
+}
+
 static void set_measured(fmi2Component c, int k) {
     double t = k * H;
     fmi2ValueReference vrs[9];
@@ -290,24 +302,12 @@ int main(int argc, char **argv) {
     if (fmi.instantiate("foreign", fmi2CoSimulation, "{00000000-0000-0000-0000-000000000000}", resources, &callbacks,
                         fmi2False, fmi2False))
         die("fmi2Instantiate accepted a foreign GUID");
-    fmi2Component c = fmi.instantiate("win", fmi2CoSimulation, plan.guid, resources, &callbacks, fmi2False, fmi2False);
-    if (!c) die("fmi2Instantiate returned NULL");
-    ok(fmi.setupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
-    ok(fmi.enterInitializationMode(c), "fmi2EnterInitializationMode");
-    ok(fmi.setReal(c, &plan.mu, 1, &plan.mu_value), "fmi2SetReal(mu)");
-    ok(fmi.setInteger(c, &plan.gait, 1, &plan.gait_value), "fmi2SetInteger(gait)");
-    ok(fmi.exitInitializationMode(c), "fmi2ExitInitializationMode");
+    fmi2Component c = start("win", resources, &callbacks);
 
     run(c, 0, "first"); /* the record; the state is taken from a second instance's identical run below */
 
     /* The same run again up to the snapshot, from a fresh instance, then the state. */
-    fmi2Component d = fmi.instantiate("win2", fmi2CoSimulation, plan.guid, resources, &callbacks, fmi2False, fmi2False);
-    if (!d) die("second fmi2Instantiate returned NULL");
-    ok(fmi.setupExperiment(d, fmi2False, 0.0, 0.0, fmi2False, 0.0), "fmi2SetupExperiment");
-    ok(fmi.enterInitializationMode(d), "fmi2EnterInitializationMode");
-    ok(fmi.setReal(d, &plan.mu, 1, &plan.mu_value), "fmi2SetReal(mu)");
-    ok(fmi.setInteger(d, &plan.gait, 1, &plan.gait_value), "fmi2SetInteger(gait)");
-    ok(fmi.exitInitializationMode(d), "fmi2ExitInitializationMode");
+    fmi2Component d = start("win2", resources, &callbacks);
     for (int k = 0; k < SNAPSHOT_STEP; k++) {
         set_measured(d, k);
         ok(fmi.doStep(d, k * H, H, fmi2True), "fmi2DoStep");
