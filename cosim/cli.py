@@ -386,6 +386,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         "foot_contact": f"{args.contact} ({describe_foot_contact(config.robot)})",
         "completed": result.completed,
         "fell_at_s": result.fell_at if result.fell_at is not None else "-",
+        "solver_failure": result.solver_failure_message or "-",
         "computing_s_per_simulated_s": result.seconds_per_simulated_second,
         "fmu_share_of_computing": result.fmu_time / max(result.wall_time, 1e-12),
     }

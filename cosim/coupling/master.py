@@ -6,7 +6,9 @@ off the grid after rejected steps; the grid filters those), and at each t_k,
 and only there, :class:`ClosedLoop` does:
 
 1. the robot's state at t_k is measured (pitch nose up positive, joint angles
-   and velocities in the contract's convention);
+   and velocities in the contract's convention); a state the integration cannot
+   have reached (not finite, a joint beyond the FMU's input ranges) ends the run
+   as the solver's failure, as does Exudyn's own (:mod:`cosim.coupling.failure`);
 2. scheduled input changes due by t_k and the heading hold's steering are set;
 3. the measurements are set as FMU inputs and the FMU steps from t_k to t_k + h;
 4. its outputs drive the robot over [t_k, t_k + h]: the angle commands and
@@ -30,10 +32,11 @@ from typing import Callable, Mapping, Optional
 from ..fmi.description import DEFAULT_FMU, FmuError, check_values, read_variables
 from ..fmi.fmu import ControllerFmu
 from ..plant.foot_contact import describe_foot_contact
-from ..plant.model import QuadrupedModel, SolverStep
+from ..plant.model import QuadrupedModel, SolverError, SolverStep
 from ..plant.obstacle import Clearance, Wall
 from ..plant.robot import RobotParams
 from .controllers import DEFAULT_CONTROLLER, controller_parameters
+from .failure import SolverFailure, StateLimits, solver_error_failure, state_failure
 from .records import Record, Recorder
 
 MODES = ("position", "torque")
@@ -211,7 +214,7 @@ class CosimResult:
     """A finished run: the record, how it ended and what it cost."""
 
     record: Record
-    completed: bool  #: reached the end time (else stopped by a fall)
+    completed: bool  #: reached the end time (else stopped by a fall or the solver's failure)
     fell_at: Optional[float]
     wall_time: float  #: s of computing
     fmu_time: float  #: s of it spent in FMU and fmpy calls
@@ -221,6 +224,13 @@ class CosimResult:
     #: the robot's wall contacts (QuadrupedModel.wall_contact_summary; with a wall)
     wall_contact: Optional[dict] = None
     fired: list = field(default_factory=list)  #: (time, label) of each event when it fired
+    #: the plant's integration could not go on (Exudyn's solver failed, or an impossible state), or None
+    solver_failure: Optional[SolverFailure] = None
+
+    @property
+    def solver_failure_message(self) -> Optional[str]:
+        """The solver's failure in words (``SolverFailure.message``), or None."""
+        return self.solver_failure.message if self.solver_failure is not None else None
 
     @property
     def simulated_time(self) -> float:
@@ -253,6 +263,7 @@ class CosimResult:
             "record_every": c.record_every,
             "completed": self.completed,
             "fell_at_s": self.fell_at,
+            "solver_failure": self.solver_failure.to_json() if self.solver_failure else None,
             "wall_time_s": self.wall_time,
             "fmu_time_s": self.fmu_time,
             "min_clearance_m": self.min_clearance,
@@ -411,6 +422,9 @@ class ClosedLoop:
         self.points = 0  #: communication points done
         self.fmu_time = 0.0  #: s spent in FMU and fmpy calls
         self.fell_at: Optional[float] = None  #: s, time of the fall
+        self.failure: Optional[SolverFailure] = None  #: the plant's integration ended the run
+        self.limits = StateLimits.of(fmu.variables)  #: the joint states the FMU accepts
+        self.last_measurement = None  #: the state at the last communication point
         self.ended_after_last_event = False  #: stopped by config.end_after_last_event
         self.min_clearance = MinClearance()
         self.steer = fmu.real_input("steer") if config.heading is not None else None
@@ -420,7 +434,8 @@ class ClosedLoop:
 
     @property
     def completed(self) -> bool:
-        return self.fell_at is None and (self.points >= self.n_steps or self.ended_after_last_event)
+        ended = self.points >= self.n_steps or self.ended_after_last_event
+        return self.fell_at is None and self.failure is None and ended
 
     def at_point(self, model: QuadrupedModel, t: float) -> bool:
         """One communication point at time t; False ends the run."""
@@ -437,6 +452,10 @@ class ClosedLoop:
             self.ended_after_last_event = True
             return False
         m = model.measure()
+        self.last_measurement = m
+        self.failure = state_failure(t, m, self.limits)
+        if self.failure is not None:  # a diverged integration: the FMU would refuse it and name the wrong cause
+            return False
         if config.stop_on_fall and has_fallen(m):
             self.fell_at = t
             return False
@@ -517,6 +536,8 @@ def run_cosim(
     wall0 = _time.perf_counter()
     try:
         CommunicationGrid(h, loop.at_point).run(model, n_steps * h + 0.5 * h)
+    except SolverError as e:  # Exudyn gave up on a step: the run ends there, the record kept
+        loop.failure = solver_error_failure(model.time, e, model.mbs, loop.last_measurement)
     finally:
         if bar is not None:
             bar.close()
@@ -534,6 +555,7 @@ def run_cosim(
         min_clearance=asdict(loop.min_clearance) if model.walls else None,
         wall_contact=model.wall_contact_summary() if model.walls else None,
         fired=loop.fired,
+        solver_failure=loop.failure,
     )
 
 

@@ -170,7 +170,7 @@ def run_gait_walk(
     save_result(result, out)
     gait = gait_metrics(result.record)
     summary = walk_summary(result.record, expected=v_expected, gait=gait)
-    summary.update(completed=result.completed, fell_at_s=result.fell_at,
+    summary.update(completed=result.completed, fell_at_s=result.fell_at, solver_failure=result.solver_failure_message,
                    computing_s_per_simulated_s=result.seconds_per_simulated_second)
     legs = gait["legs"]
     for g in legs.values():
@@ -293,6 +293,7 @@ def run_cog_study(
         results[name].update(
             completed=result.completed,
             fell_at_s=result.fell_at,
+            solver_failure=result.solver_failure_message,
             computing_s_per_simulated_s=result.seconds_per_simulated_second,
         )
     plot_cog_study(records, out)
@@ -409,6 +410,7 @@ def run_traversal(
     metrics = {
         "completed": result.completed,
         "fell_at_s": result.fell_at,
+        "solver_failure": result.solver_failure_message,
         "came_out": rear_x_end > wall.x_back,
         "min_top_clearance_m": c.get("top"),
         "min_left_clearance_m": c.get("left"),

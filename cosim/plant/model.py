@@ -177,6 +177,7 @@ __all__ = [
     "shank_link",
     "Measurement",
     "SolverStep",
+    "SolverError",
     "QuadrupedModel",
     # defined elsewhere, kept importable from here
     "LEGS",
@@ -191,6 +192,9 @@ __all__ = [
 ]
 
 _NO_FORCE = np.zeros(3)
+
+#: what ``exu.SolveDynamic`` raises when its solver gives up on a step (the build's own class)
+SolverError = exu.SolverError
 
 #: RobotParams.servo values (module docstring, "Servo and actuation")
 SERVOS = ("limited", "python", "builtin")
@@ -846,6 +850,8 @@ class QuadrupedModel:
             settings: optional exu.SimulationSettings overriding simulation_settings().
         Returns:
             True if the solve reached t_end, False if stopped by the hook.
+        Raises:
+            SolverError: Exudyn's solver gave up on a step (``self.time`` is that step's start).
         """
         mbs = self.mbs
         step = SolverStep(mbs)

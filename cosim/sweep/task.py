@@ -221,7 +221,8 @@ def _walk(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> ResultR
     rec = Record.from_csv(out / "record.csv")
     tail = rec.time >= rec.time[-1] - 1.0
     fell = s["fell_at_s"] is not None
-    causes = [f"fell at {s['fell_at_s']:.2f} s"] if fell else [] if s["completed"] else ["stopped before its end time"]
+    causes = [f"fell at {s['fell_at_s']:.2f} s"] if fell else [] if s["completed"] else [
+        s.get("solver_failure") or "stopped before its end time"]
     if not fell:
         causes += walk_envelope_failures(s)  # issue 9's walking envelope: speed, never backwards, tilt
     success = not causes
@@ -256,7 +257,7 @@ def _traverse(case: Case, fmu_path: Path, out: Path, robot, params: dict) -> Res
     if fell:
         causes.append(f"fell at {m['fell_at_s']:.2f} s")
     elif not m["completed"]:
-        causes.append("stopped before its end time")
+        causes.append(m.get("solver_failure") or "stopped before its end time")
     if m["trunk_touched_wall"]:
         c = {k: m[f"min_{k}_clearance_m"] for k in ("top", "left", "right")}
         touched = ", ".join(f"{k} {v * 1e3:.0f} mm" for k, v in c.items() if v is not None and v <= 0)
