@@ -83,9 +83,21 @@ def state_figures(m) -> dict:
     }
 
 
+def _plausible(m, limits: StateLimits) -> bool:
+    """The quick test of every communication point (a few µs, in plain floats: numpy's reductions of such
+    short arrays cost more; the words are found only when it fails): NaN fails every comparison, and a sum
+    is finite only if every term is."""
+    (a_lo, a_hi), (v_lo, v_hi) = limits.angle, limits.velocity
+    return (all(a_lo <= v <= a_hi for v in m.q.tolist()) and all(v_lo <= v <= v_hi for v in m.qd.tolist())
+            and math.isfinite(m.roll + m.pitch + sum(m.trunk_position.tolist()) + sum(m.trunk_velocity.tolist())
+                              + sum(m.foot_forces.tolist())))
+
+
 def impossible_state(m, limits: StateLimits) -> Optional[str]:
     """Why the Measurement ``m`` cannot be fed to the controller, in words, or None if it can: a value that
     is not finite, a joint angle or velocity outside ``limits``."""
+    if _plausible(m, limits):
+        return None
     arrays = {"trunk position": m.trunk_position, "trunk velocity": m.trunk_velocity,
               "roll and pitch": (m.roll, m.pitch), "joint angles": m.q, "joint velocities": m.qd,
               "foot forces": m.foot_forces}

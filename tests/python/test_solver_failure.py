@@ -81,6 +81,11 @@ def test_impossible_state_names_what_is_not_finite_or_out_of_range():
     m = model.measure()
     assert impossible_state(m, limits) is None  # the robot at rest
     assert impossible_state(replace(m, roll=float("nan")), limits) == "not finite: roll and pitch"
+    assert impossible_state(replace(m, trunk_velocity=np.array([0.0, math.inf, 0.0])), limits) == \
+        "not finite: trunk velocity"
+    qd = np.array(m.qd)
+    qd[0] = float("nan")
+    assert impossible_state(replace(m, qd=qd), limits) == "not finite: joint velocities"
     q = np.array(m.q)
     q[JOINT_NAMES.index("RH.hip")] = 7.0
     assert impossible_state(replace(m, q=q), limits).startswith("RH.hip angle 7.0 rad is outside [-6.28319")
