@@ -136,7 +136,9 @@ def build_parser() -> argparse.ArgumentParser:
         "Writes record.csv, settings.json, summary.json and walk.png.",
     )
     walk.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
-    walk.add_argument("--gait", choices=tuple(GAITS), default="walk", help="gait (default walk)")
+    walk.add_argument("--gait", choices=tuple(GAITS), default="walk",
+                      help=f"gait (default walk); the {' and the '.join(UNHELD_GAITS)} do not move this robot forward "
+                           'yet: they fall, stand or go backwards (docs/walking.md, "The bound and the pace")')
     walk.add_argument(
         "--no-heading-hold",
         action="store_true",
@@ -341,6 +343,10 @@ def _planner_settings(args):
     return PlannerSettings(**dict(args.planner))
 
 
+#: the FMU's gaits this robot does not hold yet (docs/walking.md, "The bound and the pace")
+UNHELD_GAITS = ("pace", "bound")
+
+
 def _fail(message: str) -> int:
     print(f"error: {message}", file=sys.stderr)
     return 2
@@ -369,6 +375,9 @@ def cmd_walk(args: argparse.Namespace) -> int:
         config.validate()
     except (FmuError, ValueError) as e:
         return _fail(str(e))
+    if args.gait in UNHELD_GAITS:
+        print(f"warning: the {args.gait} does not move this robot forward yet: it falls, stands or goes backwards "
+              '(docs/walking.md, "The bound and the pace")', file=sys.stderr)
     variables = read_variables(args.fmu)
     v_expected = expected_speed(start_value(variables, "mu", params), start_value(variables, "omegaStance", params))
     try:

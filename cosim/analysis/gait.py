@@ -329,20 +329,27 @@ def gait_metrics(record: Record, foot_radius: float = FOOT_RADIUS, threshold: fl
     for leg, share in zip(LEGS, support.pop("per_leg")):
         legs[leg].static_loaded_share = share
 
+    def finite(attr):
+        return [getattr(g, attr) for g in vals if not math.isnan(getattr(g, attr))]
+
     def mean(attr):
-        v = [getattr(g, attr) for g in vals if not math.isnan(getattr(g, attr))]
+        v = finite(attr)
         return float(np.mean(v)) if v else float("nan")
+
+    def extreme(attr, f):  # NaN when no leg has the figure (a run shorter than a stride)
+        v = finite(attr)
+        return float(f(v)) if v else float("nan")
 
     return {
         "legs": {k: v.as_dict() for k, v in legs.items()},
         "loaded_stance_share": mean("loaded_stance_share"),
         "swing_loaded_share": mean("swing_loaded_share"),
         "slip_mean_m": mean("slip_mean"),
-        "slip_max_m": float(np.nanmax([g.slip_max for g in vals])) if vals else float("nan"),
+        "slip_max_m": extreme("slip_max", max),
         "slip_net_mean_m": mean("slip_net_mean"),
         "contact_travel_mean_m": mean("contact_travel_mean"),
         "rolling_mean_m": mean("rolling_mean"),
-        "clearance_min_m": float(np.nanmin([g.clearance_min for g in vals])) if vals else float("nan"),
+        "clearance_min_m": extreme("clearance_min", min),
         "clearance_mean_m": mean("clearance_mean"),
         "touchdown_delay_s": mean("touchdown_delay"),
         "liftoff_delay_s": mean("liftoff_delay"),
