@@ -122,6 +122,11 @@ def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+#: the FMU's gaits this robot does not hold yet, and where the docs show it
+UNHELD_GAITS = ("pace", "bound")
+UNHELD_DOC = 'docs/walking.md, "The bound and the pace"'
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m cosim",
@@ -138,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
     walk.add_argument("--gait", choices=tuple(GAITS), default="walk",
                       help=f"gait (default walk); the {' and the '.join(UNHELD_GAITS)} do not move this robot forward "
-                           'yet: they fall, stand or go backwards (docs/walking.md, "The bound and the pace")')
+                           f"yet: they fall, stand or go backwards ({UNHELD_DOC})")
     walk.add_argument(
         "--no-heading-hold",
         action="store_true",
@@ -343,10 +348,6 @@ def _planner_settings(args):
     return PlannerSettings(**dict(args.planner))
 
 
-#: the FMU's gaits this robot does not hold yet (docs/walking.md, "The bound and the pace")
-UNHELD_GAITS = ("pace", "bound")
-
-
 def _fail(message: str) -> int:
     print(f"error: {message}", file=sys.stderr)
     return 2
@@ -377,7 +378,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         return _fail(str(e))
     if args.gait in UNHELD_GAITS:
         print(f"warning: the {args.gait} does not move this robot forward yet: it falls, stands or goes backwards "
-              '(docs/walking.md, "The bound and the pace")', file=sys.stderr)
+              f"({UNHELD_DOC})", file=sys.stderr)
     variables = read_variables(args.fmu)
     v_expected = expected_speed(start_value(variables, "mu", params), start_value(variables, "omegaStance", params))
     try:

@@ -34,8 +34,8 @@ IMPOSSIBLE_STATE = "impossible state"
 class StateLimits:
     """The joint states the FMU accepts (its inputs' ranges): rad and rad/s, as (min, max)."""
 
-    angle: tuple[float, float] = (-2 * math.pi, 2 * math.pi)
-    velocity: tuple[float, float] = (-1000.0, 1000.0)
+    angle: tuple[float, float]
+    velocity: tuple[float, float]
 
     @classmethod
     def of(cls, variables: Mapping) -> "StateLimits":
@@ -66,6 +66,14 @@ class SolverFailure:
 
     def to_json(self) -> dict:
         return {**asdict(self), "message": self.message}
+
+
+def cause_in(text: str) -> Optional[str]:
+    """The cause of a :attr:`SolverFailure.message` (SOLVER_ERROR or IMPOSSIBLE_STATE), or None if ``text`` is
+    not one: "the solver failed at 4.930 s: impossible state (…)" gives "impossible state"."""
+    if not text.startswith(SOLVER_FAILED):
+        return None
+    return text.split(": ", 1)[-1].split(" (")[0]
 
 
 def state_figures(m) -> dict:

@@ -23,7 +23,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable, Optional
 
-from ..coupling.failure import SOLVER_FAILED
+from ..coupling.failure import SOLVER_FAILED, cause_in
 from .case import STATUSES, UNFINISHED_STATUSES, Case, ResultRow
 from .spec import StudySpec, default_time_limit
 from .store import ResultStore, write_atomic
@@ -209,8 +209,9 @@ def _cause_class(status: str, cause: str) -> str:
             if key in cause:
                 return f"refused ({key})"
         return f"refused: {text[:60]}"
-    if cause.startswith(SOLVER_FAILED):  # "the solver failed at 4.930 s: <cause> (<detail>)"
-        return f"{SOLVER_FAILED}: {cause.split(': ', 1)[-1].split(' (')[0]}"
+    solver_cause = cause_in(cause)
+    if solver_cause is not None:
+        return f"{SOLVER_FAILED}: {solver_cause}"
     for prefix in ("fell", "trunk touched the wall", "touched the wall", "did not come out", "final hip height",
                    "stopped"):
         if cause.startswith(prefix):

@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cosim.coupling.failure import IMPOSSIBLE_STATE, SOLVER_ERROR, SOLVER_FAILED, StateLimits, impossible_state
+from cosim.coupling.failure import IMPOSSIBLE_STATE, SOLVER_ERROR, SOLVER_FAILED, cause_in, impossible_state
 from cosim.coupling.master import ClosedLoop, CosimConfig, run_cosim
 from cosim.coupling.records import Recorder
 from cosim.fmi.contract import JOINT_NAMES
@@ -89,7 +89,7 @@ def test_impossible_state_names_what_is_not_finite_or_out_of_range():
     q = np.array(m.q)
     q[JOINT_NAMES.index("RH.hip")] = 7.0
     assert impossible_state(replace(m, q=q), limits).startswith("RH.hip angle 7.0 rad is outside [-6.28319")
-    assert impossible_state(replace(m, q=q), StateLimits(angle=(-8.0, 8.0))) is None
+    assert impossible_state(replace(m, q=q), replace(limits, angle=(-8.0, 8.0))) is None
 
 
 def test_a_study_records_the_solvers_failure_as_its_cause(tmp_path):
@@ -98,4 +98,5 @@ def test_a_study_records_the_solvers_failure_as_its_cause(tmp_path):
     print(row["status"], row["reason"])
     assert row["status"] == "failure" and row["reason"].startswith(f"{SOLVER_FAILED} at ")
     assert _cause_class(row["status"], row["reason"]) == f"{SOLVER_FAILED}: {SOLVER_ERROR}"
+    assert cause_in(row["reason"]) == SOLVER_ERROR and cause_in("fell at 2.00 s") is None
 
