@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="QuadrupedCpg"
-  guid="{d7731c3b-70a4-55fd-5d5d-9170ec146aa8}"
+  guid="{72bd5da7-2522-c7d7-3ee9-d9f7e1d4423b}"
   description="Hopf-oscillator central pattern generator for a quadruped with medium-value transition, rhythmic bias compensation and hip amplitude adjustment (Wu, Shao, Wang: Stable Quadruped Walking with the Adjustment of the Center of Gravity): joint angle commands and PD torques for 4 legs x (hip, knee)"
   author="The quadruped-cpg authors"
   version="0.1.0"
@@ -94,8 +94,8 @@
       <Enumeration>
         <Item name="walk" value="1" description="lags 0, 0.5, 0.75, 0.25"/>
         <Item name="trot" value="2" description="lags 0, 0.5, 0.5, 0"/>
-        <Item name="pace" value="3" description="lags 0, 0.5, 0, 0.5"/>
-        <Item name="bound" value="4" description="lags 0, 0, 0.5, 0.5"/>
+        <Item name="pace" value="3" description="lags 0, 0.5, 0, 0.5; not held: a robot whose legs swing only fore and aft (no hip abduction, as the paper's) cannot turn its trunk about the line through one side's feet: the co-simulated robot rolls over it, hops at under half its speed at T 0.3-0.4 s and falls or goes backwards at longer periods (docs/walking.md, &quot;The bound and the pace&quot;)"/>
+        <Item name="bound" value="4" description="lags 0, 0, 0.5, 0.5; not held: the co-simulated robot pitches over its support pair, lands its swing feet early and goes backwards or falls (docs/walking.md, &quot;The bound and the pace&quot;)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -425,7 +425,7 @@
       <Real declaredType="AngularVelocity" unit="rad/s" min="0.01" max="100" start="4.1887902047863905"/>
     </ScalarVariable>
     <!-- 79 -->
-    <ScalarVariable name="gait" valueReference="135" description="the gait; a change starts a smooth transition of the phase lags" causality="input" variability="discrete">
+    <ScalarVariable name="gait" valueReference="135" description="the gait; a change starts a smooth transition of the phase lags; the pace and the bound are not held by the co-simulated robot (the Gait type's items; a warning is logged when one is chosen)" causality="input" variability="discrete">
       <Enumeration declaredType="Gait" min="1" max="4" start="1"/>
     </ScalarVariable>
     <!-- 80 -->

@@ -136,6 +136,26 @@ impl Gait {
         }
     }
 
+    /// What a user choosing the gait should know: the pace and the bound are
+    /// not held by the paper's robot as co-simulated (docs/walking.md, "The
+    /// bound and the pace"); the FMU's description and log carry it.
+    #[must_use]
+    pub const fn caveat(self) -> Option<&'static str> {
+        match self {
+            Gait::Walk | Gait::Trot => None,
+            Gait::Pace => Some(
+                "a robot whose legs swing only fore and aft (no hip abduction, as the paper's) \
+                 cannot turn its trunk about the line through one side's feet: the co-simulated robot \
+                 rolls over it, hops at under half its speed at T 0.3-0.4 s and falls or goes \
+                 backwards at longer periods (docs/walking.md, \"The bound and the pace\")",
+            ),
+            Gait::Bound => Some(
+                "the co-simulated robot pitches over its support pair, lands its swing feet early and \
+                 goes backwards or falls (docs/walking.md, \"The bound and the pace\")",
+            ),
+        }
+    }
+
     #[must_use]
     pub const fn name(self) -> &'static str {
         match self {

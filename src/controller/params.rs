@@ -829,7 +829,7 @@ pub const INPUTS: &[Row<Inputs>] = &[
     input(
         "gait",
         Scope::One,
-        "the gait; a change starts a smooth transition of the phase lags",
+        "the gait; a change starts a smooth transition of the phase lags; the pace and the bound are not held by the co-simulated robot (the Gait type's items; a warning is logged when one is chosen)",
         Value::Gait {
             get: |t| t.gait,
             set: |t, g| t.gait = g,

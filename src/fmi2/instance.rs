@@ -17,7 +17,7 @@ use fmi_sys::fmi2::{
     fmi2Status_fmi2Warning,
 };
 
-use crate::controller::{Leg, Outputs};
+use crate::controller::{Gait, Leg, Outputs};
 
 use super::logging::{Category, Logger};
 use super::model::Model;
@@ -243,7 +243,19 @@ impl Instance {
         self.phase = Phase::StepComplete;
         self.logger
             .event(|| format!("{CALL}: controller initialized at t = {} s", self.time));
-        fmi2Status_fmi2OK
+        self.warn_of_gait(CALL, self.model.inputs.effective_gait(), self.time)
+    }
+
+    /// Logs the gait's caveat ([`Gait::caveat`]) as a warning when it has one:
+    /// fmi2Warning then, else fmi2OK.
+    fn warn_of_gait(&self, call: &str, gait: Gait, t: f64) -> Status {
+        let Some(caveat) = gait.caveat() else {
+            return fmi2Status_fmi2OK;
+        };
+        self.logger.status(fmi2Status_fmi2Warning, || {
+            format!("{call}: the {} is chosen at t = {t} s; it is not held: {caveat}", gait.name())
+        });
+        fmi2Status_fmi2Warning
     }
 
     pub fn terminate(&mut self) -> Status {
@@ -313,9 +325,11 @@ impl Instance {
         };
         self.time = t + h;
         let gait = self.model.inputs.effective_gait();
+        let mut status = fmi2Status_fmi2OK;
         if gait_before != Some(gait) {
             self.logger
                 .event(|| format!("{CALL}: gait change to {} at t = {t} s", gait.name()));
+            status = self.warn_of_gait(CALL, gait, t);
         }
         if report.clamp_started.iter().any(|&c| c) {
             self.logger.status(fmi2Status_fmi2Warning, || {
@@ -330,7 +344,7 @@ impl Instance {
             });
             return fmi2Status_fmi2Warning;
         }
-        fmi2Status_fmi2OK
+        status
     }
 
     // ---- values ----------------------------------------------------------

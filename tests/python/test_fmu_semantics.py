@@ -212,6 +212,28 @@ def test_amplitude_clamp_is_a_warning():
     s.freeInstance()
 
 
+def test_choosing_a_gait_the_robot_does_not_hold_is_a_warning_naming_it():
+    """The pace and the bound warn, at initialization and at a change to them (docs/walking.md, "The
+    bound and the pace"); the walk and the trot do not."""
+    log = Log()
+    s = slave("pace", log, logging_on=True)
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setInteger([refs()["gait"]], [3])
+    assert s.fmi2ExitInitializationMode(s.component) == 1  # fmi2Warning
+    warnings = [m for st, c, m in log.records if st == "WARNING" and c == "logStatusWarning"]
+    assert len(warnings) == 1 and "the pace is chosen at t = 0 s" in warnings[0] and "abduction" in warnings[0], log.text()
+    log.clear()
+    s.setInteger([refs()["gait"]], [2])
+    assert s.fmi2DoStep(s.component, 0.0, H, 1) == 0
+    s.setInteger([refs()["gait"]], [4])
+    assert s.fmi2DoStep(s.component, H, H, 1) == 1
+    assert s.fmi2DoStep(s.component, 2 * H, H, 1) == 0  # only the step of the change warns
+    warnings = [m for st, _, m in log.records if st == "WARNING"]
+    assert len(warnings) == 1 and "the bound is chosen" in warnings[0] and "walking.md" in warnings[0], log.text()
+    s.freeInstance()
+
+
 # ---- logging ---------------------------------------------------------------------------
 
 
