@@ -122,8 +122,12 @@ def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-#: the FMU's gaits this robot does not hold yet, and where the docs show it
-UNHELD_GAITS = ("pace", "bound")
+#: the FMU's gaits this robot does not hold, what it does in them, and where the docs show it
+UNHELD_GAITS = {
+    "pace": "this robot cannot hold it (no hip abduction turns the trunk about one side's feet): it hops at "
+            "under half its speed at T 0.3-0.4 s and falls or goes backwards at longer periods",
+    "bound": "it does not move this robot forward yet: it falls or goes backwards",
+}
 UNHELD_DOC = 'docs/walking.md, "The bound and the pace"'
 
 
@@ -142,8 +146,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     walk.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
     walk.add_argument("--gait", choices=tuple(GAITS), default="walk",
-                      help=f"gait (default walk); the {' and the '.join(UNHELD_GAITS)} do not move this robot forward "
-                           f"yet: they fall, stand or go backwards ({UNHELD_DOC})")
+                      help="gait (default walk); " + "; ".join(f"the {g}: {what}" for g, what in UNHELD_GAITS.items())
+                           + f" ({UNHELD_DOC})")
     walk.add_argument(
         "--no-heading-hold",
         action="store_true",
@@ -377,8 +381,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     except (FmuError, ValueError) as e:
         return _fail(str(e))
     if args.gait in UNHELD_GAITS:
-        print(f"warning: the {args.gait} does not move this robot forward yet: it falls, stands or goes backwards "
-              f"({UNHELD_DOC})", file=sys.stderr)
+        print(f"warning: the {args.gait}: {UNHELD_GAITS[args.gait]} ({UNHELD_DOC})", file=sys.stderr)
     variables = read_variables(args.fmu)
     v_expected = expected_speed(start_value(variables, "mu", params), start_value(variables, "omegaStance", params))
     try:

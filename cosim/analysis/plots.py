@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 from ..coupling.records import LOAD_THRESHOLD, Record  # noqa: E402
 from ..fmi.contract import JOINTS, LEGS, joint_var, leg_var  # noqa: E402
 from .gait import intervals, sample_weights  # noqa: E402
+from .side_support import sides_loaded  # noqa: E402
 
 #: the legs whose hip commands the paper's Fig. 4 shows
 FIG4_LEGS = ("LF", "RH")
@@ -216,6 +217,35 @@ def plot_footfall(record: Record, path: Path | str, t_range: Optional[tuple[floa
     ax.set_xlim(ts[0], ts[-1] + w[-1])
     ax.legend(loc="upper right", fontsize=8, ncol=2, bbox_to_anchor=(1.0, 1.18))
     ax.set_title(title or "footfall diagram: commanded stance vs measured contact", loc="left", fontsize=10)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return _save(fig, out)
+
+
+def plot_side_support(record: Record, path: Path | str, t_range: tuple[float, float], title: str = "") -> Path:
+    """A gait on lateral pairs (the pace): the roll over time above bars of which side's feet carry load
+    (cosim.analysis.side_support). Writes a PNG and returns its path."""
+    t = record.time
+    sel = (t >= t_range[0]) & (t <= t_range[1])
+    if not sel.any():
+        sel = np.ones_like(t, dtype=bool)
+    ts = t[sel]
+    w = sample_weights(ts)
+    left, right = (m[sel] for m in sides_loaded(record))
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(10, 4.2), sharex=True, gridspec_kw={"height_ratios": [2.2, 1]})
+    ax.plot(ts, record["roll"][sel], color="#08306b", lw=1.2)
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_ylabel("roll (rad), + right side down")
+    bands = (("left feet alone", left & ~right, "#6baed6"), ("right feet alone", right & ~left, "#fd8d3c"),
+             ("both sides", left & right, "#31a354"), ("no foot", ~left & ~right, "0.85"))
+    for i, (label, mask, color) in enumerate(bands):
+        bars = [(ts[a], ts[b - 1] + w[b - 1] - ts[a]) for a, b in intervals(mask)]
+        bx.broken_barh(bars, (len(bands) - 1 - i, 0.85), facecolors=color)
+    bx.set_yticks([len(bands) - 1 - i + 0.42 for i in range(len(bands))])
+    bx.set_yticklabels([b[0] for b in bands], fontsize=8)
+    bx.set_xlabel("time (s)")
+    bx.set_xlim(ts[0], ts[-1] + w[-1])
+    ax.set_title(title or f"roll and the loaded side (> {LOAD_THRESHOLD:g} N)", loc="left", fontsize=10)
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     return _save(fig, out)
