@@ -14,9 +14,11 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
+from .analysis.phase_lags import LAG_TOLERANCE
 from .coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, DESCRIPTIONS
+from .experiments.gait_stages import DEFAULT_STAGES, parse_stages
 from .experiments.presets import CONTACTS, DEFAULT_CONTACT
-from .fmi.contract import GAITS
+from .fmi.contract import GAIT_CAVEATS, GAITS
 from .fmi.description import DEFAULT_FMU, FmuError
 from .plant.foot_contact import FOOT_CONTACT_SOLVERS
 from .plant.robot import RobotParams
@@ -52,6 +54,13 @@ def _parse_setting(text: str) -> tuple[str, object]:
         return _parse_param(text)
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"--planner {name}: {value!r} is not a number, true/false or none") from None
+
+
+def _parse_stages(text: str):
+    try:
+        return parse_stages(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _positive(text: str) -> float:
@@ -122,13 +131,8 @@ def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-#: the FMU's gaits this robot does not hold, what it does in them, and where the docs show it
-UNHELD_GAITS = {
-    "pace": "this robot cannot hold it (no hip abduction turns the trunk about one side's feet): it hops at "
-            "under half its speed at T 0.3-0.4 s and falls or goes backwards at longer periods",
-    "bound": "it does not move this robot forward yet: it falls or goes backwards",
-}
-UNHELD_DOC = 'docs/walking.md, "The bound and the pace"'
+#: the FMU's gaits this robot does not hold and what it does in them (their items in the model description)
+UNHELD_GAITS = GAIT_CAVEATS
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -146,8 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     walk.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
     walk.add_argument("--gait", choices=tuple(GAITS), default="walk",
-                      help="gait (default walk); " + "; ".join(f"the {g}: {what}" for g, what in UNHELD_GAITS.items())
-                           + f" ({UNHELD_DOC})")
+                      help="gait (default walk); not held: " + "; ".join(f"the {g}: {what}"
+                                                                          for g, what in UNHELD_GAITS.items()))
     walk.add_argument(
         "--no-heading-hold",
         action="store_true",
@@ -156,6 +160,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_walking_options(walk)
     _add_common(walk, "results/walk")
+
+    trans = sub.add_parser(
+        "transitions",
+        help="gait transitions while walking (walk -> trot -> walk by default)",
+        description="A closed-loop walk through a sequence of gait stages: each change sets the FMU's gait and "
+        "frequencies, and the FMU blends the phase lags over gaitTransitionTime. Writes record.csv, "
+        "settings.json, summary.json (per change how long the lags take; the largest step back), lags.png and "
+        "footfall.png (docs/walking.md, \"Gait transitions\").",
+    )
+    trans.add_argument("--stages", type=_parse_stages, default=DEFAULT_STAGES, metavar="GAIT:T:DUTY:SECONDS,...",
+                       help="the stages: gait, period s, duty factor, duration s, comma separated (default "
+                            + ",".join(f"{s.gait}:{s.period_s:g}:{s.duty:g}:{s.duration_s:g}" for s in DEFAULT_STAGES)
+                            + ")")
+    _add_walking_options(trans)
+    _add_common(trans, "results/transitions")
 
     fig2 = sub.add_parser(
         "fig2",
@@ -381,7 +400,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     except (FmuError, ValueError) as e:
         return _fail(str(e))
     if args.gait in UNHELD_GAITS:
-        print(f"warning: the {args.gait}: {UNHELD_GAITS[args.gait]} ({UNHELD_DOC})", file=sys.stderr)
+        print(f"warning: the {args.gait} is not held: {UNHELD_GAITS[args.gait]}", file=sys.stderr)
     variables = read_variables(args.fmu)
     v_expected = expected_speed(start_value(variables, "mu", params), start_value(variables, "omegaStance", params))
     try:
@@ -416,6 +435,36 @@ def cmd_walk(args: argparse.Namespace) -> int:
                                                                       "footfall.png")]
     print("wrote " + ", ".join(str(p) for p in written))
     return 0 if result.completed else 1
+
+
+def cmd_transitions(args: argparse.Namespace) -> int:
+    from .experiments.transitions import run_gait_transitions
+
+    unheld = [s.gait for s in args.stages if s.gait in UNHELD_GAITS]
+    for gait in dict.fromkeys(unheld):
+        print(f"warning: the {gait} is not held: {UNHELD_GAITS[gait]}", file=sys.stderr)
+    try:
+        summary = run_gait_transitions(args.out, args.stages, fmu_path=args.fmu, mode=args.mode,
+                                       controller=args.controller, parameters=dict(args.param), robot=_robot(args),
+                                       progress=not args.no_progress, step=args.step)
+    except FmuError as e:
+        return _fail(f"the FMU refused a call: {e}")
+    except ValueError as e:
+        return _fail(str(e))
+    ended = ("completed" if summary["completed"] else
+             summary["solver_failure"] or f"fell at {summary['fell_at_s']:.2f} s")
+    print(f"{' -> '.join(s.gait for s in args.stages)} ({args.mode} mode): {ended}; largest step back "
+          f"{summary['largest_step_back_m'] * 100:.1f} cm; gaitTransitionTime {summary['gait_transition_time_s']:g} s")
+    for st in summary["stages"]:
+        settled = st["lags_settled_after_s"]
+        settled_text = "never" if settled is None else f"{settled:.2f} s"
+        print(f"  {st['gait']:5s} {st['start_s']:5.1f}-{st['end_s']:5.1f} s: {st['speed_ratio']:+.2f} of its "
+              f"speed, |pitch| {st['max_abs_pitch_rad']:.3f}, |roll| {st['max_abs_roll_rad']:.3f} rad; lags within "
+              f"{LAG_TOLERANCE:g} of a period after {settled_text}, largest error after the blend "
+              f"{st['lag_error_after_blend']:.3f}")
+    files = ("record.csv", "settings.json", "summary.json", "lags.png", "footfall.png")
+    print(f"wrote {', '.join(str(args.out / n) for n in files)}")
+    return 0 if summary["completed"] else 1
 
 
 def _obstacle(args):
@@ -672,6 +721,7 @@ COMMANDS = {
     "sweep": cmd_sweep,
     "bench": cmd_bench,
     "walk": cmd_walk,
+    "transitions": cmd_transitions,
     "fig2": cmd_fig2,
     "cog-study": cmd_cog_study,
     "traverse": cmd_traverse,

@@ -249,3 +249,31 @@ def plot_side_support(record: Record, path: Path | str, t_range: tuple[float, fl
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     return _save(fig, out)
+
+
+def plot_lags(record: Record, path: Path | str, changes: list[tuple[float, str]],
+              targets: list[tuple[float, float, tuple[float, ...]]]) -> Path:
+    """Each leg's lag behind LF at its commanded touch-downs (cosim.analysis.phase_lags) over time, the
+    gaits' lags as lines over their stages (start s, end s, lags), the changes as vertical lines.
+    Writes a PNG and returns its path."""
+    from .phase_lags import touchdown_lags
+
+    touchdowns = touchdown_lags(record)
+    colors = ("#08306b", "#e6550d", "#31a354", "#756bb1")
+    fig, ax = plt.subplots(figsize=(10, 3.6))
+    for i, leg in enumerate(LEGS):
+        pts = [(d.time_s, d.lag) for d in touchdowns if d.leg == i]
+        if pts:
+            ax.plot(*zip(*pts), "o", ms=3, color=colors[i % len(colors)], label=leg)
+        for start, end, lags in targets:
+            ax.hlines(lags[i], start, end, colors=colors[i % len(colors)], lw=0.8, alpha=0.5)
+    for t, label in changes:
+        ax.axvline(t, color="0.4", lw=0.8, ls="--")
+        ax.text(t, 1.02, label, fontsize=8, ha="left", va="bottom")
+    ax.set_ylim(-0.05, 1.0)
+    ax.set_ylabel("lag behind LF (share of the period)")
+    ax.set_xlabel("time (s)")
+    ax.legend(loc="upper right", fontsize=8, ncol=4, bbox_to_anchor=(1.0, 1.16))
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    return _save(fig, out)

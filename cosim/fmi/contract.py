@@ -32,9 +32,26 @@ JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}.{joint}" for leg in LEGS for joint 
 if [f"{leg}.{joint}" for leg, joint, _ in _angle_inputs] != list(JOINT_NAMES):
     raise RuntimeError(f"{MODEL_DESCRIPTION}: the joint angle inputs are not in leg-major order")
 
+_GAIT_ITEMS = next(v for v in _MODEL.modelVariables if v.name == "gait").declaredType.items
 #: gait name -> value of the ``gait`` Enumeration (walk, trot, pace, bound)
-GAITS: dict[str, int] = {item.name: int(item.value)
-                         for item in next(v for v in _MODEL.modelVariables if v.name == "gait").declaredType.items}
+GAITS: dict[str, int] = {item.name: int(item.value) for item in _GAIT_ITEMS}
+#: the items' descriptions: "lags <one per leg>", then for a gait the co-simulated robot does not hold
+#: "; not held: <what it does>"
+_NOT_HELD = "; not held: "
+
+
+def _lags(description: str) -> tuple[float, ...]:
+    head = description.split(";")[0]
+    if not head.startswith("lags "):
+        raise RuntimeError(f"{MODEL_DESCRIPTION}: a gait item's description {description!r} does not start 'lags '")
+    return tuple(float(v) for v in head.removeprefix("lags ").split(","))
+
+
+#: gait name -> each leg's lag behind LEGS[0] as a share of the period, in LEGS' order
+GAIT_LAGS: dict[str, tuple[float, ...]] = {item.name: _lags(item.description) for item in _GAIT_ITEMS}
+#: gait name -> what the co-simulated robot does in it, for the gaits it does not hold (pace, bound)
+GAIT_CAVEATS: dict[str, str] = {item.name: item.description.split(_NOT_HELD, 1)[1]
+                                for item in _GAIT_ITEMS if _NOT_HELD in item.description}
 
 
 def is_front(leg: str) -> bool:

@@ -222,7 +222,8 @@ def test_choosing_a_gait_the_robot_does_not_hold_is_a_warning_naming_it():
     s.setInteger([refs()["gait"]], [3])
     assert s.fmi2ExitInitializationMode(s.component) == 1  # fmi2Warning
     warnings = [m for st, c, m in log.records if st == "WARNING" and c == "logStatusWarning"]
-    assert len(warnings) == 1 and "the pace is chosen at t = 0 s" in warnings[0] and "abduction" in warnings[0], log.text()
+    assert len(warnings) == 1, log.text()
+    assert "the pace is chosen at t = 0 s" in warnings[0] and "abduction" in warnings[0], log.text()
     log.clear()
     s.setInteger([refs()["gait"]], [2])
     assert s.fmi2DoStep(s.component, 0.0, H, 1) == 0

@@ -1,0 +1,156 @@
+"""Gait transitions while walking (issue 22): a run through a sequence of gait stages.
+
+The run starts in the first stage; each later stage begins with an :class:`Event` that sets the FMU's
+``gait`` and the stage's frequencies (``omegaStance``, ``omegaSwing`` from its period and duty factor),
+so that the FMU blends the phase lags over its ``gaitTransitionTime``. The controller's additions for
+a gait (``GAIT_ADDITIONS``: the trot's levelling on the pitch and stance-height compensation) follow
+the stages where the FMU lets them change (tunable parameters); a fixed one keeps the first stage's
+value. The summary gives, per change, how long the commanded touch-downs take to reach the new gait's
+lags (:mod:`cosim.analysis.phase_lags`), and over the run the largest step back of the COG and the
+attitude; per stage the speed against the kinematic speed.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+
+from ..analysis.gait import cog_setback
+from ..analysis.metrics import expected_speed, fit_speed
+from ..analysis.phase_lags import LAG_TOLERANCE, largest_lag_error, settling_time, touchdown_lags
+from ..coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, GAIT_ADDITIONS, controller_parameters
+from ..coupling.master import CosimConfig, Event, HeadingHold, run_cosim, save_result
+from ..fmi.contract import GAIT_LAGS, GAITS, gait_frequencies
+from ..fmi.description import DEFAULT_FMU, Variable, read_variables, start_value
+from ..plant.robot import RobotParams
+from .gait_stages import DEFAULT_STAGES, GaitStage
+
+#: s left out of each stage's start for its speed (the gait change and the speed's own settling)
+SPEED_SETTLE_S = 2.0
+
+
+def _tunable_additions(controller: str, before: str, after: str, variables: Mapping[str, Variable]) -> dict:
+    """The controller's gait additions that change from gait ``before`` to ``after`` and that the FMU
+    lets change while running (tunable), with their values in ``after`` (else the controller's or the
+    FMU's start value)."""
+    extra = GAIT_ADDITIONS.get(controller, {})
+    old, new = extra.get(GAITS[before], {}), extra.get(GAITS[after], {})
+    base = CONTROLLERS[controller]
+    out = {}
+    for name in {**old, **new}:
+        if variables[name].variability != "tunable":
+            continue
+        out[name] = new[name] if name in new else base[name] if name in base else start_value(variables, name)
+    return out
+
+
+def transition_plan(stages: Sequence[GaitStage], controller: str = DEFAULT_CONTROLLER,
+                    variables: Optional[Mapping[str, Variable]] = None,
+                    parameters: Optional[Mapping[str, object]] = None) -> tuple[dict, list[Event]]:
+    """The FMU start values (the first stage's inputs over ``parameters``) and an Event per later stage."""
+    variables = variables if variables is not None else read_variables(DEFAULT_FMU)
+    for s in stages:
+        s.validate()
+    start = {**(parameters or {}), **stages[0].inputs()}
+    events, t = [], 0.0
+    for before, after in zip(stages, stages[1:]):
+        t += before.duration_s
+        values = {**after.inputs(), **_tunable_additions(controller, before.gait, after.gait, variables)}
+        events.append(Event(time=t, values=values, label=f"{before.gait} to {after.gait}"))
+    return start, events
+
+
+@dataclass(frozen=True)
+class StageFigures:
+    gait: str
+    start_s: float
+    end_s: float
+    speed_ratio: float  #: steady speed over the stage after SPEED_SETTLE_S, over its kinematic speed
+    max_abs_pitch_rad: float
+    max_abs_roll_rad: float
+    #: s from the change into the stage until the touch-downs keep within LAG_TOLERANCE of its lags
+    #: (None: they never do; for the first stage, from the start)
+    lags_settled_after_s: Optional[float]
+    #: the largest lag error (share of the period) of the touch-downs from the FMU's gaitTransitionTime
+    #: after the change to the stage's end (for the first stage, from SPEED_SETTLE_S)
+    lag_error_after_blend: float
+
+
+def stage_figures(record, stages: Sequence[GaitStage], mu: float, transition_time: float) -> list[StageFigures]:
+    """Per stage, its speed, attitude and lags (of a record of a run through ``stages`` with the FMU's
+    ``gaitTransitionTime`` ``transition_time`` s)."""
+    t, x = record.time, record["cog.x"]
+    touchdowns = touchdown_lags(record)
+    out, start = [], 0.0
+    for stage in stages:
+        end = min(start + stage.duration_s, float(t[-1]))
+        sel = (t >= start) & (t <= end)
+        steady = (t >= start + SPEED_SETTLE_S) & (t <= end)
+        omega_stance = gait_frequencies(stage.period_s, stage.duty)["omegaStance"]
+        speed = fit_speed(t[steady], x[steady]) if steady.sum() > 2 else float("nan")
+        target = GAIT_LAGS[stage.gait]
+        out.append(StageFigures(
+            gait=stage.gait, start_s=start, end_s=end,
+            speed_ratio=speed / expected_speed(mu, omega_stance),
+            max_abs_pitch_rad=float(np.max(np.abs(record["pitch"][sel]))) if sel.any() else float("nan"),
+            max_abs_roll_rad=float(np.max(np.abs(record["roll"][sel]))) if sel.any() else float("nan"),
+            lags_settled_after_s=settling_time(touchdowns, target, start, end, LAG_TOLERANCE),
+            lag_error_after_blend=largest_lag_error(
+                touchdowns, target, start + (transition_time if start > 0 else SPEED_SETTLE_S), end),
+        ))
+        start += stage.duration_s
+    return out
+
+
+def run_gait_transitions(
+    out_dir: Path | str,
+    stages: Sequence[GaitStage] = DEFAULT_STAGES,
+    fmu_path: Path | str = DEFAULT_FMU,
+    mode: str = "position",
+    controller: str = DEFAULT_CONTROLLER,
+    parameters: Optional[Mapping[str, object]] = None,
+    robot: Optional[RobotParams] = None,
+    progress: bool = True,
+    step: float = 1e-3,
+) -> dict:
+    """A walk through ``stages`` with the heading hold: writes record.csv, settings.json, summary.json,
+    lags.png and footfall.png (around the first change) into ``out_dir`` and returns the summary."""
+    from ..analysis.plots import plot_footfall, plot_lags
+
+    variables = read_variables(fmu_path)
+    start, events = transition_plan(stages, controller, variables, parameters)
+    config = CosimConfig(duration=sum(s.duration_s for s in stages), step=step, mode=mode, fmu_path=Path(fmu_path),
+                         controller=controller, parameters=start, events=events, robot=robot or RobotParams(),
+                         heading=HeadingHold(), progress=progress)
+    config.validate()
+    result = run_cosim(config)
+    out = Path(out_dir)
+    save_result(result, out)
+    record = result.record
+    mu = start_value(variables, "mu", start)
+    transition_time = start_value(variables, "gaitTransitionTime", start)
+    figures = stage_figures(record, stages, mu, transition_time)
+    summary = {
+        "controller": controller,
+        "controller_parameters": controller_parameters(controller, GAITS[stages[0].gait]),
+        "mode": mode,
+        "completed": result.completed,
+        "fell_at_s": result.fell_at,
+        "solver_failure": result.solver_failure_message,
+        "gait_transition_time_s": transition_time,
+        "largest_step_back_m": cog_setback(record.time, record["cog.x"]),
+        "changes": [{"label": e.label, "at_s": e.time} for e in events],
+        "stages": [asdict(f) for f in figures],
+    }
+    with open(out / "summary.json", "w") as f:
+        json.dump(summary, f, indent=2, default=float)
+    plot_lags(record, out / "lags.png", changes=[(e.time, e.label) for e in events],
+              targets=[(f.start_s, f.end_s, GAIT_LAGS[f.gait]) for f in figures])
+    first = events[0].time
+    plot_footfall(record, out / "footfall.png", t_range=(max(0.0, first - 2.0), first + 3.0),
+                  title=f"footfall diagram around the {events[0].label} change at {first:g} s")
+    return summary

@@ -1,0 +1,93 @@
+"""Gait transitions (issue 22): the phase lags measured from the commanded stance, the stages and their
+events, and a short walk -> trot -> walk on the robot through the FMU."""
+
+import numpy as np
+import pytest
+
+from cosim.analysis.phase_lags import LAG_TOLERANCE, lag_error, settling_time, touchdown_lags
+from cosim.coupling.controllers import TROT
+from cosim.coupling.records import Record
+from cosim.experiments.gait_stages import GaitStage, parse_stages
+from cosim.fmi.contract import GAIT_LAGS, GAITS, LEGS, gait_frequencies
+from fmu_support import require_fmu
+
+
+def stance_record(phase_of_leg, t_end=8.0, dt=1e-3):
+    """A record whose ``<leg>.stance`` is 1 while ``phase_of_leg(leg_index, t)`` mod 1 is below 0.6."""
+    t = np.arange(0.0, t_end, dt)
+    cols = {"time": t}
+    for i, leg in enumerate(LEGS):
+        cols[f"{leg}.stance"] = (np.array([phase_of_leg(i, ti) % 1.0 for ti in t]) < 0.6).astype(float)
+    names = list(cols)
+    return Record(columns=names, data=np.column_stack([cols[n] for n in names]))
+
+
+def test_steady_lags_are_the_gaits_and_a_change_settles_when_its_touchdowns_reach_the_new_ones():
+    trot, walk = GAIT_LAGS["trot"], GAIT_LAGS["walk"]
+    period = 0.8
+
+    def phase(i, t):  # each leg's phase: the walk's lags until 4 s, then the trot's
+        lag = walk[i] if t < 4.0 else trot[i]
+        return t / period - lag
+
+    rec = stance_record(phase)
+    touchdowns = touchdown_lags(rec)
+    steady = [d for d in touchdowns if 1.0 < d.time_s < 3.9]
+    assert steady and all(lag_error(d.lag, walk[d.leg]) < 0.01 for d in steady)
+    after = [d for d in touchdowns if d.time_s > 5.0]
+    assert after and all(lag_error(d.lag, trot[d.leg]) < 0.01 for d in after)
+    settled = settling_time(touchdowns, trot, 4.0, tolerance=LAG_TOLERANCE)
+    assert settled is not None and 0.0 <= settled <= period
+    assert settling_time(touchdowns, trot, 0.0, 3.9) is None  # the walk never has the trot's lags
+
+
+def test_lag_error_is_circular():
+    assert lag_error(0.98, 0.0) == pytest.approx(0.02)
+    assert lag_error(0.25, 0.75) == pytest.approx(0.5)
+
+
+def test_stages_parse_and_bad_ones_are_refused_by_name():
+    stages = parse_stages("walk:1:0.75:6, trot:0.6:0.6:8")
+    assert stages == (GaitStage("walk", 1.0, 0.75, 6.0), GaitStage("trot", 0.6, 0.6, 8.0))
+    assert stages[1].inputs() == {"gait": GAITS["trot"], **gait_frequencies(0.6, 0.6)}
+    for text, named in (("walk:1:0.75:6", "two stages"), ("gallop:1:0.5:2,walk:1:0.75:2", "'gallop'"),
+                        ("walk:1:1.2:2,trot:0.6:0.6:2", "duty factor 1.2"), ("walk:1:0.75,trot:0.6:0.6:2", "expected"),
+                        ("walk:x:0.75:2,trot:0.6:0.6:2", "numbers"), ("walk:1:0.75:0,trot:0.6:0.6:2", "duration 0")):
+        with pytest.raises(ValueError, match=named):
+            parse_stages(text)
+
+
+def test_a_change_sets_the_gait_its_frequencies_and_the_tunable_additions_only():
+    from cosim.experiments.transitions import transition_plan
+    from cosim.fmi.description import read_variables
+
+    variables = read_variables(require_fmu())
+    stages = parse_stages("walk:1:0.75:3,trot:0.6:0.6:4,walk:1:0.75:4")
+    start, events = transition_plan(stages, "walking", variables)
+    assert start["gait"] == GAITS["walk"] and [e.time for e in events] == [3.0, 7.0]
+    to_trot, to_walk = (e.values for e in events)
+    assert to_trot["gait"] == GAITS["trot"] and to_trot["omegaStance"] == gait_frequencies(0.6, 0.6)["omegaStance"]
+    # the trot's stance-height compensation is tunable and follows the gait; its levelling on the pitch is
+    # a fixed parameter, kept from the start
+    tunable = {k for k in TROT if variables[k].variability == "tunable"}
+    assert tunable and tunable == {k for k in TROT if k in to_trot} == {k for k in TROT if k in to_walk}
+    assert all(to_trot[k] == TROT[k] for k in tunable)
+    assert all(to_walk[k] != TROT[k] for k in tunable)
+    assert not any(variables[k].variability == "fixed" for k in to_trot)
+
+
+def test_a_short_walk_trot_walk_on_the_robot_changes_its_lags_within_the_transition_time(tmp_path):
+    from cosim.experiments.transitions import run_gait_transitions
+
+    stages = parse_stages("walk:1:0.75:3,trot:0.6:0.6:4,walk:1:0.75:4")
+    s = run_gait_transitions(tmp_path, stages, fmu_path=require_fmu(), progress=False)
+    assert s["completed"], s
+    assert s["largest_step_back_m"] < 0.05  # issue 22: no step back over 5 cm
+    walk1, trot, walk2 = s["stages"]
+    for stage in (trot, walk2):  # every touch-down after the FMU's blend is in the new gait
+        assert stage["lag_error_after_blend"] <= LAG_TOLERANCE, stage
+        assert stage["lags_settled_after_s"] is not None
+    assert trot["max_abs_pitch_rad"] < 0.15 and trot["max_abs_roll_rad"] < 0.15
+    for stage in s["stages"]:
+        assert 0.75 <= stage["speed_ratio"] <= 1.25, stage
+    assert all((tmp_path / n).is_file() for n in ("record.csv", "summary.json", "lags.png", "footfall.png"))
