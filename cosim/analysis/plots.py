@@ -273,7 +273,7 @@ def plot_lags(record: Record, path: Path | str, changes: list[tuple[float, str]]
     ax.set_ylim(-0.05, 1.0)
     ax.set_ylabel("lag behind LF (share of the period)")
     ax.set_xlabel("time (s)")
-    ax.legend(loc="upper right", fontsize=8, ncol=4, bbox_to_anchor=(1.0, 1.16))
+    ax.legend(loc="upper center", fontsize=8, ncol=4, bbox_to_anchor=(0.5, -0.16))
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     return _save(fig, out)
