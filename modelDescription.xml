@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="QuadrupedCpg"
-  guid="{72bd5da7-2522-c7d7-3ee9-d9f7e1d4423b}"
+  guid="{cc3ec286-f95b-c325-dbb9-1a133bb8056f}"
   description="Hopf-oscillator central pattern generator for a quadruped with medium-value transition, rhythmic bias compensation and hip amplitude adjustment (Wu, Shao, Wang: Stable Quadruped Walking with the Adjustment of the Center of Gravity): joint angle commands and PD torques for 4 legs x (hip, knee)"
   author="The quadruped-cpg authors"
   version="0.1.0"
@@ -102,7 +102,7 @@
 
   <LogCategories>
     <Category name="logEvents" description="life cycle: instantiation, initialization, reset, termination, FMU state restored, gait changes"/>
-    <Category name="logStatusWarning" description="calls that return fmi2Warning (e.g. the amplitude adjustment of eq. (8) became clamped)"/>
+    <Category name="logStatusWarning" description="calls that return fmi2Warning: the amplitude adjustment of eq. (8) became clamped, or a gait the co-simulated robot does not hold was chosen"/>
     <Category name="logStatusDiscard" description="calls that return fmi2Discard (a status that is not available)"/>
     <Category name="logStatusError" description="calls that return fmi2Error: wrong call sequence, unknown value reference, bad value with its valid range"/>
     <Category name="logStatusFatal" description="calls that return fmi2Fatal (an internal error caught at the FMI boundary)"/>

@@ -75,6 +75,8 @@ __all__ = [
 #: ``<leg>.<joint>`` names, the order of every 8-vector (:data:`cosim.fmi.contract.JOINT_NAMES`)
 JOINTS = JOINT_NAMES
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+#: the log categories an instance keeps in :attr:`ControllerFmu.messages` without ``logging``
+WARNINGS_AND_ERRORS = ("logStatusWarning", "logStatusError", "logStatusFatal")
 
 
 # The FMI logger is variadic (a printf format and its arguments), which ctypes
@@ -222,6 +224,8 @@ class ControllerFmu:
         try:
             self.slave.instantiate(callbacks=LOG_CALLBACKS, loggingOn=logging)
             self._instantiated = True
+            if not logging:  # the FMU's warnings too (a gait the robot does not hold, a clamped amplitude)
+                self.slave.setDebugLogging(True, list(WARNINGS_AND_ERRORS))
             self.slave.setupExperiment(startTime=0.0)
             self._set_values(parameters)
             self.slave.enterInitializationMode()

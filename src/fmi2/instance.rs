@@ -282,7 +282,8 @@ impl Instance {
     /// and the step size, then advances the controller by `h` with the values
     /// set since the last step. Returns `fmi2Warning` (logged in
     /// `logStatusWarning`) for a step during which the amplitude adjustment of
-    /// eq. (8) became clamped, `fmi2OK` otherwise.
+    /// eq. (8) became clamped or the gait changed to one with a caveat
+    /// ([`Gait::caveat`]), `fmi2OK` otherwise.
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         const CALL: &str = "fmi2DoStep";
         self.logger.trace(|| {

@@ -56,7 +56,7 @@ impl Category {
                 "life cycle: instantiation, initialization, reset, termination, FMU state restored, gait changes"
             }
             Self::StatusWarning => {
-                "calls that return fmi2Warning (e.g. the amplitude adjustment of eq. (8) became clamped)"
+                "calls that return fmi2Warning: the amplitude adjustment of eq. (8) became clamped, or a gait the co-simulated robot does not hold was chosen"
             }
             Self::StatusDiscard => "calls that return fmi2Discard (a status that is not available)",
             Self::StatusError => {

@@ -91,3 +91,21 @@ def test_a_short_walk_trot_walk_on_the_robot_changes_its_lags_within_the_transit
     for stage in s["stages"]:
         assert 0.75 <= stage["speed_ratio"] <= 1.25, stage
     assert all((tmp_path / n).is_file() for n in ("record.csv", "summary.json", "lags.png", "footfall.png"))
+
+
+def test_a_short_bound_on_the_robot_commands_the_bounds_lags_and_the_fmu_warns():
+    """Issue 22's short bound: 4 s on the default floor. The bound does not move this robot forward
+    (docs/walking.md, "The bound and the pace"); what holds is that the FMU commands the bound's
+    footfalls (front pair together, hind pair half a period later) and says the gait is not held."""
+    from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim
+
+    params = {"gait": GAITS["bound"], **gait_frequencies(0.6, 0.5)}
+    r = run_cosim(CosimConfig(duration=4.0, fmu_path=require_fmu(), parameters=params, heading=HeadingHold(),
+                              progress=False))
+    assert r.solver_failure is None
+    warnings = [m for status, _, m in r.messages if status == "Warning" and "the bound is chosen" in m]
+    assert len(warnings) == 1, r.messages
+    touchdowns = [d for d in touchdown_lags(r.record) if d.time_s > 1.0]
+    assert len(touchdowns) >= 8
+    bound = GAIT_LAGS["bound"]
+    assert all(lag_error(d.lag, bound[d.leg]) <= LAG_TOLERANCE for d in touchdowns), touchdowns
