@@ -253,7 +253,10 @@ impl Instance {
             return fmi2Status_fmi2OK;
         };
         self.logger.status(fmi2Status_fmi2Warning, || {
-            format!("{call}: the {} is chosen at t = {t} s; it is not held: {caveat}", gait.name())
+            format!(
+                "{call}: the {} is chosen at t = {t} s; it is not held: {caveat}",
+                gait.name()
+            )
         });
         fmi2Status_fmi2Warning
     }

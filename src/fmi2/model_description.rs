@@ -181,7 +181,10 @@ fn generate(guid: &str) -> String {
     let _ = writeln!(x, "      <Enumeration>");
     for g in Gait::ALL {
         let lags = g.lags().map(|l| l.to_string()).join(", ");
-        let caveat = g.caveat().map(|c| format!("; not held: {c}")).unwrap_or_default();
+        let caveat = g
+            .caveat()
+            .map(|c| format!("; not held: {c}"))
+            .unwrap_or_default();
         let _ = writeln!(
             x,
             r#"        <Item name="{}" value="{}" description="lags {lags}{}"/>"#,
