@@ -139,7 +139,9 @@ TRIALS = tuple(
                   {"reach": 0.4, "push": 0.4, "front_hip": -0.2},
                   {"reach": 0.4, "push": 0.4, "front_hip": -0.2, "kp": 0.5, "kd": 0.05})
 ) + tuple({"period_s": period, "duty": duty, "reach": 0.4, "push": 0.4, "front_hip": -0.2}
-          for period in (0.4, 0.8) for duty in (0.4, 0.6))
+          for period in (0.4, 0.8) for duty in (0.4, 0.6)
+) + tuple({"period_s": 0.8, "duty": duty, "reach": 0.4, "push": 0.4, "front_hip": front}
+          for duty in (0.5, 0.6) for front in (-0.3, -0.4))
 
 
 def main(argv=None) -> int:

@@ -32,10 +32,6 @@ class GaitStage:
         return {"gait": GAITS[self.gait], **gait_frequencies(self.period_s, self.duty)}
 
 
-#: walk (the FMU's default T 1 s, duty 0.75) -> trot (T 0.6 s, duty 0.6) -> walk
-DEFAULT_STAGES = (GaitStage("walk", 1.0, 0.75, 6.0), GaitStage("trot", 0.6, 0.6, 8.0),
-                  GaitStage("walk", 1.0, 0.75, 8.0))
-
 
 def parse_stages(text: str) -> tuple[GaitStage, ...]:
     """Stages from ``gait:period:duty:duration,...`` (e.g. ``walk:1:0.75:6,trot:0.6:0.6:8``); ValueError
@@ -54,3 +50,7 @@ def parse_stages(text: str) -> tuple[GaitStage, ...]:
     if len(stages) < 2:
         raise ValueError(f"{text!r}: a transition needs two stages or more")
     return tuple(stages)
+
+
+#: walk (the FMU's default T 1 s, duty 0.75) for 6 s -> trot (T 0.6 s, duty 0.6) for 8 s -> walk for 8 s
+DEFAULT_STAGES = parse_stages("walk:1:0.75:6,trot:0.6:0.6:8,walk:1:0.75:8")
