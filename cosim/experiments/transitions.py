@@ -25,7 +25,8 @@ from ..analysis.phase_lags import LAG_TOLERANCE, largest_lag_error, settling_tim
 from ..coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, GAIT_ADDITIONS, controller_parameters
 from ..coupling.master import CosimConfig, Event, HeadingHold, run_cosim, save_result
 from ..fmi.contract import GAIT_LAGS, GAITS, gait_frequencies
-from ..fmi.description import DEFAULT_FMU, Variable, read_variables, start_value
+from ..fmi.description import DEFAULT_FMU, FmuError, Variable, read_variables, start_value
+from ..fmi.fmu import ControllerFmu
 from ..plant.robot import RobotParams
 from .gait_stages import DEFAULT_STAGES, GaitStage
 
@@ -62,6 +63,22 @@ def transition_plan(stages: Sequence[GaitStage], controller: str = DEFAULT_CONTR
         values = {**after.inputs(), **_tunable_additions(controller, before.gait, after.gait, variables)}
         events.append(Event(time=t, values=values, label=f"{before.gait} to {after.gait}"))
     return start, events
+
+
+def refuse_impossible_stages(fmu_path: Path | str, controller: str, start: Mapping[str, object],
+                             events: Sequence[Event]) -> None:
+    """Initializes the FMU alone with each stage's values, so that a stage the FMU would refuse mid-run
+    (a value out of its range, a network too stiff for the internal step) is refused before the run, by
+    name (ValueError)."""
+    base = {**controller_parameters(controller, int(start["gait"])), **start}
+    values = dict(base)
+    for label, extra in [("the first stage", {})] + [(f"the change {e.label} at {e.time:g} s", e.values)
+                                                      for e in events]:
+        values.update(extra)
+        try:
+            ControllerFmu(fmu_path, parameters=values).close()
+        except FmuError as error:
+            raise ValueError(f"{label}: {error}") from None
 
 
 @dataclass(frozen=True)
@@ -123,6 +140,7 @@ def run_gait_transitions(
 
     variables = read_variables(fmu_path)
     start, events = transition_plan(stages, controller, variables, parameters)
+    refuse_impossible_stages(fmu_path, controller, start, events)
     config = CosimConfig(duration=sum(s.duration_s for s in stages), step=step, mode=mode, fmu_path=Path(fmu_path),
                          controller=controller, parameters=start, events=events, robot=robot or RobotParams(),
                          heading=HeadingHold(), progress=progress)

@@ -76,6 +76,16 @@ def test_a_change_sets_the_gait_its_frequencies_and_the_tunable_additions_only()
     assert not any(variables[k].variability == "fixed" for k in to_trot)
 
 
+def test_a_stage_the_fmu_would_refuse_mid_run_is_refused_before_the_run_by_name(tmp_path):
+    from cosim.experiments.transitions import run_gait_transitions
+
+    # a trot at T 0.3 s, duty 0.7: the swing's 35 rad/s are too stiff for the FMU's default internal step
+    with pytest.raises(ValueError, match="the change walk to trot at 2 s: .*too stiff"):
+        run_gait_transitions(tmp_path, parse_stages("walk:1:0.75:2,trot:0.3:0.7:2"), fmu_path=require_fmu(),
+                             progress=False)
+    assert not (tmp_path / "record.csv").exists()
+
+
 def test_a_short_walk_trot_walk_on_the_robot_changes_its_lags_within_the_transition_time(tmp_path):
     from cosim.experiments.transitions import run_gait_transitions
 
