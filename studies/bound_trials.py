@@ -1,6 +1,6 @@
-"""Trials toward a forward bound (issue 22), measured in position mode: the FMU's commands reshaped in
-Python before they reach the servos, so that an idea is measured before it is built into the FMU.
-None of these is in the FMU; docs/walking.md ("The bound and the pace") gives what they did.
+"""Trials toward a forward bound (issue 22), measured in position mode (torque mode with ``servo_kp``):
+the FMU's commands reshaped in Python before they reach the servos, so that an idea is measured before
+it is built into the FMU. None of these is in the FMU; docs/walking.md ("The bound and the pace") gives what they did.
 
 Each run: a bound on the default floor, position mode, the heading hold, A 0.15 rad, the walking controller
 with the trot's two parts, 10 s by default, its figures over t >= 2 s. The shapes (per run, any together):
@@ -12,7 +12,11 @@ with the trot's two parts, 10 s by default, its figures over t >= 2 s. The shape
   (the leg lengthens by about 0.18 m/rad), launching the end that lifts next;
 * ``front_hip`` rad: the front legs' hip medium values moved by this (negative: the feet back, under
   the hips rather than ahead of them);
-* ``kp``, ``kd``: a stance-hip attitude servo, hip += kp * pitch + kd * pitch rate.
+* ``kp``, ``kd``: a stance-hip attitude servo, hip += kp * pitch + kd * pitch rate;
+* ``front_lift`` (p, rad): the front legs lift off early, the knee flexed by the angle from the share p of
+  their stance on (and the flexion carried into the first 40 % of the swing): a shorter front stance;
+* ``servo_kp`` N m/rad: torque mode with the FMU's PD gain ``kp`` at this (its ``kd`` scaled by the root of
+  the ratio), softer joints in stance; the shapes then act on the PD torques.
 
     .venv/bin/python studies/bound_trials.py [--duration 10] [--out results/bound-trials] [--only INDEX]
 
@@ -28,6 +32,8 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
@@ -38,7 +44,7 @@ from cosim.coupling.controllers import TROT  # noqa: E402
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, save_result  # noqa: E402
 from cosim.experiments.presets import DEFAULT_CONTACT, robot_with_contact  # noqa: E402
 from cosim.fmi.contract import FRONT_LEGS, GAITS, LEGS, STANDING_HIP, gait_frequencies, joint_var  # noqa: E402
-from cosim.fmi.description import DEFAULT_FMU  # noqa: E402
+from cosim.fmi.description import DEFAULT_FMU, read_variables, start_value  # noqa: E402
 from cosim.fmi.fmu import ControllerFmu  # noqa: E402
 
 MU = 0.0225  #: rad², A 0.15 rad
@@ -53,6 +59,7 @@ class ShapedFmu(ControllerFmu):
     def commands(self):
         cmd, rate, tau = super().commands()
         s = self.shape
+        cmd0, rate0 = cmd.copy(), rate.copy()
         d = dict(zip(self.diagnostic_names, self.diagnostics()))
         w_swing, w_stance = s["omega_swing"], s["omega_stance"]
         pitch = prate = 0.0
@@ -72,10 +79,25 @@ class ShapedFmu(ControllerFmu):
                 rate[hip] += shaped + r * w_swing * math.sin(phi)
             if z >= 0:
                 cmd[hip] += s.get("kp", 0.0) * pitch + s.get("kd", 0.0) * prate
+            lift = s.get("front_lift") if leg in FRONT_LEGS else None
+            if lift is not None:
+                start, flex = lift
+                if z >= 0 and phi / math.pi > start:
+                    f = min(1.0, (phi / math.pi - start) / 0.1)
+                    cmd[knee] += flex * f
+                    rate[knee] += flex / 0.1 * w_stance / math.pi if f < 1.0 else 0.0
+                elif z < 0 and (phi + math.pi) / math.pi < 0.4:
+                    cmd[knee] += flex * (1 - (phi + math.pi) / math.pi / 0.4)
+                    rate[knee] -= flex / 0.4 * w_swing / math.pi
+                continue  # a front leg that lifts early has no push-off
+            if z >= 0:
                 p = phi / math.pi
                 if s.get("push", 0.0) > 0 and p > PUSH_FROM:
                     cmd[knee] -= s["push"] * (p - PUSH_FROM) / (1 - PUSH_FROM)
                     rate[knee] -= s["push"] / (1 - PUSH_FROM) * w_stance / math.pi
+        if "servo_kp" in s:  # torque mode: the FMU's PD law on the reshaped commands, within its limit
+            tau = np.clip(tau + s["servo_kp"] * (cmd - cmd0) + s["servo_kd"] * (rate - rate0),
+                          -s["torque_limit"], s["torque_limit"])
         return cmd, rate, tau
 
 
@@ -85,10 +107,16 @@ def run_trial(args: tuple) -> dict:
     params = {"gait": GAITS["bound"], "mu": MU, **freqs, **TROT}
     if trial.get("front_hip"):
         params.update({joint_var(leg, "hip", "target"): STANDING_HIP + trial["front_hip"] for leg in FRONT_LEGS})
-    ShapedFmu.shape = {**trial, "omega_swing": freqs["omegaSwing"], "omega_stance": freqs["omegaStance"],
-                       "step": 1e-3}
+    shape = {**trial, "omega_swing": freqs["omegaSwing"], "omega_stance": freqs["omegaStance"], "step": 1e-3}
+    if "servo_kp" in trial:
+        kd = start_value(read_variables(DEFAULT_FMU), "kd") * math.sqrt(trial["servo_kp"] / start_value(
+            read_variables(DEFAULT_FMU), "kp"))
+        params.update(kp=trial["servo_kp"], kd=kd)
+        shape.update(servo_kd=kd, torque_limit=start_value(read_variables(DEFAULT_FMU), "torqueLimit"))
+    ShapedFmu.shape = shape
     master.ControllerFmu = ShapedFmu  # the master builds its FMU by this name
-    config = CosimConfig(duration=duration, mode="position", fmu_path=DEFAULT_FMU, parameters=params,
+    config = CosimConfig(duration=duration, mode="torque" if "servo_kp" in trial else "position",
+                         fmu_path=DEFAULT_FMU, parameters=params,
                          robot=robot_with_contact(DEFAULT_CONTACT), heading=HeadingHold(), progress=False,
                          controller="walking")
     result = run_cosim(config)
@@ -141,7 +169,11 @@ TRIALS = tuple(
 ) + tuple({"period_s": period, "duty": duty, "reach": 0.4, "push": 0.4, "front_hip": -0.2}
           for period in (0.4, 0.8) for duty in (0.4, 0.6)
 ) + tuple({"period_s": 0.8, "duty": duty, "reach": 0.4, "push": 0.4, "front_hip": front}
-          for duty in (0.5, 0.6) for front in (-0.3, -0.4))
+          for duty in (0.5, 0.6) for front in (-0.3, -0.4)
+) + tuple({"period_s": period, "duty": 0.5, "reach": 0.4, "push": 0.4, "front_hip": -0.2, "front_lift": (start, 0.5)}
+          for period in (0.6, 0.8) for start in (0.4, 0.6)
+) + tuple({"period_s": period, "duty": 0.5, "reach": 0.4, "push": 0.4, "front_hip": -0.2, "servo_kp": kp}
+          for period in (0.6, 0.8) for kp in (5000.0, 1500.0, 600.0))
 
 
 def main(argv=None) -> int:
@@ -165,7 +197,10 @@ def main(argv=None) -> int:
     (args.out / "rows.json").write_text(json.dumps(rows, indent=2))
     print("| T, duty | shape | speed | largest \\|pitch\\| | swing loaded |\n|---|---|---|---|---|")
     for r in rows:
-        shape = ", ".join(f"{k} {r[k]:g}" for k in ("reach", "push", "front_hip", "kp", "kd") if k in r) or "none"
+        shape = ", ".join(f"{k} {r[k]:g}" for k in ("reach", "push", "front_hip", "kp", "kd", "servo_kp")
+                          if k in r) or "none"
+        if "front_lift" in r:
+            shape += f", front_lift {r['front_lift'][0]:g} / {r['front_lift'][1]:g} rad"
         speed = f"{r['speed_ratio']:+.2f}" if r["fell_at_s"] is None else f"falls at {r['fell_at_s']:.1f} s"
         print(f"| {r['period_s']:g} s, {r['duty']:g} | {shape} | {speed} | {r['max_abs_pitch_rad']:.2f} rad | "
               f"{r['swing_loaded_share'] * 100:.0f} % |")
