@@ -16,7 +16,7 @@ from typing import Optional, Sequence
 
 from .analysis.phase_lags import LAG_TOLERANCE
 from .coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, DESCRIPTIONS
-from .experiments.gait_stages import DEFAULT_STAGES, parse_stages
+from .experiments.gait_stages import DEFAULT_STAGES, DEFAULT_STAGES_TEXT, parse_stages
 from .experiments.presets import CONTACTS, DEFAULT_CONTACT
 from .fmi.contract import GAIT_CAVEATS, GAITS
 from .fmi.description import DEFAULT_FMU, FmuError
@@ -131,8 +131,11 @@ def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-#: the FMU's gaits this robot does not hold and what it does in them (their items in the model description)
-UNHELD_GAITS = GAIT_CAVEATS
+def _warn_unheld(gaits) -> None:
+    """On stderr, what this robot does in each of ``gaits`` it does not hold (the model description's
+    caveats, cosim.fmi.contract.GAIT_CAVEATS)."""
+    for gait in dict.fromkeys(g for g in gaits if g in GAIT_CAVEATS):
+        print(f"warning: the {gait} is not held: {GAIT_CAVEATS[gait]}", file=sys.stderr)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -151,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--duration", type=_positive, default=20.0, help="simulated time, s (default 20)")
     walk.add_argument("--gait", choices=tuple(GAITS), default="walk",
                       help="gait (default walk); not held: " + "; ".join(f"the {g}: {what}"
-                                                                          for g, what in UNHELD_GAITS.items()))
+                                                                          for g, what in GAIT_CAVEATS.items()))
     walk.add_argument(
         "--no-heading-hold",
         action="store_true",
@@ -170,9 +173,8 @@ def build_parser() -> argparse.ArgumentParser:
         "footfall.png (docs/walking.md, \"Gait transitions\").",
     )
     trans.add_argument("--stages", type=_parse_stages, default=DEFAULT_STAGES, metavar="GAIT:T:DUTY:SECONDS,...",
-                       help="the stages: gait, period s, duty factor, duration s, comma separated (default "
-                            + ",".join(f"{s.gait}:{s.period_s:g}:{s.duty:g}:{s.duration_s:g}" for s in DEFAULT_STAGES)
-                            + ")")
+                       help=f"the stages: gait, period s, duty factor, duration s, comma separated (default "
+                            f"{DEFAULT_STAGES_TEXT})")
     _add_walking_options(trans)
     _add_common(trans, "results/transitions")
 
@@ -399,8 +401,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         config.validate()
     except (FmuError, ValueError) as e:
         return _fail(str(e))
-    if args.gait in UNHELD_GAITS:
-        print(f"warning: the {args.gait} is not held: {UNHELD_GAITS[args.gait]}", file=sys.stderr)
+    _warn_unheld([args.gait])
     variables = read_variables(args.fmu)
     v_expected = expected_speed(start_value(variables, "mu", params), start_value(variables, "omegaStance", params))
     try:
@@ -440,9 +441,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
 def cmd_transitions(args: argparse.Namespace) -> int:
     from .experiments.transitions import run_gait_transitions
 
-    unheld = [s.gait for s in args.stages if s.gait in UNHELD_GAITS]
-    for gait in dict.fromkeys(unheld):
-        print(f"warning: the {gait} is not held: {UNHELD_GAITS[gait]}", file=sys.stderr)
+    _warn_unheld(s.gait for s in args.stages)
     try:
         summary = run_gait_transitions(args.out, args.stages, fmu_path=args.fmu, mode=args.mode,
                                        controller=args.controller, parameters=dict(args.param), robot=_robot(args),

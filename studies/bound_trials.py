@@ -109,10 +109,10 @@ def run_trial(args: tuple) -> dict:
         params.update({joint_var(leg, "hip", "target"): STANDING_HIP + trial["front_hip"] for leg in FRONT_LEGS})
     shape = {**trial, "omega_swing": freqs["omegaSwing"], "omega_stance": freqs["omegaStance"], "step": 1e-3}
     if "servo_kp" in trial:
-        kd = start_value(read_variables(DEFAULT_FMU), "kd") * math.sqrt(trial["servo_kp"] / start_value(
-            read_variables(DEFAULT_FMU), "kp"))
+        variables = read_variables(DEFAULT_FMU)
+        kd = start_value(variables, "kd") * math.sqrt(trial["servo_kp"] / start_value(variables, "kp"))
         params.update(kp=trial["servo_kp"], kd=kd)
-        shape.update(servo_kd=kd, torque_limit=start_value(read_variables(DEFAULT_FMU), "torqueLimit"))
+        shape.update(servo_kd=kd, torque_limit=start_value(variables, "torqueLimit"))
     ShapedFmu.shape = shape
     master.ControllerFmu = ShapedFmu  # the master builds its FMU by this name
     config = CosimConfig(duration=duration, mode="torque" if "servo_kp" in trial else "position",

@@ -58,12 +58,17 @@ def lag_error(lag: float, target: float) -> float:
     return min(d, 1.0 - d)
 
 
+def _within(touchdowns: Sequence[Touchdown], start_s: float, end_s: float) -> list[Touchdown]:
+    """The touch-downs from ``start_s`` whose LF cycle ends by ``end_s``."""
+    return [d for d in touchdowns if start_s <= d.time_s and d.cycle_end_s <= end_s]
+
+
 def settling_time(touchdowns: Sequence[Touchdown], target: Sequence[float], change_s: float,
                   end_s: float = math.inf, tolerance: float = LAG_TOLERANCE) -> Optional[float]:
     """s from ``change_s`` to the first touch-down from which every touch-down whose LF cycle ends by
     ``end_s`` is within ``tolerance`` of ``target`` (one lag per leg, LEGS' order); None if none is (or
     none follow)."""
-    window = [d for d in touchdowns if change_s <= d.time_s and d.cycle_end_s <= end_s]
+    window = _within(touchdowns, change_s, end_s)
     if not window:
         return None
     bad = [k for k, d in enumerate(window) if lag_error(d.lag, target[d.leg]) > tolerance]
@@ -78,5 +83,5 @@ def largest_lag_error(touchdowns: Sequence[Touchdown], target: Sequence[float], 
                       end_s: float = math.inf) -> float:
     """The largest lag error of the touch-downs from ``start_s`` whose LF cycle ends by ``end_s`` (NaN if
     none)."""
-    errors = [lag_error(d.lag, target[d.leg]) for d in touchdowns if start_s <= d.time_s and d.cycle_end_s <= end_s]
+    errors = [lag_error(d.lag, target[d.leg]) for d in _within(touchdowns, start_s, end_s)]
     return max(errors) if errors else float("nan")

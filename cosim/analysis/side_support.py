@@ -51,10 +51,17 @@ def _line_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(cross) / np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-12)
 
 
+def _feet_loaded(record: Record) -> dict[str, np.ndarray]:
+    return {leg: record[f"{leg}.footForce"] > LOAD_THRESHOLD for leg in LEGS}
+
+
+def _sides(loaded: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    return loaded[LEFT[0]] | loaded[LEFT[1]], loaded[RIGHT[0]] | loaded[RIGHT[1]]
+
+
 def sides_loaded(record: Record) -> tuple[np.ndarray, np.ndarray]:
     """Per sample, whether a foot of the left side and whether one of the right side is loaded."""
-    loaded = {leg: record[f"{leg}.footForce"] > LOAD_THRESHOLD for leg in LEGS}
-    return loaded[LEFT[0]] | loaded[LEFT[1]], loaded[RIGHT[0]] | loaded[RIGHT[1]]
+    return _sides(_feet_loaded(record))
 
 
 def side_support(record: Record, settle: float = 2.0, weight: float = DEFAULT_WEIGHT) -> SideSupport:
@@ -62,24 +69,24 @@ def side_support(record: Record, settle: float = 2.0, weight: float = DEFAULT_WE
     robot of ``weight`` N."""
     t = record.time
     keep = t >= settle
-    loaded = {leg: record[f"{leg}.footForce"] > LOAD_THRESHOLD for leg in LEGS}
-    left, right = sides_loaded(record)
+    loaded = _feet_loaded(record)
+    left, right = _sides(loaded)
     left_alone, right_alone = left & ~right & keep, right & ~left & keep
+    alone = left_alone | right_alone
     n = max(int(keep.sum()), 1)
     acc = np.gradient(np.gradient(record["roll"], t), t)
     toward_free = np.concatenate([acc[left_alone], -acc[right_alone]])
     cog = record.stack(["cog.x", "cog.y"])
     offsets = []
-    for side, alone in ((LEFT, left_alone), (RIGHT, right_alone)):
-        both_feet = alone & loaded[side[0]] & loaded[side[1]]
+    for side, side_alone in ((LEFT, left_alone), (RIGHT, right_alone)):
+        both_feet = side_alone & loaded[side[0]] & loaded[side[1]]
         a = record.stack([f"{side[0]}.footCentre.x", f"{side[0]}.footCentre.y"])[both_feet]
         b = record.stack([f"{side[1]}.footCentre.x", f"{side[1]}.footCentre.y"])[both_feet]
         offsets.append(_line_distance(cog[both_feet], a, b))
     d = np.concatenate(offsets)
-    alone = left_alone | right_alone
     normal = sum(record[f"{leg}.footForce"] for leg in LEGS)
     return SideSupport(
-        one_side_share=float((left_alone | right_alone).sum() / n),
+        one_side_share=float(alone.sum() / n),
         both_sides_share=float((left & right & keep).sum() / n),
         airborne_share=float((~left & ~right & keep).sum() / n),
         cog_offset_median_m=float(np.median(d)) if d.size else float("nan"),

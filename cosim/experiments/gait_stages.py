@@ -53,4 +53,5 @@ def parse_stages(text: str) -> tuple[GaitStage, ...]:
 
 
 #: walk (the FMU's default T 1 s, duty 0.75) for 6 s -> trot (T 0.6 s, duty 0.6) for 8 s -> walk for 8 s
-DEFAULT_STAGES = parse_stages("walk:1:0.75:6,trot:0.6:0.6:8,walk:1:0.75:8")
+DEFAULT_STAGES_TEXT = "walk:1:0.75:6,trot:0.6:0.6:8,walk:1:0.75:8"
+DEFAULT_STAGES = parse_stages(DEFAULT_STAGES_TEXT)

@@ -65,18 +65,16 @@ def transition_plan(stages: Sequence[GaitStage], controller: str = DEFAULT_CONTR
     return start, events
 
 
-def refuse_impossible_stages(fmu_path: Path | str, controller: str, start: Mapping[str, object],
-                             events: Sequence[Event]) -> None:
+def refuse_impossible_stages(config: CosimConfig) -> None:
     """Initializes the FMU alone with each stage's values, so that a stage the FMU would refuse mid-run
     (a value out of its range, a network too stiff for the internal step) is refused before the run, by
     name (ValueError)."""
-    base = {**controller_parameters(controller, int(start["gait"])), **start}
-    values = dict(base)
+    values = dict(config.fmu_parameters)
     for label, extra in [("the first stage", {})] + [(f"the change {e.label} at {e.time:g} s", e.values)
-                                                      for e in events]:
+                                                      for e in config.events]:
         values.update(extra)
         try:
-            ControllerFmu(fmu_path, parameters=values).close()
+            ControllerFmu(config.fmu_path, parameters=values).close()
         except FmuError as error:
             raise ValueError(f"{label}: {error}") from None
 
@@ -140,10 +138,10 @@ def run_gait_transitions(
 
     variables = read_variables(fmu_path)
     start, events = transition_plan(stages, controller, variables, parameters)
-    refuse_impossible_stages(fmu_path, controller, start, events)
     config = CosimConfig(duration=sum(s.duration_s for s in stages), step=step, mode=mode, fmu_path=Path(fmu_path),
                          controller=controller, parameters=start, events=events, robot=robot or RobotParams(),
                          heading=HeadingHold(), progress=progress)
+    refuse_impossible_stages(config)  # before validate(): its refusals name the change
     config.validate()
     result = run_cosim(config)
     out = Path(out_dir)
