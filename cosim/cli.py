@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from .analysis.phase_lags import LAG_TOLERANCE
-from .coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, DESCRIPTIONS
+from .coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, DESCRIPTIONS, GAIT_ADDITIONS
 from .experiments.gait_stages import DEFAULT_STAGES, DEFAULT_STAGES_TEXT, parse_stages
 from .experiments.presets import CONTACTS, DEFAULT_CONTACT
 from .fmi.contract import GAIT_CAVEATS, GAITS
@@ -131,10 +131,12 @@ def _add_common(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _warn_unheld(gaits) -> None:
+def _warn_unheld(gaits, controller: str) -> None:
     """On stderr, what this robot does in each of ``gaits`` it does not hold (the model description's
-    caveats, cosim.fmi.contract.GAIT_CAVEATS)."""
-    for gait in dict.fromkeys(g for g in gaits if g in GAIT_CAVEATS):
+    caveats, cosim.fmi.contract.GAIT_CAVEATS), unless ``controller`` adds its own set for the gait (the
+    walking controller's bound)."""
+    own = GAIT_ADDITIONS.get(controller, {})
+    for gait in dict.fromkeys(g for g in gaits if g in GAIT_CAVEATS and GAITS[g] not in own):
         print(f"warning: the {gait} is not held: {GAIT_CAVEATS[gait]}", file=sys.stderr)
 
 
@@ -394,14 +396,14 @@ def cmd_walk(args: argparse.Namespace) -> int:
         controller=args.controller,
         parameters=params,
         robot=_robot(args),
-        heading=None if args.no_heading_hold else HeadingHold(),
+        heading=None if args.no_heading_hold else HeadingHold.for_gait(params["gait"]),
         progress=not args.no_progress,
     )
     try:
         config.validate()
     except (FmuError, ValueError) as e:
         return _fail(str(e))
-    _warn_unheld([args.gait])
+    _warn_unheld([args.gait], args.controller)
     variables = read_variables(args.fmu)
     v_expected = expected_speed(start_value(variables, "mu", params), start_value(variables, "omegaStance", params))
     try:
@@ -441,7 +443,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
 def cmd_transitions(args: argparse.Namespace) -> int:
     from .experiments.transitions import run_gait_transitions
 
-    _warn_unheld(s.gait for s in args.stages)
+    _warn_unheld((s.gait for s in args.stages), args.controller)
     try:
         summary = run_gait_transitions(args.out, args.stages, fmu_path=args.fmu, mode=args.mode,
                                        controller=args.controller, parameters=dict(args.param), robot=_robot(args),

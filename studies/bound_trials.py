@@ -1,22 +1,29 @@
 """Trials toward a forward bound (issue 22), measured in position mode (torque mode with ``servo_kp``):
 the FMU's commands reshaped in Python before they reach the servos, so that an idea is measured before
-it is built into the FMU. None of these is in the FMU; docs/walking.md ("The bound and the pace") gives what they did.
+it is built into the FMU. None of the shapes is in the FMU; docs/walking.md ("The bound and the pace") gives
+what they did. The search that found the walking controller's bound set (studies/bound_search.py) runs its
+candidates through :func:`run_trial` too.
 
 Each run: a bound on the default floor, position mode, the heading hold, A 0.15 rad, the walking controller
-with the trot's two parts, 10 s by default, its figures over t >= 2 s. The shapes (per run, any together):
+without its bound set and with the trot's two parts, 10 s by default, its figures over t >= 2 s. The shapes
+(per run, any together):
 
 * ``reach`` s: a swing hip that reaches its anterior extreme at the share s of the swing and holds it
   (x' = r cos(pi (1 - min(1, p/s))), p the swing's progress by the oscillator's phase), so that a foot
   landing early is no longer swinging forward;
-* ``push`` rad: a stance push-off, the knee extended by up to ``push`` over the stance's last 40 %
-  (the leg lengthens by about 0.18 m/rad), launching the end that lifts next;
-* ``front_hip`` rad: the front legs' hip medium values moved by this (negative: the feet back, under
-  the hips rather than ahead of them);
+* ``push`` rad: a stance push-off, the knee extended by up to ``push`` over the stance's last 40 % (from
+  the share ``push_from``, default 0.6; the leg lengthens by about 0.18 m/rad), launching the end that lifts
+  next;
+* ``front_hip``, ``hind_hip`` rad: the front (hind) legs' hip medium values moved by this (negative: the
+  feet back, positive: forward);
 * ``kp``, ``kd``: a stance-hip attitude servo, hip += kp * pitch + kd * pitch rate;
 * ``front_lift`` (p, rad): the front legs lift off early, the knee flexed by the angle from the share p of
   their stance on (and the flexion carried into the first 40 % of the swing): a shorter front stance;
 * ``servo_kp`` N m/rad: torque mode with the FMU's PD gain ``kp`` at this (its ``kd`` scaled by the root of
   the ratio), softer joints in stance; the shapes then act on the PD torques.
+
+And per run: ``fmu`` (FMU parameters over the above), ``torque`` (torque mode at the FMU's gains), ``hold``
+(the heading hold's gains, :class:`HeadingHold` keywords) or ``no_heading``.
 
     .venv/bin/python studies/bound_trials.py [--duration 10] [--out results/bound-trials] [--only INDEX]
 
@@ -40,14 +47,15 @@ if str(ROOT) not in sys.path:
 
 from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
 from cosim.coupling import master  # noqa: E402
-from cosim.coupling.controllers import TROT  # noqa: E402
+from cosim.coupling.controllers import BOUND, TROT  # noqa: E402
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, save_result  # noqa: E402
 from cosim.experiments.presets import DEFAULT_CONTACT, robot_with_contact  # noqa: E402
-from cosim.fmi.contract import FRONT_LEGS, GAITS, LEGS, STANDING_HIP, gait_frequencies, joint_var  # noqa: E402
+from cosim.fmi.contract import FRONT_LEGS, GAITS, HIND_LEGS, LEGS, STANDING_HIP, gait_frequencies, joint_var  # noqa: E402
 from cosim.fmi.description import DEFAULT_FMU, read_variables, start_value  # noqa: E402
 from cosim.fmi.fmu import ControllerFmu  # noqa: E402
 
 MU = 0.0225  #: rad², A 0.15 rad
+WITHOUT_BOUND_SET = {name: start_value(read_variables(DEFAULT_FMU), name) for name in BOUND}
 PUSH_FROM = 0.6  #: the push-off's start, as a share of the stance
 
 
@@ -92,9 +100,10 @@ class ShapedFmu(ControllerFmu):
                 continue  # a front leg that lifts early has no push-off
             if z >= 0:
                 p = phi / math.pi
-                if s.get("push", 0.0) > 0 and p > PUSH_FROM:
-                    cmd[knee] -= s["push"] * (p - PUSH_FROM) / (1 - PUSH_FROM)
-                    rate[knee] -= s["push"] / (1 - PUSH_FROM) * w_stance / math.pi
+                start = s.get("push_from", PUSH_FROM)
+                if s.get("push", 0.0) > 0 and p > start:
+                    cmd[knee] -= s["push"] * (p - start) / (1 - start)
+                    rate[knee] -= s["push"] / (1 - start) * w_stance / math.pi
         if "servo_kp" in s:  # torque mode: the FMU's PD law on the reshaped commands, within its limit
             tau = np.clip(tau + s["servo_kp"] * (cmd - cmd0) + s["servo_kd"] * (rate - rate0),
                           -s["torque_limit"], s["torque_limit"])
@@ -104,9 +113,13 @@ class ShapedFmu(ControllerFmu):
 def run_trial(args: tuple) -> dict:
     index, trial, duration, out = args
     freqs = gait_frequencies(trial["period_s"], trial["duty"])
-    params = {"gait": GAITS["bound"], "mu": MU, **freqs, **TROT}
+    # the walking controller without its bound set (the set's values at the FMU's defaults), with the trot's parts
+    params = {"gait": GAITS["bound"], "mu": MU, **freqs, **WITHOUT_BOUND_SET, **TROT}
     if trial.get("front_hip"):
         params.update({joint_var(leg, "hip", "target"): STANDING_HIP + trial["front_hip"] for leg in FRONT_LEGS})
+    params.update(trial.get("fmu", {}))
+    if trial.get("hind_hip"):
+        params.update({joint_var(leg, "hip", "target"): STANDING_HIP + trial["hind_hip"] for leg in HIND_LEGS})
     shape = {**trial, "omega_swing": freqs["omegaSwing"], "omega_stance": freqs["omegaStance"], "step": 1e-3}
     if "servo_kp" in trial:
         variables = read_variables(DEFAULT_FMU)
@@ -115,12 +128,15 @@ def run_trial(args: tuple) -> dict:
         shape.update(servo_kd=kd, torque_limit=start_value(variables, "torqueLimit"))
     ShapedFmu.shape = shape
     master.ControllerFmu = ShapedFmu  # the master builds its FMU by this name
-    config = CosimConfig(duration=duration, mode="torque" if "servo_kp" in trial else "position",
+    hold = None if trial.get("no_heading") else HeadingHold(**trial.get("hold", {}))
+    config = CosimConfig(duration=duration, mode="torque" if "servo_kp" in trial or trial.get("torque") else "position",
                          fmu_path=DEFAULT_FMU, parameters=params,
-                         robot=robot_with_contact(DEFAULT_CONTACT), heading=HeadingHold(), progress=False,
+                         robot=robot_with_contact(DEFAULT_CONTACT),
+                         heading=hold, progress=False,
                          controller="walking")
     result = run_cosim(config)
-    save_result(result, Path(out) / f"trial-{index:02d}")
+    if out:
+        save_result(result, Path(out) / f"trial-{index:02d}")
     s = walk_summary(result.record, expected=expected_speed(MU, freqs["omegaStance"]))
     return {**trial, "fell_at_s": result.fell_at, "speed_ratio": s["speed_ratio"],
             "max_abs_pitch_rad": s["max_abs_pitch_rad"], "swing_loaded_share": s["swing_loaded_share"]}

@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Optional
 
+from ..fmi.contract import GAITS
 from ..fmi.description import DEFAULT_FMU, FmuError, check_values, read_variables
 from ..fmi.fmu import ControllerFmu
 from ..plant.foot_contact import describe_foot_contact
@@ -127,6 +128,13 @@ class HeadingHold:
     def __post_init__(self) -> None:
         self._filtered: Optional[tuple[float, float]] = None
         self._integral = 0.0  # m s, of the filtered lateral error
+
+    @classmethod
+    def for_gait(cls, gait: int) -> "HeadingHold":
+        """The hold for a run in ``gait`` (the FMU's value): the defaults, and in a bound (4) gentler gains
+        (k_yaw = k_lateral = 1): a bound stands on one pair at a time, and the defaults' steer, one side's
+        amplitudes shortened, rocks its yaw and roll until it falls (docs/walking.md, "The bound")."""
+        return cls(k_yaw=1.0, k_lateral=1.0) if int(gait) == GAITS["bound"] else cls()
 
     def reset(self) -> None:
         self._filtered = None

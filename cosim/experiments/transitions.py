@@ -3,11 +3,13 @@
 The run starts in the first stage; each later stage begins with an :class:`Event` that sets the FMU's
 ``gait`` and the stage's frequencies (``omegaStance``, ``omegaSwing`` from its period and duty factor),
 so that the FMU blends the phase lags over its ``gaitTransitionTime``. The controller's additions for
-a gait (``GAIT_ADDITIONS``: the trot's levelling on the pitch and stance-height compensation) follow
-the stages where the FMU lets them change (tunable parameters); a fixed one keeps the first stage's
-value. The summary gives, per change, how long the commanded touch-downs take to reach the new gait's
-lags (:mod:`cosim.analysis.phase_lags`), and over the run the largest step back of the COG and the
-attitude; per stage the speed against the kinematic speed.
+a gait (``GAIT_ADDITIONS``: the trot's levelling on the pitch and stance-height compensation, the
+bound's hip medium values, low swing and levelling) follow the stages where the FMU lets them change (tunable
+parameters and inputs); a fixed one (``levellingPitchGain``, ``kneeSwing``) keeps the first stage's value.
+A run with a bound in it holds its heading with the bound's gentler gains throughout. The summary gives,
+per change, how long the commanded touch-downs take to reach the new gait's lags
+(:mod:`cosim.analysis.phase_lags`), and over the run the largest step back of the COG and the attitude; per
+stage the speed against the kinematic speed.
 """
 
 from __future__ import annotations
@@ -36,14 +38,14 @@ SPEED_SETTLE_S = 2.0
 
 def _tunable_additions(controller: str, before: str, after: str, variables: Mapping[str, Variable]) -> dict:
     """The controller's gait additions that change from gait ``before`` to ``after`` and that the FMU
-    lets change while running (tunable), with their values in ``after`` (else the controller's or the
-    FMU's start value)."""
+    lets change while running (tunable parameters and inputs: the bound's hip medium values), with their
+    values in ``after`` (else the controller's or the FMU's start value)."""
     extra = GAIT_ADDITIONS.get(controller, {})
     old, new = extra.get(GAITS[before], {}), extra.get(GAITS[after], {})
     base = CONTROLLERS[controller]
     out = {}
     for name in {**old, **new}:
-        if variables[name].variability != "tunable":
+        if variables[name].variability != "tunable" and variables[name].causality != "input":
             continue
         out[name] = new[name] if name in new else base[name] if name in base else start_value(variables, name)
     return out
@@ -140,7 +142,8 @@ def run_gait_transitions(
     start, events = transition_plan(stages, controller, variables, parameters)
     config = CosimConfig(duration=sum(s.duration_s for s in stages), step=step, mode=mode, fmu_path=Path(fmu_path),
                          controller=controller, parameters=start, events=events, robot=robot or RobotParams(),
-                         heading=HeadingHold(), progress=progress)
+                         heading=HeadingHold.for_gait(GAITS["bound"] if any(s.gait == "bound" for s in stages)
+                                                      else GAITS[stages[0].gait]), progress=progress)
     refuse_impossible_stages(config)  # before validate(): its refusals name the change
     config.validate()
     result = run_cosim(config)

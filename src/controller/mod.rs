@@ -136,9 +136,10 @@ impl Gait {
         }
     }
 
-    /// What a user choosing the gait should know: the pace and the bound are
-    /// not held by the paper's robot as co-simulated (docs/walking.md, "The
-    /// bound and the pace"); the FMU's description and log carry it.
+    /// What a user choosing the gait should know: the pace is not held by the
+    /// paper's robot as co-simulated, the bound not with the paper's CPG alone
+    /// (docs/walking.md, "The bound and the pace"); the FMU's description and
+    /// log carry it.
     #[must_use]
     pub const fn caveat(self) -> Option<&'static str> {
         match self {
@@ -150,8 +151,11 @@ impl Gait {
                  backwards at longer periods (docs/walking.md, \"The bound and the pace\")",
             ),
             Gait::Bound => Some(
-                "the co-simulated robot pitches over its support pair, lands its swing feet early and \
-                 goes backwards or falls (docs/walking.md, \"The bound and the pace\")",
+                "with the paper's CPG alone the co-simulated robot pitches over its support pair, lands \
+                 its swing feet early and goes backwards or falls; it bounds forward at T 0.5-0.8 s with \
+                 its feet gathered under the trunk (hind hip medium values +0.4 rad, front -0.1 rad from \
+                 the initial posture), a low swing (kneeSwing 0.15 rad) and gentle steering \
+                 (docs/walking.md, \"The bound and the pace\")",
             ),
         }
     }

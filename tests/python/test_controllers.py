@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import pytest
 
-from cosim.coupling.controllers import CONTROLLERS, CROUCH, TROT, WALKING, controller_parameters
+from cosim.coupling.controllers import BOUND, CONTROLLERS, CROUCH, TROT, WALKING, controller_parameters
 from cosim.coupling.master import CosimConfig
-from cosim.fmi.contract import GAITS
+from cosim.fmi.contract import FRONT_LEGS, GAITS, HIND_LEGS, STANDING_HIP, joint_var
 from cosim.fmi.description import DEFAULT_FMU, read_variables, start_value
 from cosim.plant.robot import RobotParams
 from cosim.sweep.spec import FACTORS
@@ -20,14 +20,25 @@ def test_the_papers_cpg_is_the_fmus_defaults_in_every_gait_and_scenario():
             assert controller_parameters("paper", gait, scenario) == {}
 
 
-def test_the_walking_controller_adds_the_trots_and_the_traversals_parts():
+def test_the_walking_controller_adds_the_trots_the_bounds_and_the_traversals_parts():
     assert controller_parameters("walking") == dict(WALKING)
     assert controller_parameters("walking", GAITS["trot"]) == {**WALKING, **TROT}
+    assert controller_parameters("walking", GAITS["bound"]) == {**WALKING, **BOUND}
+    assert controller_parameters("walking", GAITS["pace"]) == dict(WALKING)
     assert controller_parameters("walking", scenario="traverse") == {**WALKING, **CROUCH}
     # every part is an FMU switch or parameter whose default is the paper's (off or 0)
     variables = read_variables(DEFAULT_FMU)
     for name in {**WALKING, **TROT, **CROUCH}:
         assert start_value(variables, name) in (False, 0.0), name
+    # the bound's: its feet gathered under the trunk (hind forward, front back), a lower swing than the
+    # paper's and a little levelling on the pitch, within the FMU's ranges
+    hind = {BOUND[joint_var(leg, "hip", "target")] for leg in HIND_LEGS}
+    front = {BOUND[joint_var(leg, "hip", "target")] for leg in FRONT_LEGS}
+    assert len(hind) == len(front) == 1 and min(hind) > STANDING_HIP > max(front)
+    assert 0 < BOUND["kneeSwing"] < start_value(variables, "kneeSwing")
+    assert 0 < BOUND["levellingPitchGain"] < TROT["levellingPitchGain"]
+    from cosim.fmi.description import check_values
+    check_values(variables, dict(BOUND))
 
 
 def test_the_defaults_are_the_same_wherever_a_user_meets_them():

@@ -76,6 +76,23 @@ def test_a_change_sets_the_gait_its_frequencies_and_the_tunable_additions_only()
     assert not any(variables[k].variability == "fixed" for k in to_trot)
 
 
+def test_a_change_into_the_bound_sets_its_hip_medium_values_and_a_change_out_restores_them():
+    from cosim.coupling.controllers import BOUND
+    from cosim.experiments.transitions import transition_plan
+    from cosim.fmi.contract import STANDING_HIP
+    from cosim.fmi.description import read_variables
+
+    variables = read_variables(require_fmu())
+    stages = parse_stages("walk:1:0.75:3,bound:0.6:0.5:4,walk:1:0.75:4")
+    _, events = transition_plan(stages, "walking", variables)
+    to_bound, to_walk = (e.values for e in events)
+    hips = {k for k in BOUND if variables[k].causality == "input"}
+    assert hips and all(to_bound[k] == BOUND[k] for k in hips)
+    assert all(to_walk[k] == pytest.approx(STANDING_HIP) for k in hips)
+    # the swing's flexion and the levelling on the pitch are fixed: they keep the walk's values
+    assert "kneeSwing" not in to_bound and "levellingPitchGain" not in to_bound
+
+
 def test_a_stage_the_fmu_would_refuse_mid_run_is_refused_before_the_run_by_name(tmp_path):
     from cosim.experiments.transitions import run_gait_transitions
 
@@ -103,19 +120,45 @@ def test_a_short_walk_trot_walk_on_the_robot_changes_its_lags_within_the_transit
     assert all((tmp_path / n).is_file() for n in ("record.csv", "summary.json", "lags.png", "footfall.png"))
 
 
-def test_a_short_bound_on_the_robot_commands_the_bounds_lags_and_the_fmu_warns():
-    """Issue 22's short bound: 4 s on the default floor. The bound does not move this robot forward
-    (docs/walking.md, "The bound and the pace"); what holds is that the FMU commands the bound's
-    footfalls (front pair together, hind pair half a period later) and says the gait is not held."""
+def bound_on_the_robot(controller: str, parameters=None, duration: float = 8.0):
+    """A bound at T 0.6 s, duty 0.5 on the default floor with the heading hold a user gets, and its summary."""
+    from cosim.analysis.metrics import expected_speed, walk_summary
     from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim
+    from cosim.fmi.description import read_variables, start_value
 
-    params = {"gait": GAITS["bound"], **gait_frequencies(0.6, 0.5)}
-    r = run_cosim(CosimConfig(duration=4.0, fmu_path=require_fmu(), parameters=params, heading=HeadingHold(),
-                              progress=False))
-    assert r.solver_failure is None
+    freqs = gait_frequencies(0.6, 0.5)
+    params = {"gait": GAITS["bound"], **freqs, **(parameters or {})}
+    hold = HeadingHold.for_gait(GAITS["bound"]) if parameters is None else HeadingHold()
+    r = run_cosim(CosimConfig(duration=duration, fmu_path=require_fmu(), controller=controller, parameters=params,
+                              heading=hold, progress=False))
+    mu = start_value(read_variables(require_fmu()), "mu")
+    return r, walk_summary(r.record, expected=expected_speed(mu, freqs["omegaStance"]))
+
+
+def test_the_walking_controllers_bound_goes_forward_level_in_the_bounds_footfalls_and_the_fmu_warns():
+    """Issue 22's short bound: 8 s. With the walking controller's bound set (the feet gathered under the
+    trunk, a low swing, the bound's gentler heading hold; docs/walking.md, "The bound") the robot bounds
+    forward near its kinematic speed with |pitch| < 0.25 rad, the FMU commands the bound's footfalls (front
+    pair together, hind pair half a period later), and it warns that its paper's CPG alone does not hold
+    the gait."""
+    r, s = bound_on_the_robot("walking")
+    assert r.completed and r.fell_at is None and r.solver_failure is None
+    assert 0.75 <= s["speed_ratio"] <= 1.25, s
+    assert s["max_abs_pitch_rad"] < 0.25, s
     warnings = [m for status, _, m in r.messages if status == "Warning" and "the bound is chosen" in m]
     assert len(warnings) == 1, r.messages
     touchdowns = [d for d in touchdown_lags(r.record) if d.time_s > 1.0]
-    assert len(touchdowns) >= 8
+    assert len(touchdowns) >= 16
     bound = GAIT_LAGS["bound"]
     assert all(lag_error(d.lag, bound[d.leg]) <= LAG_TOLERANCE for d in touchdowns), touchdowns
+
+
+def test_without_the_bound_set_the_same_bound_goes_backwards():
+    """The alternative the set is measured against: the walking controller with the set's values at the
+    FMU's defaults and the default heading hold does not move the robot forward."""
+    from cosim.coupling.controllers import BOUND
+    from cosim.fmi.description import read_variables, start_value
+
+    variables = read_variables(require_fmu())
+    r, s = bound_on_the_robot("walking", {name: start_value(variables, name) for name in BOUND})
+    assert r.fell_at is not None or s["speed_ratio"] < 0.3, s
