@@ -6,7 +6,8 @@ so that the FMU blends the phase lags over its ``gaitTransitionTime``. The contr
 a gait (``GAIT_ADDITIONS``: the trot's levelling on the pitch and stance-height compensation, the
 bound's hip medium values, low swing and levelling) follow the stages where the FMU lets them change (tunable
 parameters and inputs); a fixed one (``levellingPitchGain``, ``kneeSwing``) keeps the first stage's value.
-A run with a bound in it holds its heading with the bound's gentler gains throughout. The summary gives,
+The heading hold takes each stage's gains (:meth:`HeadingHold.for_gait`: the bound's gentler ones in a
+bound stage). The summary gives,
 per change, how long the commanded touch-downs take to reach the new gait's lags
 (:mod:`cosim.analysis.phase_lags`), and over the run the largest step back of the COG and the attitude; per
 stage the speed against the kinematic speed.
@@ -36,6 +37,25 @@ from .gait_stages import DEFAULT_STAGES, GaitStage
 SPEED_SETTLE_S = 2.0
 
 
+@dataclass
+class StagedHeadingHold(HeadingHold):
+    """The heading hold with the gains of the stage it is in (:meth:`HeadingHold.for_gait`); ``stages``
+    are (start s, gait value) in time order. Its time is the sum of the steps it was called with."""
+
+    stages: tuple = ()
+
+    def reset(self) -> None:
+        super().reset()
+        self._time = 0.0
+
+    def steer(self, yaw: float, y: float, dt: float = 1e-3) -> float:
+        self._time = getattr(self, "_time", 0.0) + dt
+        gait = [g for start, g in self.stages if start <= self._time + 1e-9][-1]
+        gains = HeadingHold.for_gait(gait)
+        self.k_yaw, self.k_lateral = gains.k_yaw, gains.k_lateral
+        return super().steer(yaw, y, dt)
+
+
 def _tunable_additions(controller: str, before: str, after: str, variables: Mapping[str, Variable]) -> dict:
     """The controller's gait additions that change from gait ``before`` to ``after`` and that the FMU
     lets change while running (tunable parameters and inputs: the bound's hip medium values), with their
@@ -49,6 +69,12 @@ def _tunable_additions(controller: str, before: str, after: str, variables: Mapp
             continue
         out[name] = new[name] if name in new else base[name] if name in base else start_value(variables, name)
     return out
+
+
+def staged_hold(stages: Sequence[GaitStage]) -> StagedHeadingHold:
+    """The heading hold of a run through ``stages``: each stage's gains from its start on."""
+    starts = np.cumsum([0.0] + [s.duration_s for s in stages[:-1]])
+    return StagedHeadingHold(stages=tuple((float(t), GAITS[s.gait]) for t, s in zip(starts, stages)))
 
 
 def transition_plan(stages: Sequence[GaitStage], controller: str = DEFAULT_CONTROLLER,
@@ -142,8 +168,7 @@ def run_gait_transitions(
     start, events = transition_plan(stages, controller, variables, parameters)
     config = CosimConfig(duration=sum(s.duration_s for s in stages), step=step, mode=mode, fmu_path=Path(fmu_path),
                          controller=controller, parameters=start, events=events, robot=robot or RobotParams(),
-                         heading=HeadingHold.for_gait(GAITS["bound"] if any(s.gait == "bound" for s in stages)
-                                                      else GAITS[stages[0].gait]), progress=progress)
+                         heading=staged_hold(stages), progress=progress)
     refuse_impossible_stages(config)  # before validate(): its refusals name the change
     config.validate()
     result = run_cosim(config)
