@@ -57,3 +57,13 @@ def test_an_unknown_controller_or_scenario_is_refused_with_the_choices():
     with pytest.raises(ValueError, match="scenario 'run' is not one of walk, traverse"):
         CosimConfig(scenario="run").validate()
     assert set(CONTROLLERS) == {"walking", "paper"}
+
+
+def test_the_cli_warns_of_an_unheld_gait_unless_the_controller_adds_its_own_set(capsys):
+    from cosim.cli import _warn_unheld
+
+    _warn_unheld(["bound", "pace"], "walking")  # the walking controller has a bound set, no pace set
+    err = capsys.readouterr().err
+    assert "the pace is not held" in err and "the bound" not in err
+    _warn_unheld(["bound"], "paper")
+    assert "the bound is not held: with the paper's CPG alone" in capsys.readouterr().err
