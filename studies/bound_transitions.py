@@ -34,7 +34,8 @@ RUNS = (
     *((f"blend {blend:g} s, hips {hips:g} s", blend, hips, "position", THROUGH_TROT.format(duty=0.5))
       for blend in (0.5, 2.0) for hips in (1.0, 3.0)),
     ("hips 3 s", 1.0, 3.0, "position", THROUGH_TROT.format(duty=0.5)),
-    *((f"straight to the walk, hips {hips:g} s", 1.0, hips, "position", STRAIGHT_TO_WALK) for hips in (1.0, 3.0)),
+    *((f"straight to the walk, hips {hips:g} s", 1.0, hips, "position", STRAIGHT_TO_WALK)
+      for hips in (1.0, 3.0)),
     *((f"bound duty 0.6, hips {hips:g} s", 1.0, hips, "position", THROUGH_TROT.format(duty=0.6)) for hips in (1.0, 3.0)),
     ("hips 3 s, torque", 1.0, 3.0, "torque", THROUGH_TROT.format(duty=0.5)),
     ("straight to the walk, torque", 1.0, 1.0, "torque", STRAIGHT_TO_WALK),
@@ -61,7 +62,8 @@ def main(argv=None) -> int:
     print("| run | completed | largest step back | each stage's speed; largest \\|pitch\\| |\n|---|---|---|---|")
     for r in rows:
         stages = ", ".join(f"{g} {v:+.2f}; {p:.2f}" for g, v, p in r["stages"])
-        print(f"| {r['name']} | {'yes' if r['completed'] else 'falls'} | {r['largest_step_back_m'] * 100:.1f} cm | {stages} |")
+        done = "yes" if r["completed"] else "falls"
+        print(f"| {r['name']} | {done} | {r['largest_step_back_m'] * 100:.1f} cm | {stages} |")
     return 0
 
 
