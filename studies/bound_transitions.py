@@ -36,7 +36,8 @@ RUNS = (
     ("hips 3 s", 1.0, 3.0, "position", THROUGH_TROT.format(duty=0.5)),
     *((f"straight to the walk, hips {hips:g} s", 1.0, hips, "position", STRAIGHT_TO_WALK)
       for hips in (1.0, 3.0)),
-    *((f"bound duty 0.6, hips {hips:g} s", 1.0, hips, "position", THROUGH_TROT.format(duty=0.6)) for hips in (1.0, 3.0)),
+    *((f"bound duty 0.6, hips {hips:g} s", 1.0, hips, "position", THROUGH_TROT.format(duty=0.6))
+      for hips in (1.0, 3.0)),
     ("hips 3 s, torque", 1.0, 3.0, "torque", THROUGH_TROT.format(duty=0.5)),
     ("straight to the walk, torque", 1.0, 1.0, "torque", STRAIGHT_TO_WALK),
     ("bound duty 0.6, torque", 1.0, 1.0, "torque", THROUGH_TROT.format(duty=0.6)),
