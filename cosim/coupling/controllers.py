@@ -45,7 +45,7 @@ BOUND_HIP_SHIFT: Mapping[str, float] = MappingProxyType({"front": -0.1, "hind": 
 #: ``gait`` 4). A bound stands on one pair at a time, and gravity's moment about that pair's feet, m·g·d
 #: with d the COG's distance from them, pitches the robot over them: 0.45 m with the feet under the hips.
 #: The hips' medium values gather the feet under the trunk (:data:`BOUND_HIP_SHIFT`), the hind feet far
-#: forward as in an animal's bound, which shortens d to a median 0.17 m (hind) and 0.32 m (front); the swing
+#: forward, which shortens d to a median 0.17 m (hind) and 0.32 m (front); the swing
 #: is low (``kneeSwing`` 0.15 rad) and the levelling acts a little on the pitch (``levellingPitchGain``
 #: 0.1, a tenth of the trot's). docs/walking.md, "The bound and the pace", has the search that found
 #: them and what each does; the run's heading hold is gentler too (:meth:`HeadingHold.for_gait`). The hip
