@@ -162,7 +162,7 @@ def run_gait_walk(
         controller=controller,
         parameters=params,
         robot=robot or RobotParams(),
-        heading=HeadingHold() if heading_hold else None,
+        heading=HeadingHold.for_gait(params.get("gait", 1)) if heading_hold else None,
         progress=progress,
     )
     result = run_cosim(config)
