@@ -2,8 +2,9 @@
 run (the master, the FMU, the heading hold of :meth:`HeadingHold.for_gait`), 20 s per run on the default
 floor, A 0.15 rad, T 0.4-0.8 s, duty 0.4-0.6; the walking controller's bound set
 (:data:`cosim.coupling.controllers.BOUND`) in position and torque mode, beside the paper's CPG and the
-walking controller without the set (its parameters at the FMU's defaults, the default hold), and each of
-the set's parts taken out in turn. Speed as a share of the kinematic speed, figures over t >= 2 s.
+walking controller without the set (its parameters at the FMU's defaults, the default hold), each of
+the set's parts taken out in turn, and the set with the front feet under the hips (their shift 0). Speed
+as a share of the kinematic speed, figures over t >= 2 s.
 
     .venv/bin/python studies/bound_envelope.py [--duration 20] [--out results/bound-envelope] [--workers N]
 
@@ -26,7 +27,7 @@ from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
 from cosim.coupling.controllers import BOUND  # noqa: E402
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim  # noqa: E402
 from cosim.experiments.presets import DEFAULT_CONTACT, robot_with_contact  # noqa: E402
-from cosim.fmi.contract import GAITS, gait_frequencies  # noqa: E402
+from cosim.fmi.contract import FRONT_LEGS, GAITS, gait_frequencies  # noqa: E402
 from cosim.fmi.description import DEFAULT_FMU, read_variables, start_value  # noqa: E402
 
 MU = 0.0225  #: rad², A 0.15 rad
@@ -56,6 +57,8 @@ VARIANTS = {
     "walking, torque": ("walking", {}, False, "torque"),
     **{f"without {part}": ("walking", names, False, "position") for part, names in PARTS.items()},
     "with the default hold": ("walking", {}, True, "position"),
+    "front feet under the hips": ("walking", "front", False, "position"),
+    "front feet under the hips, torque": ("walking", "front", False, "torque"),
 }
 #: the parts' runs: fewer cases
 PART_CASES = tuple((period, duty) for period in (0.5, 0.6, 0.8) for duty in (0.5, 0.6))
@@ -66,6 +69,8 @@ def run_case(job: tuple) -> dict:
     controller, override, default_hold, mode = VARIANTS[label]
     if override == "all":
         override = _defaults(BOUND)
+    elif override == "front":  # the set with the front hips' medium values at the standing posture's
+        override = _defaults(n for n in PARTS["hips"] if any(n.startswith(leg + ".") for leg in FRONT_LEGS))
     elif isinstance(override, list):
         override = _defaults(override)
     freqs = gait_frequencies(period, duty)
@@ -99,7 +104,8 @@ def markdown(rows: list[dict]) -> str:
     by = {(r["variant"], r["period_s"], r["duty"]): r for r in rows}
     out = []
     for labels in (["paper", "walking without the set", "walking", "walking, torque"],
-                   ["walking"] + [v for v in VARIANTS if v.startswith("with")]):
+                   ["walking"] + [v for v in VARIANTS if v.startswith("with")],
+                   ["walking", "front feet under the hips", "walking, torque", "front feet under the hips, torque"]):
         out.append("| T, duty | " + " | ".join(labels) + " |")
         out.append("|---" * (len(labels) + 1) + "|")
         keys = sorted({(p, d) for (v, p, d) in by if v == labels[-1]})
