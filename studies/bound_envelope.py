@@ -49,32 +49,31 @@ PARTS = {
     "levellingPitchGain": ["levellingPitchGain"],
 }
 
-#: (label, controller, FMU parameters over the controller's, default hold instead of the bound's, mode)
+#: the front hips' medium values: the set with the front feet under the hips when taken back
+FRONT_HIPS = tuple(n for n in PARTS["hips"] if n.split(".", 1)[0] in FRONT_LEGS)
+
+#: label: (controller, the set's values taken back to the FMU's defaults, default hold instead of the
+#: bound's, mode)
 VARIANTS = {
-    "paper": ("paper", {}, True, "position"),
-    "walking without the set": ("walking", "all", True, "position"),
-    "walking": ("walking", {}, False, "position"),
-    "walking, torque": ("walking", {}, False, "torque"),
-    **{f"without {part}": ("walking", names, False, "position") for part, names in PARTS.items()},
-    "with the default hold": ("walking", {}, True, "position"),
-    "front feet under the hips": ("walking", "front", False, "position"),
-    "front feet under the hips, torque": ("walking", "front", False, "torque"),
+    "paper": ("paper", (), True, "position"),
+    "walking without the set": ("walking", tuple(BOUND), True, "position"),
+    "walking": ("walking", (), False, "position"),
+    "walking, torque": ("walking", (), False, "torque"),
+    **{f"without {part}": ("walking", tuple(names), False, "position") for part, names in PARTS.items()},
+    "with the default hold": ("walking", (), True, "position"),
+    "front feet under the hips": ("walking", FRONT_HIPS, False, "position"),
+    "front feet under the hips, torque": ("walking", FRONT_HIPS, False, "torque"),
 }
-#: the parts' runs: fewer cases
+#: the variants run over fewer cases (:data:`PART_CASES`): each part taken out
+PART_VARIANTS = frozenset({*(f"without {part}" for part in PARTS), "with the default hold"})
 PART_CASES = tuple((period, duty) for period in (0.5, 0.6, 0.8) for duty in (0.5, 0.6))
 
 
 def run_case(job: tuple) -> dict:
     label, period, duty, duration = job
-    controller, override, default_hold, mode = VARIANTS[label]
-    if override == "all":
-        override = _defaults(BOUND)
-    elif override == "front":  # the set with the front hips' medium values at the standing posture's
-        override = _defaults(n for n in PARTS["hips"] if any(n.startswith(leg + ".") for leg in FRONT_LEGS))
-    elif isinstance(override, list):
-        override = _defaults(override)
+    controller, taken_back, default_hold, mode = VARIANTS[label]
     freqs = gait_frequencies(period, duty)
-    params = {"gait": BOUND_GAIT, "mu": MU, **freqs, **override}
+    params = {"gait": BOUND_GAIT, "mu": MU, **freqs, **_defaults(taken_back)}
     config = CosimConfig(duration=duration, mode=mode, fmu_path=DEFAULT_FMU, controller=controller,
                          parameters=params, robot=robot_with_contact(DEFAULT_CONTACT),
                          heading=HeadingHold() if default_hold else HeadingHold.for_gait(BOUND_GAIT), progress=False)
@@ -88,8 +87,7 @@ def run_case(job: tuple) -> dict:
 def jobs(duration: float) -> list[tuple]:
     out = []
     for label in VARIANTS:
-        cases = PART_CASES if label.startswith("with") and label != "walking" else \
-            [(p, d) for p in PERIODS for d in DUTIES]
+        cases = PART_CASES if label in PART_VARIANTS else [(p, d) for p in PERIODS for d in DUTIES]
         out += [(label, p, d, duration) for p, d in cases]
     return out
 
@@ -104,7 +102,7 @@ def markdown(rows: list[dict]) -> str:
     by = {(r["variant"], r["period_s"], r["duty"]): r for r in rows}
     out = []
     for labels in (["paper", "walking without the set", "walking", "walking, torque"],
-                   ["walking"] + [v for v in VARIANTS if v.startswith("with")],
+                   ["walking"] + [v for v in VARIANTS if v in PART_VARIANTS],
                    ["walking", "front feet under the hips", "walking, torque", "front feet under the hips, torque"]):
         out.append("| T, duty | " + " | ".join(labels) + " |")
         out.append("|---" * (len(labels) + 1) + "|")

@@ -4,13 +4,12 @@ The run starts in the first stage; each later stage begins with an :class:`Event
 ``gait`` and the stage's frequencies (``omegaStance``, ``omegaSwing`` from its period and duty factor),
 so that the FMU blends the phase lags over its ``gaitTransitionTime``. The controller's additions for
 a gait (``GAIT_ADDITIONS``: the trot's levelling on the pitch and stance-height compensation, the
-bound's hip medium values, low swing and levelling) follow the stages where the FMU lets them change (tunable
-parameters and inputs); a fixed one (``levellingPitchGain``, ``kneeSwing``) keeps the first stage's value.
+bound's hip medium values, low swing and levelling) follow the stages where the FMU lets them change
+(tunable parameters and inputs); a fixed one (``levellingPitchGain``, ``kneeSwing``) keeps the first stage's value.
 The heading hold takes each stage's gains (:meth:`HeadingHold.for_gait`: the bound's gentler ones in a
-bound stage). The summary gives,
-per change, how long the commanded touch-downs take to reach the new gait's lags
-(:mod:`cosim.analysis.phase_lags`), and over the run the largest step back of the COG and the attitude; per
-stage the speed against the kinematic speed.
+bound stage). The summary gives, per change, how long the commanded touch-downs take to reach the new
+gait's lags (:mod:`cosim.analysis.phase_lags`), and over the run the largest step back of the COG and the
+attitude; per stage the speed against the kinematic speed.
 """
 
 from __future__ import annotations
@@ -44,15 +43,21 @@ class StagedHeadingHold(HeadingHold):
 
     stages: tuple = ()
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        #: (start s, k_yaw, k_lateral) per stage, latest first
+        self._gains = [(start, h.k_yaw, h.k_lateral) for start, h in
+                       reversed([(start, HeadingHold.for_gait(gait)) for start, gait in self.stages])]
+        self._time = 0.0
+
     def reset(self) -> None:
         super().reset()
         self._time = 0.0
 
     def steer(self, yaw: float, y: float, dt: float = 1e-3) -> float:
-        self._time = getattr(self, "_time", 0.0) + dt
-        gait = [g for start, g in self.stages if start <= self._time + 1e-9][-1]
-        gains = HeadingHold.for_gait(gait)
-        self.k_yaw, self.k_lateral = gains.k_yaw, gains.k_lateral
+        self._time += dt
+        self.k_yaw, self.k_lateral = next((k_yaw, k_lateral) for start, k_yaw, k_lateral in self._gains
+                                          if start <= self._time + 1e-9)
         return super().steer(yaw, y, dt)
 
 

@@ -43,8 +43,6 @@ def test_integral_grows_on_a_steady_offset_and_does_not_wind_up():
     assert hold_for(hold, DT, 0.0, 0.0) == 0.0
 
 
-
-
 def test_the_bound_holds_with_gentler_gains_the_other_gaits_with_the_defaults():
     from cosim.fmi.contract import GAITS
 

@@ -120,15 +120,16 @@ def test_a_short_walk_trot_walk_on_the_robot_changes_its_lags_within_the_transit
     assert all((tmp_path / n).is_file() for n in ("record.csv", "summary.json", "lags.png", "footfall.png"))
 
 
-def bound_on_the_robot(controller: str, parameters=None, duration: float = 8.0):
-    """A bound at T 0.6 s, duty 0.5 on the default floor with the heading hold a user gets, and its summary."""
+def bound_on_the_robot(controller: str, parameters=None, hold=None, duration: float = 8.0):
+    """A bound at T 0.6 s, duty 0.5 on the default floor, with ``hold`` (default: the heading hold a user
+    gets in a bound), and its summary."""
     from cosim.analysis.metrics import expected_speed, walk_summary
     from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim
     from cosim.fmi.description import read_variables, start_value
 
     freqs = gait_frequencies(0.6, 0.5)
     params = {"gait": GAITS["bound"], **freqs, **(parameters or {})}
-    hold = HeadingHold.for_gait(GAITS["bound"]) if parameters is None else HeadingHold()
+    hold = hold if hold is not None else HeadingHold.for_gait(GAITS["bound"])
     r = run_cosim(CosimConfig(duration=duration, fmu_path=require_fmu(), controller=controller, parameters=params,
                               heading=hold, progress=False))
     mu = start_value(read_variables(require_fmu()), "mu")
@@ -157,8 +158,9 @@ def test_without_the_bound_set_the_same_bound_goes_backwards():
     """The alternative the set is measured against: the walking controller with the set's values at the
     FMU's defaults and the default heading hold does not move the robot forward."""
     from cosim.coupling.controllers import BOUND
+    from cosim.coupling.master import HeadingHold
     from cosim.fmi.description import read_variables, start_value
 
     variables = read_variables(require_fmu())
-    r, s = bound_on_the_robot("walking", {name: start_value(variables, name) for name in BOUND})
+    r, s = bound_on_the_robot("walking", {name: start_value(variables, name) for name in BOUND}, HeadingHold())
     assert r.fell_at is not None or s["speed_ratio"] < 0.3, s
