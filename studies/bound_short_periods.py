@@ -1,0 +1,172 @@
+"""The bound at the short periods (issue 22; docs/walking.md, "The bound at T 0.4 s"): where the walking
+controller's bound set (:data:`cosim.coupling.controllers.BOUND`) falls, at T 0.4 s below duty 0.6.
+
+``search``: a random search on top of the set, each candidate a bound at T 0.4 s, duty 0.5 and 0.4, 20 s each
+(``python -m cosim walk --gait bound``'s run: the master, the FMU, the default floor, A 0.15 rad, position
+mode), scored by the sum over the two of the time to the fall, or 20 + 10 min(1, speed ratio) for a run
+that stands. A draw: the front and hind hips' medium values -0.25..+0.1 and +0.2..+0.6 rad from the
+standing posture, the front and hind knees' -0.15..+0.3 rad (positive flexes them: a crouch), ``kneeSwing``
+0.05-0.3 rad, ``kneeSwingExponent`` 1-4, ``levellingPitchGain`` 0 or 0-0.6, the touch-down search on in
+7 of 10 draws, the heading hold's k_yaw and k_lateral 0.3-2.
+
+``envelope``: the search's best candidate, and the set with that candidate's front hips and swing, over the
+issue's envelope (T 0.4-0.8 s, duty 0.4-0.6, 20 s) in both modes, and each of its parts on top of the set
+(four cells).
+
+    .venv/bin/python studies/bound_short_periods.py search [--candidates 200] [--seed 11] [--only INDEX]
+    .venv/bin/python studies/bound_short_periods.py envelope [--seed 11 --candidate 123]
+
+Writes OUT/search-<seed>.jsonl (one line per candidate) or OUT/envelope.json, and prints the results.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
+from cosim.coupling.controllers import BOUND_HIP_SHIFT  # noqa: E402
+from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim  # noqa: E402
+from cosim.experiments.presets import DEFAULT_CONTACT, robot_with_contact  # noqa: E402
+from cosim.fmi.contract import FRONT_LEGS, GAITS, HIND_LEGS, STANDING_HIP, STANDING_KNEE, gait_frequencies, joint_var  # noqa: E402
+from cosim.fmi.description import DEFAULT_FMU  # noqa: E402
+
+MU = 0.0225  #: rad², A 0.15 rad
+DURATION_S = 20.0
+SEARCH_CELLS = ((0.4, 0.5), (0.4, 0.4))
+ENVELOPE = tuple((period, duty) for period in (0.4, 0.5, 0.6, 0.7, 0.8) for duty in (0.4, 0.5, 0.6))
+PART_CELLS = ((0.4, 0.4), (0.4, 0.5), (0.6, 0.4), (0.8, 0.5))
+
+
+def posture(joint: str, front: float, hind: float, standing: float) -> dict:
+    """The ``joint``'s medium values (inputs) at ``standing`` + ``front`` / + ``hind`` rad."""
+    return {**{joint_var(leg, joint, "target"): standing + front for leg in FRONT_LEGS},
+            **{joint_var(leg, joint, "target"): standing + hind for leg in HIND_LEGS}}
+
+
+def draw(rng: random.Random) -> dict:
+    """One candidate (module docstring): FMU values over the set, the hold's gains, and the posture's shifts."""
+    front, hind = rng.uniform(-0.25, 0.1), rng.uniform(0.2, 0.6)
+    knee_front, knee_hind = rng.uniform(-0.15, 0.3), rng.uniform(-0.15, 0.3)
+    fmu = {"kneeSwing": rng.uniform(0.05, 0.3), "kneeSwingExponent": rng.uniform(1, 4),
+           "levellingPitchGain": rng.choice([0, rng.uniform(0, 0.6)]), "touchdownSearch": float(rng.random() < 0.7),
+           **posture("hip", front, hind, STANDING_HIP), **posture("knee", knee_front, knee_hind, STANDING_KNEE)}
+    hold = {"k_yaw": rng.uniform(0.3, 2), "k_lateral": rng.uniform(0.3, 2)}
+    return {"fmu": fmu, "hold": hold,
+            "shifts_rad": {"hip front": front, "hip hind": hind, "knee front": knee_front, "knee hind": knee_hind}}
+
+
+def run_case(job: tuple) -> dict:
+    """A bound of the walking controller with its set, ``fmu`` over it and the hold's gains ``hold``
+    (None: the bound's, :meth:`HeadingHold.for_gait`)."""
+    label, fmu, hold, period, duty, mode = job
+    freqs = gait_frequencies(period, duty)
+    config = CosimConfig(duration=DURATION_S, mode=mode, fmu_path=DEFAULT_FMU, controller="walking",
+                         parameters={"gait": GAITS["bound"], "mu": MU, **freqs, **fmu},
+                         robot=robot_with_contact(DEFAULT_CONTACT),
+                         heading=HeadingHold(**hold) if hold else HeadingHold.for_gait(GAITS["bound"]), progress=False)
+    result = run_cosim(config)
+    s = walk_summary(result.record, expected=expected_speed(MU, freqs["omegaStance"]))
+    return {"label": label, "period_s": period, "duty": duty, "mode": mode, "fell_at_s": result.fell_at,
+            "speed_ratio": s["speed_ratio"], "max_abs_pitch_rad": s["max_abs_pitch_rad"]}
+
+
+def meets(row: dict) -> bool:
+    """The issue's goal: 0.8-1.2 of the speed, |pitch| < 0.25 rad, no fall."""
+    return row["fell_at_s"] is None and 0.8 <= row["speed_ratio"] <= 1.2 and row["max_abs_pitch_rad"] < 0.25
+
+
+def cell(row: dict) -> str:
+    if row["fell_at_s"] is not None:
+        return f"falls at {row['fell_at_s']:.1f} s"
+    text = f"{row['speed_ratio']:+.2f}; {row['max_abs_pitch_rad']:.2f}"
+    return f"**{text}**" if meets(row) else text
+
+
+def search_score(rows: list[dict]) -> float:
+    return sum(r["fell_at_s"] if r["fell_at_s"] is not None else DURATION_S + 10 * min(1.0, r["speed_ratio"])
+               for r in rows)
+
+
+def candidates(seed: int, n: int) -> list[dict]:
+    rng = random.Random(seed)
+    return [draw(rng) for _ in range(n)]
+
+
+def parts(best: dict) -> dict:
+    """Each of the candidate's parts on top of the set (label: FMU values, hold)."""
+    fmu, shifts = best["fmu"], best["shifts_rad"]
+    swing = {k: fmu[k] for k in ("kneeSwing", "kneeSwingExponent")}
+    front_hips = posture("hip", shifts["hip front"], BOUND_HIP_SHIFT["hind"], STANDING_HIP)
+    return {
+        "the set": ({}, None),
+        "its front hips": (front_hips, None),
+        "its knees": (posture("knee", shifts["knee front"], shifts["knee hind"], STANDING_KNEE), None),
+        "its swing": (swing, None),
+        "its levellingPitchGain": ({"levellingPitchGain": fmu["levellingPitchGain"]}, None),
+        "its hold": ({}, best["hold"]),
+        "its front hips and swing": ({**front_hips, **swing}, None),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("what", choices=("search", "envelope"))
+    ap.add_argument("--candidates", type=int, default=200, help="search: draws (default 200)")
+    ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--only", type=int, action="append", help="search: only the draw of this index (repeatable)")
+    ap.add_argument("--candidate", type=int, default=123, help="envelope: the draw to run (default 123)")
+    ap.add_argument("--out", type=Path, default=ROOT / "results" / "bound-short-periods")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with ProcessPoolExecutor(args.workers) as pool:
+        if args.what == "search":
+            draws = candidates(args.seed, args.candidates)
+            with open(args.out / f"search-{args.seed}.jsonl", "a") as f:
+                for i, d in enumerate(draws):
+                    if args.only and i not in args.only:
+                        continue
+                    rows = list(pool.map(run_case, [(str(i), d["fmu"], d["hold"], p, duty, "position")
+                                                    for p, duty in SEARCH_CELLS]))
+                    line = {"candidate": i, "score": search_score(rows), **d, "runs": rows}
+                    f.write(json.dumps(line) + "\n")
+                    f.flush()
+                    print(i, f"{line['score']:.1f}", ", ".join(cell(r) for r in rows), flush=True)
+            return 0
+        best = candidates(args.seed, args.candidate + 1)[args.candidate]
+        label, mixed = f"candidate {args.candidate}", "its front hips and swing"
+        whole = {label: (best["fmu"], best["hold"]), mixed: parts(best)[mixed]}
+        jobs = [(name, fmu, hold, p, d, mode) for name, (fmu, hold) in whole.items()
+                for mode in ("position", "torque") for p, d in ENVELOPE]
+        jobs += [(name, fmu, hold, p, d, "position") for name, (fmu, hold) in parts(best).items()
+                 for p, d in PART_CELLS]
+        rows = list(pool.map(run_case, jobs))
+    (args.out / "envelope.json").write_text(json.dumps({"candidate": best, "rows": rows}, indent=2))
+    print(json.dumps(best))
+    by = {(r["label"], r["mode"], r["period_s"], r["duty"]): r for r in rows}
+    print(f"| T, duty | {label} | {label}, torque | the set with {mixed} | the same, torque |\n|---|---|---|---|---|")
+    for p, d in ENVELOPE:
+        cells = (cell(by[(name, mode, p, d)]) for name in whole for mode in ("position", "torque"))
+        print(f"| {p:g} s, {d:g} | " + " | ".join(cells) + " |")
+    for name in whole:
+        for mode in ("position", "torque"):
+            met = sum(meets(by[(name, mode, p, d)]) for p, d in ENVELOPE)
+            print(f"{name}, {mode}: {met} of {len(ENVELOPE)} meet the goal")
+    names = list(parts(best))
+    print("\n| T, duty | " + " | ".join(names) + " |\n|---" * 1 + "|---" * len(names) + "|")
+    for p, d in PART_CELLS:
+        print(f"| {p:g} s, {d:g} | " + " | ".join(cell(by[(n, 'position', p, d)]) for n in names) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
