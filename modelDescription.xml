@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="QuadrupedCpg"
-  guid="{ef346061-c1cf-ffec-eb57-244e3c42065b}"
+  guid="{7ca8001b-0556-d5d2-ac91-9d532b6006db}"
   description="Hopf-oscillator central pattern generator for a quadruped with medium-value transition, rhythmic bias compensation and hip amplitude adjustment (Wu, Shao, Wang: Stable Quadruped Walking with the Adjustment of the Center of Gravity): joint angle commands and PD torques for 4 legs x (hip, knee)"
   author="The quadruped-cpg authors"
   version="0.1.0"
@@ -95,7 +95,7 @@
         <Item name="walk" value="1" description="lags 0, 0.5, 0.75, 0.25"/>
         <Item name="trot" value="2" description="lags 0, 0.5, 0.5, 0"/>
         <Item name="pace" value="3" description="lags 0, 0.5, 0, 0.5; not held: a robot whose legs swing only fore and aft (no hip abduction, as the paper's) cannot turn its trunk about the line through one side's feet: the co-simulated robot rolls over it, hops at under half its speed at T 0.3-0.4 s and falls or goes backwards at longer periods (docs/walking.md, &quot;The bound and the pace&quot;)"/>
-        <Item name="bound" value="4" description="lags 0, 0, 0.5, 0.5; not held: with the paper's CPG alone the co-simulated robot pitches over its support pair, lands its swing feet early and goes backwards or falls; it bounds forward at T 0.5-0.8 s with its feet gathered under the trunk (hind hip medium values +0.4 rad, front -0.1 rad from the initial posture), a low swing (kneeSwing 0.15 rad) and gentle steering (docs/walking.md, &quot;The bound and the pace&quot;)"/>
+        <Item name="bound" value="4" description="lags 0, 0, 0.5, 0.5; not held: with the paper's CPG alone the co-simulated robot pitches over its support pair, lands its swing feet early and goes backwards or falls; it bounds forward at T 0.4-0.8 s with its feet gathered under the trunk (hind hip medium values +0.4 rad, front -0.1 rad from the initial posture), a low swing (kneeSwing 0.15 rad) and gentle steering, and below T 0.5 s crouched instead (hind knee medium values +0.23 rad, hind hips +0.39 rad, kneeSwing 0.13 rad, kneeSwingExponent 3.7) (docs/walking.md, &quot;The bound and the pace&quot;)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>

@@ -1,9 +1,10 @@
 """The bound over the issue's envelope (issue 22), as a user gets it: ``python -m cosim walk --gait bound``'s
 run (the master, the FMU, the heading hold of :meth:`HeadingHold.for_gait`), 20 s per run on the default
-floor, A 0.15 rad, T 0.4-0.8 s, duty 0.4-0.6; the walking controller's bound set
-(:data:`cosim.coupling.controllers.BOUND`) in position and torque mode, beside the paper's CPG and the
-walking controller without the set (its parameters at the FMU's defaults, the default hold), each of
-the set's parts taken out in turn, and the set with the front feet under the hips (their shift 0). Speed
+floor, A 0.15 rad, T 0.4-0.8 s, duty 0.4-0.6; the walking controller's bound additions (the set,
+:data:`cosim.coupling.controllers.BOUND`, and below T 0.5 s the crouch, ``BOUND_CROUCH``) in position and
+torque mode, beside the paper's CPG and the walking controller without them (their parameters at the FMU's
+defaults, the default hold), each of the set's parts taken out in turn, and from T 0.5 s the set with the
+front feet under the hips (their shift 0). Speed
 as a share of the kinematic speed, figures over t >= 2 s.
 
     .venv/bin/python studies/bound_envelope.py [--duration 20] [--out results/bound-envelope] [--workers N]
@@ -24,7 +25,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
-from cosim.coupling.controllers import BOUND  # noqa: E402
+from cosim.coupling.controllers import BOUND, BOUND_CROUCH_BELOW_S, gait_additions  # noqa: E402
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim  # noqa: E402
 from cosim.experiments.presets import DEFAULT_CONTACT, robot_with_contact  # noqa: E402
 from cosim.fmi.contract import FRONT_LEGS, GAITS, gait_frequencies  # noqa: E402
@@ -52,11 +53,11 @@ PARTS = {
 #: the front hips' medium values: the set with the front feet under the hips when taken back
 FRONT_HIPS = tuple(n for n in PARTS["hips"] if n.split(".", 1)[0] in FRONT_LEGS)
 
-#: label: (controller, the set's values taken back to the FMU's defaults, default hold instead of the
-#: bound's, mode)
+#: label: (controller, the set's values taken back to the FMU's defaults (None: all the run's bound additions),
+#: default hold instead of the bound's, mode)
 VARIANTS = {
     "paper": ("paper", (), True, "position"),
-    "walking without the set": ("walking", tuple(BOUND), True, "position"),
+    "walking without the set": ("walking", None, True, "position"),
     "walking": ("walking", (), False, "position"),
     "walking, torque": ("walking", (), False, "torque"),
     **{f"without {part}": ("walking", tuple(names), False, "position") for part, names in PARTS.items()},
@@ -69,9 +70,15 @@ PART_VARIANTS = frozenset({*(f"without {part}" for part in PARTS), "with the def
 PART_CASES = tuple((period, duty) for period in (0.5, 0.6, 0.8) for duty in (0.5, 0.6))
 
 
+#: the variants of the set's own values, run where the set applies (from T BOUND_CROUCH_BELOW_S on)
+SET_VARIANTS = frozenset({"front feet under the hips", "front feet under the hips, torque"})
+
+
 def run_case(job: tuple) -> dict:
     label, period, duty, duration = job
     controller, taken_back, default_hold, mode = VARIANTS[label]
+    if taken_back is None:  # all of the run's bound additions: the set, or below T 0.5 s the crouch
+        taken_back = tuple(gait_additions("walking", BOUND_GAIT, period))
     freqs = gait_frequencies(period, duty)
     params = {"gait": BOUND_GAIT, "mu": MU, **freqs, **_defaults(taken_back)}
     config = CosimConfig(duration=duration, mode=mode, fmu_path=DEFAULT_FMU, controller=controller,
@@ -87,7 +94,8 @@ def run_case(job: tuple) -> dict:
 def jobs(duration: float) -> list[tuple]:
     out = []
     for label in VARIANTS:
-        cases = PART_CASES if label in PART_VARIANTS else [(p, d) for p in PERIODS for d in DUTIES]
+        cases = PART_CASES if label in PART_VARIANTS else [(p, d) for p in PERIODS for d in DUTIES
+                                                           if label not in SET_VARIANTS or p >= BOUND_CROUCH_BELOW_S]
         out += [(label, p, d, duration) for p, d in cases]
     return out
 

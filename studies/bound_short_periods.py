@@ -1,7 +1,9 @@
 """The bound at the short periods (issue 22; docs/walking.md, "The bound at T 0.4 s"): where the walking
-controller's bound set (:data:`cosim.coupling.controllers.BOUND`) falls, at T 0.4 s below duty 0.6.
+controller's bound set (:data:`cosim.coupling.controllers.BOUND`) falls, at T 0.4 s below duty 0.6, and the
+search that found the crouch the walking controller takes there instead (``BOUND_CROUCH``, below T 0.5 s).
 
-``search``: a random search on top of the set, each candidate a bound at T 0.4 s, duty 0.5 and 0.4, 20 s each
+``search``: a random search (each draw sets every value of the crouch, so the runs are the same whichever
+of the two the walking controller would take), each candidate a bound at T 0.4 s, duty 0.5 and 0.4, 20 s each
 (``python -m cosim walk --gait bound``'s run: the master, the FMU, the default floor, A 0.15 rad, position
 mode), scored by the sum over the two of the time to the fall, or 20 + 10 min(1, speed ratio) for a run
 that stands. A draw: the front and hind hips' medium values -0.25..+0.1 and +0.2..+0.6 rad from the
@@ -9,14 +11,19 @@ standing posture, the front and hind knees' -0.15..+0.3 rad (positive flexes the
 0.05-0.3 rad, ``kneeSwingExponent`` 1-4, ``levellingPitchGain`` 0 or 0-0.6, the touch-down search on in
 7 of 10 draws, the heading hold's k_yaw and k_lateral 0.3-2.
 
+``threshold``: the walking controller's crouch (``BOUND_CROUCH``) and its set, each at T 0.4, 0.45, 0.475
+and 0.5 s, duty 0.4-0.6, both modes: where the one takes over from the other.
+
 ``envelope``: the search's best candidate, and the set with that candidate's front hips and swing, over the
 issue's envelope (T 0.4-0.8 s, duty 0.4-0.6, 20 s) in both modes, and each of its parts on top of the set
 (four cells).
 
     .venv/bin/python studies/bound_short_periods.py search [--candidates 200] [--seed 11] [--only INDEX]
     .venv/bin/python studies/bound_short_periods.py envelope [--seed 11 --candidate 123]
+    .venv/bin/python studies/bound_short_periods.py threshold
 
-Writes OUT/search-<seed>.jsonl (one line per candidate) or OUT/envelope.json, and prints the results.
+Writes OUT/search-<seed>.jsonl (one line per candidate), OUT/envelope.json or OUT/threshold.json, and prints
+the results.
 """
 
 from __future__ import annotations
@@ -33,11 +40,11 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
-from cosim.coupling.controllers import BOUND_HIP_SHIFT  # noqa: E402
+from cosim.coupling.controllers import BOUND, BOUND_CROUCH, BOUND_HIP_SHIFT  # noqa: E402
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim  # noqa: E402
 from cosim.experiments.presets import DEFAULT_CONTACT, robot_with_contact  # noqa: E402
 from cosim.fmi.contract import FRONT_LEGS, GAITS, HIND_LEGS, STANDING_HIP, STANDING_KNEE, gait_frequencies, joint_var  # noqa: E402
-from cosim.fmi.description import DEFAULT_FMU  # noqa: E402
+from cosim.fmi.description import DEFAULT_FMU, read_variables, start_value  # noqa: E402
 
 MU = 0.0225  #: rad², A 0.15 rad
 DURATION_S = 20.0
@@ -101,25 +108,42 @@ def candidates(seed: int, n: int) -> list[dict]:
     return [draw(rng) for _ in range(n)]
 
 
+def the_set() -> dict:
+    """The set's FMU values whatever the period (below T 0.5 s the walking controller now crouches instead):
+    :data:`BOUND`, the crouch's other values at the FMU's defaults."""
+    variables = read_variables(DEFAULT_FMU)
+    return {**{name: float(start_value(variables, name)) for name in BOUND_CROUCH if name not in BOUND}, **BOUND}
+
+
 def parts(best: dict) -> dict:
     """Each of the candidate's parts on top of the set (label: FMU values, hold)."""
-    fmu, shifts = best["fmu"], best["shifts_rad"]
+    fmu, shifts, base = best["fmu"], best["shifts_rad"], the_set()
     swing = {k: fmu[k] for k in ("kneeSwing", "kneeSwingExponent")}
     front_hips = posture("hip", shifts["hip front"], BOUND_HIP_SHIFT["hind"], STANDING_HIP)
     return {
-        "the set": ({}, None),
-        "its front hips": (front_hips, None),
-        "its knees": (posture("knee", shifts["knee front"], shifts["knee hind"], STANDING_KNEE), None),
-        "its swing": (swing, None),
-        "its levellingPitchGain": ({"levellingPitchGain": fmu["levellingPitchGain"]}, None),
-        "its hold": ({}, best["hold"]),
-        "its front hips and swing": ({**front_hips, **swing}, None),
+        "the set": (base, None),
+        "its front hips": ({**base, **front_hips}, None),
+        "its knees": ({**base, **posture("knee", shifts["knee front"], shifts["knee hind"], STANDING_KNEE)}, None),
+        "its swing": ({**base, **swing}, None),
+        "its levellingPitchGain": ({**base, "levellingPitchGain": fmu["levellingPitchGain"]}, None),
+        "its hold": (base, best["hold"]),
+        "its front hips and swing": ({**base, **front_hips, **swing}, None),
     }
+
+
+#: the periods about BOUND_CROUCH_BELOW_S where the walking controller's two bound additions were compared
+THRESHOLD_PERIODS = (0.4, 0.45, 0.475, 0.5)
+
+
+def threshold_jobs() -> list[tuple]:
+    """The crouch and the set, each over THRESHOLD_PERIODS x duty 0.4-0.6 in both modes."""
+    return [(name, fmu, None, p, d, mode) for name, fmu in (("the crouch", dict(BOUND_CROUCH)), ("the set", the_set()))
+            for mode in ("position", "torque") for p in THRESHOLD_PERIODS for d in (0.4, 0.5, 0.6)]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("what", choices=("search", "envelope"))
+    ap.add_argument("what", choices=("search", "envelope", "threshold"))
     ap.add_argument("--candidates", type=int, default=200, help="search: draws (default 200)")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--only", type=int, action="append", help="search: only the draw of this index (repeatable)")
@@ -141,6 +165,16 @@ def main(argv=None) -> int:
                     f.write(json.dumps(line) + "\n")
                     f.flush()
                     print(i, f"{line['score']:.1f}", ", ".join(cell(r) for r in rows), flush=True)
+            return 0
+        if args.what == "threshold":
+            rows = list(pool.map(run_case, threshold_jobs()))
+            (args.out / "threshold.json").write_text(json.dumps(rows, indent=2))
+            print("| T, duty | the crouch | the crouch, torque | the set | the set, torque |\n|---|---|---|---|---|")
+            by = {(r["label"], r["mode"], r["period_s"], r["duty"]): r for r in rows}
+            for p in THRESHOLD_PERIODS:
+                for d in (0.4, 0.5, 0.6):
+                    cells = (cell(by[(n, m, p, d)]) for n in ("the crouch", "the set") for m in ("position", "torque"))
+                    print(f"| {p:g} s, {d:g} | " + " | ".join(cells) + " |")
             return 0
         best = candidates(args.seed, args.candidate + 1)[args.candidate]
         label, mixed = f"candidate {args.candidate}", "its front hips and swing"

@@ -47,7 +47,7 @@ if str(ROOT) not in sys.path:
 
 from cosim.analysis.metrics import expected_speed, walk_summary  # noqa: E402
 from cosim.coupling import master  # noqa: E402
-from cosim.coupling.controllers import BOUND, TROT  # noqa: E402
+from cosim.coupling.controllers import BOUND, BOUND_CROUCH, TROT  # noqa: E402
 from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim, save_result  # noqa: E402
 from cosim.experiments.presets import DEFAULT_CONTACT, robot_with_contact  # noqa: E402
 from cosim.fmi.contract import FRONT_LEGS, GAITS, HIND_LEGS, LEGS, STANDING_HIP, gait_frequencies, joint_var  # noqa: E402
@@ -55,7 +55,8 @@ from cosim.fmi.description import DEFAULT_FMU, read_variables, start_value  # no
 from cosim.fmi.fmu import ControllerFmu  # noqa: E402
 
 MU = 0.0225  #: rad², A 0.15 rad
-WITHOUT_BOUND_SET = {name: start_value(read_variables(DEFAULT_FMU), name) for name in BOUND}
+#: the walking controller's bound additions (the set and, below T 0.5 s, the crouch) at the FMU's defaults
+WITHOUT_BOUND_SET = {name: start_value(read_variables(DEFAULT_FMU), name) for name in {**BOUND, **BOUND_CROUCH}}
 PUSH_FROM = 0.6  #: the push-off's start, as a share of the stance
 
 

@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Optional
 
-from ..fmi.contract import GAITS
+from ..fmi.contract import GAITS, OMEGA_STANCE, OMEGA_SWING, gait_period
 from ..fmi.description import DEFAULT_FMU, FmuError, check_values, read_variables
 from ..fmi.fmu import ControllerFmu
 from ..plant.foot_contact import describe_foot_contact
@@ -212,8 +212,11 @@ class CosimConfig:
 
     @property
     def fmu_parameters(self) -> dict:
-        """The FMU's start values: the controller's switches in the run's first gait, then ``parameters``."""
-        return {**controller_parameters(self.controller, self.parameters.get("gait", 1), self.scenario),
+        """The FMU's start values: the controller's switches in the run's first gait and period, then
+        ``parameters``."""
+        period = gait_period(self.parameters.get("omegaStance", OMEGA_STANCE),
+                             self.parameters.get("omegaSwing", OMEGA_SWING))
+        return {**controller_parameters(self.controller, self.parameters.get("gait", 1), self.scenario, period),
                 **self.parameters}
 
 

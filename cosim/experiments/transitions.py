@@ -4,8 +4,9 @@ The run starts in the first stage; each later stage begins with an :class:`Event
 ``gait`` and the stage's frequencies (``omegaStance``, ``omegaSwing`` from its period and duty factor),
 so that the FMU blends the phase lags over its ``gaitTransitionTime``. The controller's additions for
 a gait (``GAIT_ADDITIONS``: the trot's levelling on the pitch and stance-height compensation, the
-bound's hip medium values, low swing and levelling) follow the stages where the FMU lets them change
-(tunable parameters and inputs); a fixed one (``levellingPitchGain``, ``kneeSwing``) keeps the first stage's value.
+bound's hip medium values, low swing and levelling; below T 0.5 s the bound's crouch,
+``SHORT_PERIOD_ADDITIONS``) follow the stages where the FMU lets them change (tunable parameters and inputs);
+a fixed one (``levellingPitchGain``, ``kneeSwing``, ``kneeSwingExponent``) keeps the first stage's value.
 The heading hold takes each stage's gains (:meth:`HeadingHold.for_gait`: the bound's gentler ones in a
 bound stage). The summary gives, per change, how long the commanded touch-downs take to reach the new
 gait's lags (:mod:`cosim.analysis.phase_lags`), and over the run the largest step back of the COG and the
@@ -24,7 +25,7 @@ import numpy as np
 from ..analysis.gait import cog_setback
 from ..analysis.metrics import expected_speed, fit_speed
 from ..analysis.phase_lags import LAG_TOLERANCE, largest_lag_error, settling_time, touchdown_lags
-from ..coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, GAIT_ADDITIONS, controller_parameters
+from ..coupling.controllers import CONTROLLERS, DEFAULT_CONTROLLER, controller_parameters, gait_additions
 from ..coupling.master import CosimConfig, Event, HeadingHold, run_cosim, save_result
 from ..fmi.contract import GAIT_LAGS, GAITS, gait_frequencies
 from ..fmi.description import DEFAULT_FMU, FmuError, Variable, read_variables, start_value
@@ -61,12 +62,13 @@ class StagedHeadingHold(HeadingHold):
         return super().steer(yaw, y, dt)
 
 
-def _tunable_additions(controller: str, before: str, after: str, variables: Mapping[str, Variable]) -> dict:
-    """The controller's gait additions that change from gait ``before`` to ``after`` and that the FMU
-    lets change while running (tunable parameters and inputs: the bound's hip medium values), with their
-    values in ``after`` (else the controller's or the FMU's start value)."""
-    extra = GAIT_ADDITIONS.get(controller, {})
-    old, new = extra.get(GAITS[before], {}), extra.get(GAITS[after], {})
+def _tunable_additions(controller: str, before: GaitStage, after: GaitStage, variables: Mapping[str, Variable]) -> dict:
+    """The controller's gait additions that change from stage ``before`` to ``after`` (by gait and period:
+    :func:`gait_additions`) and that the FMU lets change while running (tunable parameters and inputs: the
+    bound's hip and knee medium values), with their values in ``after`` (else the controller's or the FMU's
+    start value)."""
+    old = gait_additions(controller, GAITS[before.gait], before.period_s)
+    new = gait_additions(controller, GAITS[after.gait], after.period_s)
     base = CONTROLLERS[controller]
     out = {}
     for name in {**old, **new}:
@@ -93,7 +95,7 @@ def transition_plan(stages: Sequence[GaitStage], controller: str = DEFAULT_CONTR
     events, t = [], 0.0
     for before, after in zip(stages, stages[1:]):
         t += before.duration_s
-        values = {**after.inputs(), **_tunable_additions(controller, before.gait, after.gait, variables)}
+        values = {**after.inputs(), **_tunable_additions(controller, before, after, variables)}
         events.append(Event(time=t, values=values, label=f"{before.gait} to {after.gait}"))
     return start, events
 
@@ -185,7 +187,8 @@ def run_gait_transitions(
     figures = stage_figures(record, stages, mu, transition_time)
     summary = {
         "controller": controller,
-        "controller_parameters": controller_parameters(controller, GAITS[stages[0].gait]),
+        "controller_parameters": controller_parameters(controller, GAITS[stages[0].gait],
+                                                       period_s=stages[0].period_s),
         "mode": mode,
         "completed": result.completed,
         "fell_at_s": result.fell_at,

@@ -14,6 +14,7 @@ Conventions (DESIGN.md): leg names are ``L``/``R`` (left, right) followed by
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 from .description import MODEL_DESCRIPTION, read_model, start_value, variables_of
 
@@ -120,6 +121,14 @@ def gait_frequencies(period: float, duty: float) -> dict[str, float]:
     """The FMU inputs ``omegaStance``, ``omegaSwing`` (rad/s) of a gait of period ``period`` (s) and duty
     factor ``duty``: eq. (3)'s T = π/ω_swing + π/ω_stance with the stance π/ω_stance = duty·T (DESIGN.md)."""
     return {"omegaStance": math.pi / (duty * period), "omegaSwing": math.pi / ((1.0 - duty) * period)}
+
+
+def gait_period(omega_stance: float, omega_swing: float) -> Optional[float]:
+    """The period T = π/ω_stance + π/ω_swing (s) of the FMU's frequencies (rad/s), eq. (3); None unless both
+    are finite and positive (the FMU refuses them then)."""
+    if not all(isinstance(w, (int, float)) and math.isfinite(w) and w > 0 for w in (omega_stance, omega_swing)):
+        return None
+    return math.pi / omega_stance + math.pi / omega_swing
 
 
 def leg_length(l1: float, l2: float, knee: float) -> float:

@@ -152,10 +152,11 @@ impl Gait {
             ),
             Gait::Bound => Some(
                 "with the paper's CPG alone the co-simulated robot pitches over its support pair, lands \
-                 its swing feet early and goes backwards or falls; it bounds forward at T 0.5-0.8 s with \
+                 its swing feet early and goes backwards or falls; it bounds forward at T 0.4-0.8 s with \
                  its feet gathered under the trunk (hind hip medium values +0.4 rad, front -0.1 rad from \
-                 the initial posture), a low swing (kneeSwing 0.15 rad) and gentle steering \
-                 (docs/walking.md, \"The bound and the pace\")",
+                 the initial posture), a low swing (kneeSwing 0.15 rad) and gentle steering, and below \
+                 T 0.5 s crouched instead (hind knee medium values +0.23 rad, hind hips +0.39 rad, \
+                 kneeSwing 0.13 rad, kneeSwingExponent 3.7) (docs/walking.md, \"The bound and the pace\")",
             ),
         }
     }

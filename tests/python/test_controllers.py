@@ -41,6 +41,38 @@ def test_the_walking_controller_adds_the_trots_the_bounds_and_the_traversals_par
     check_values(variables, dict(BOUND))
 
 
+
+def test_below_half_a_second_the_walking_controllers_bound_crouches_instead():
+    """The bound's additions by its period (docs/walking.md, "The bound at T 0.4 s"): below
+    BOUND_CROUCH_BELOW_S the crouch (the hind knees flexed, a lower and later swing, no levelling on the
+    pitch) instead of the set; a run's period comes from its frequencies, the FMU's defaults otherwise."""
+    from cosim.coupling.controllers import BOUND_CROUCH, BOUND_CROUCH_BELOW_S
+    from cosim.fmi.contract import STANDING_KNEE, gait_frequencies, gait_period
+    from cosim.fmi.description import check_values
+
+    bound = GAITS["bound"]
+    assert controller_parameters("walking", bound, period_s=0.4) == {**WALKING, **BOUND_CROUCH}
+    assert controller_parameters("walking", bound, period_s=BOUND_CROUCH_BELOW_S) == {**WALKING, **BOUND}
+    assert controller_parameters("walking", GAITS["trot"], period_s=0.4) == {**WALKING, **TROT}
+    assert controller_parameters("paper", bound, period_s=0.4) == {}
+    variables = read_variables(DEFAULT_FMU)
+    check_values(variables, dict(BOUND_CROUCH))
+    hind_knee = {BOUND_CROUCH[joint_var(leg, "knee", "target")] for leg in HIND_LEGS}
+    assert len(hind_knee) == 1 and min(hind_knee) > STANDING_KNEE + 0.1
+    assert BOUND_CROUCH["kneeSwing"] < BOUND["kneeSwing"]
+    assert BOUND_CROUCH["kneeSwingExponent"] > start_value(variables, "kneeSwingExponent")
+    assert BOUND_CROUCH["levellingPitchGain"] == 0.0
+    # the run's period from its frequencies: T = pi/omegaStance + pi/omegaSwing
+    for period in (0.4, 0.6):
+        freqs = gait_frequencies(period, 0.4)
+        assert gait_period(freqs["omegaStance"], freqs["omegaSwing"]) == pytest.approx(period)
+        config = CosimConfig(controller="walking", parameters={"gait": bound, **freqs})
+        expected = BOUND_CROUCH if period < BOUND_CROUCH_BELOW_S else BOUND
+        assert all(config.fmu_parameters[k] == v for k, v in expected.items())
+    assert gait_period(0.0, 5.0) is None and gait_period(float("nan"), 5.0) is None
+    # the FMU's default frequencies are the walk's T 1 s: no crouch in a bound at those
+    assert CosimConfig(parameters={"gait": bound}).fmu_parameters["kneeSwing"] == BOUND["kneeSwing"]
+
 def test_the_defaults_are_the_same_wherever_a_user_meets_them():
     config = CosimConfig()
     assert config.controller == "walking" and config.robot == RobotParams() and RobotParams().contact_no_tension

@@ -93,6 +93,25 @@ def test_a_change_into_the_bound_sets_its_hip_medium_values_and_a_change_out_res
     assert "kneeSwing" not in to_bound and "levellingPitchGain" not in to_bound
 
 
+
+def test_a_change_of_the_bounds_period_across_half_a_second_moves_between_the_set_and_the_crouch():
+    from cosim.coupling.controllers import BOUND, BOUND_CROUCH
+    from cosim.experiments.transitions import transition_plan
+    from cosim.fmi.contract import STANDING_KNEE
+    from cosim.fmi.description import read_variables
+
+    variables = read_variables(require_fmu())
+    stages = parse_stages("bound:0.6:0.5:3,bound:0.4:0.5:3,trot:0.6:0.6:3")
+    _, events = transition_plan(stages, "walking", variables)
+    to_crouch, to_trot = (e.values for e in events)
+    inputs = {k for k in BOUND_CROUCH if variables[k].causality == "input"}
+    knees = {k for k in inputs if ".knee." in k}
+    assert knees and all(to_crouch[k] == BOUND_CROUCH[k] for k in inputs)
+    assert all(to_trot[k] == pytest.approx(STANDING_KNEE) for k in knees)
+    assert all(to_trot[k] != BOUND[k] for k in BOUND if k in inputs)
+    # kneeSwingExponent is fixed: the first stage's value stays
+    assert "kneeSwingExponent" not in to_crouch
+
 def test_a_stage_the_fmu_would_refuse_mid_run_is_refused_before_the_run_by_name(tmp_path):
     from cosim.experiments.transitions import run_gait_transitions
 
@@ -120,14 +139,15 @@ def test_a_short_walk_trot_walk_on_the_robot_changes_its_lags_within_the_transit
     assert all((tmp_path / n).is_file() for n in ("record.csv", "summary.json", "lags.png", "footfall.png"))
 
 
-def bound_on_the_robot(controller: str, parameters=None, hold=None, duration: float = 8.0):
-    """A bound at T 0.6 s, duty 0.5 on the default floor, with ``hold`` (default: the heading hold a user
-    gets in a bound), and its summary."""
+def bound_on_the_robot(controller: str, parameters=None, hold=None, duration: float = 8.0, period: float = 0.6,
+                       duty: float = 0.5):
+    """A bound (default T 0.6 s, duty 0.5) on the default floor, with ``hold`` (default: the heading hold a
+    user gets in a bound), and its summary."""
     from cosim.analysis.metrics import expected_speed, walk_summary
     from cosim.coupling.master import CosimConfig, HeadingHold, run_cosim
     from cosim.fmi.description import read_variables, start_value
 
-    freqs = gait_frequencies(0.6, 0.5)
+    freqs = gait_frequencies(period, duty)
     params = {"gait": GAITS["bound"], **freqs, **(parameters or {})}
     hold = hold if hold is not None else HeadingHold.for_gait(GAITS["bound"])
     r = run_cosim(CosimConfig(duration=duration, fmu_path=require_fmu(), controller=controller, parameters=params,
@@ -153,6 +173,23 @@ def test_the_walking_controllers_bound_goes_forward_level_in_the_bounds_footfall
     bound = GAIT_LAGS["bound"]
     assert all(lag_error(d.lag, bound[d.leg]) <= LAG_TOLERANCE for d in touchdowns), touchdowns
 
+
+
+def test_at_a_short_period_the_walking_controller_crouches_and_holds_the_bound_where_the_set_falls():
+    """Issue 22 at T 0.4 s, duty 0.4 (8 s): the walking controller's crouch (below T 0.5 s) bounds forward
+    near its kinematic speed, level within 0.25 rad; the set it takes from T 0.5 s vaults over a front foot
+    and falls within the 8 s (docs/walking.md, "The bound at T 0.4 s")."""
+    from cosim.coupling.controllers import BOUND, BOUND_CROUCH
+    from cosim.fmi.description import read_variables, start_value
+
+    r, s = bound_on_the_robot("walking", period=0.4, duty=0.4)
+    assert r.completed and r.fell_at is None, s
+    assert 0.75 <= s["speed_ratio"] <= 1.25, s
+    assert s["max_abs_pitch_rad"] < 0.25, s
+    variables = read_variables(require_fmu())
+    the_set = {**{k: start_value(variables, k) for k in BOUND_CROUCH if k not in BOUND}, **BOUND}
+    r, s = bound_on_the_robot("walking", the_set, period=0.4, duty=0.4)
+    assert r.fell_at is not None, s
 
 def test_without_the_bound_set_the_same_bound_goes_backwards():
     """The alternative the set is measured against: the walking controller with the set's values at the
