@@ -4,7 +4,7 @@
 walk, over the FMU's blend time ``gaitTransitionTime``, the hips' medium-value ``transitionTime``, the
 bound's duty factor and the servo mode. Docs: docs/walking.md, "Gait transitions".
 
-    .venv/bin/python studies/bound_transitions.py [--out results/bound-transitions] [--workers N]
+    .venv/bin/python studies/bound_transitions.py [--out results/bound-transitions] [--workers N] [--phases]
 
 Each run's files go to OUT/<name>/; prints a markdown table.
 """
@@ -44,6 +44,16 @@ RUNS = (
 )
 
 
+#: the change into the bound or out of it delayed by 0-0.5 s (0 to 5/6 of the bound's period): the runs of
+#: ``--phases``, the default run's stages otherwise
+PHASE_DELAYS_S = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
+PHASE_RUNS = tuple(
+    (f"{mode}, {change} {delay:g} s later", 1.0, 1.0, mode,
+     f"walk:1:0.75:5,trot:0.6:0.6:{5 + (delay if change == 'into the bound' else 0):g},"
+     f"bound:0.6:0.5:{5 + (delay if change == 'out of the bound' else 0):g},trot:0.6:0.6:5,walk:1:0.75:5")
+    for mode in ("position", "torque") for delay in PHASE_DELAYS_S for change in ("out of the bound", "into the bound"))
+
+
 def run(job: tuple) -> dict:
     (name, blend, hips, mode, stages), out = job
     params = {"gaitTransitionTime": blend, **{joint_var(leg, "hip", "transitionTime"): hips for leg in LEGS}}
@@ -57,9 +67,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "bound-transitions")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
+    ap.add_argument("--phases", action="store_true",
+                    help="instead: the default run with its change into or out of the bound 0-0.5 s later")
     args = ap.parse_args(argv)
     with ProcessPoolExecutor(args.workers) as pool:
-        rows = list(pool.map(run, [(r, args.out) for r in RUNS]))
+        rows = list(pool.map(run, [(r, args.out) for r in (PHASE_RUNS if args.phases else RUNS)]))
     print("| run | completed | largest step back | each stage's speed; largest \\|pitch\\| |\n|---|---|---|---|")
     for r in rows:
         stages = ", ".join(f"{g} {v:+.2f}; {p:.2f}" for g, v, p in r["stages"])
