@@ -11,6 +11,12 @@ standing posture, the front and hind knees' -0.15..+0.3 rad (positive flexes the
 0.05-0.3 rad, ``kneeSwingExponent`` 1-4, ``levellingPitchGain`` 0 or 0-0.6, the touch-down search on in
 7 of 10 draws, the heading hold's k_yaw and k_lateral 0.3-2.
 
+``search-long``: the same near the set, for the cells it misses from T 0.5 s (duty 0.4 from T 0.6 s) and
+those a change of it lost before (T 0.5 s at duty 0.4, duty 0.6 from T 0.7 s), 20 s each, position mode,
+scored by the runs that meet the goal less each other run's shortfall; a draw: the hips -0.2..+0.1 (front)
+and +0.25..+0.55 rad (hind), the knees -0.1..+0.1 rad, ``kneeSwing`` 0.08-0.25 rad, ``kneeSwingExponent``
+1-4, ``levellingPitchGain`` 0-0.3, the bound's hold.
+
 ``threshold``: the walking controller's crouch (``BOUND_CROUCH``) and its set, each at T 0.4, 0.45, 0.475
 and 0.5 s, duty 0.4-0.6, both modes: where the one takes over from the other.
 
@@ -19,11 +25,12 @@ issue's envelope (T 0.4-0.8 s, duty 0.4-0.6, 20 s) in both modes, and each of it
 (four cells).
 
     .venv/bin/python studies/bound_short_periods.py search [--candidates 200] [--seed 11] [--only INDEX]
+    .venv/bin/python studies/bound_short_periods.py search-long --seed 12 [--candidates 200]
     .venv/bin/python studies/bound_short_periods.py envelope [--seed 11 --candidate 123]
     .venv/bin/python studies/bound_short_periods.py threshold
 
-Writes OUT/search-<seed>.jsonl (one line per candidate), OUT/envelope.json or OUT/threshold.json, and prints
-the results.
+Writes OUT/search-<seed>.jsonl or OUT/search-long-<seed>.jsonl (one line per candidate), OUT/envelope.json
+or OUT/threshold.json, and prints the results.
 """
 
 from __future__ import annotations
@@ -71,6 +78,23 @@ def draw(rng: random.Random) -> dict:
             "shifts_rad": {"hip front": front, "hip hind": hind, "knee front": knee_front, "knee hind": knee_hind}}
 
 
+#: ``search-long``: the set's cells where it misses the goal (duty 0.4 from T 0.6 s) and those a change of it
+#: lost before (T 0.5 s at duty 0.4, duty 0.6 from T 0.7 s)
+LONG_CELLS = ((0.6, 0.4), (0.7, 0.4), (0.8, 0.4), (0.5, 0.4), (0.7, 0.6), (0.8, 0.6))
+
+
+def draw_long(rng: random.Random) -> dict:
+    """A candidate near the set (``search-long``): the hips about its shifts, the knees within 0.1 rad of the
+    standing posture's, the swing, its exponent and the levelling on the pitch."""
+    front, hind = rng.uniform(-0.2, 0.1), rng.uniform(0.25, 0.55)
+    knee_front, knee_hind = rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)
+    fmu = {"kneeSwing": rng.uniform(0.08, 0.25), "kneeSwingExponent": rng.uniform(1, 4),
+           "levellingPitchGain": rng.uniform(0, 0.3),
+           **posture("hip", front, hind, STANDING_HIP), **posture("knee", knee_front, knee_hind, STANDING_KNEE)}
+    return {"fmu": fmu, "hold": None,
+            "shifts_rad": {"hip front": front, "hip hind": hind, "knee front": knee_front, "knee hind": knee_hind}}
+
+
 def run_case(job: tuple) -> dict:
     """A bound of the walking controller with its set, ``fmu`` over it and the hold's gains ``hold``
     (None: the bound's, :meth:`HeadingHold.for_gait`)."""
@@ -98,14 +122,21 @@ def cell(row: dict) -> str:
     return f"**{text}**" if meets(row) else text
 
 
+def long_score(rows: list[dict]) -> float:
+    """``search-long``: the runs that meet the goal, less each run's shortfall (speed, pitch, a fall)."""
+    return sum(1.0 if meets(r) else -(1.0 if r["fell_at_s"] is not None else
+                                      max(0.0, 0.8 - r["speed_ratio"]) + max(0.0, r["max_abs_pitch_rad"] - 0.25))
+               for r in rows)
+
+
 def search_score(rows: list[dict]) -> float:
     return sum(r["fell_at_s"] if r["fell_at_s"] is not None else DURATION_S + 10 * min(1.0, r["speed_ratio"])
                for r in rows)
 
 
-def candidates(seed: int, n: int) -> list[dict]:
+def candidates(seed: int, n: int, sampler=draw) -> list[dict]:
     rng = random.Random(seed)
-    return [draw(rng) for _ in range(n)]
+    return [sampler(rng) for _ in range(n)]
 
 
 def the_set() -> dict:
@@ -143,7 +174,7 @@ def threshold_jobs() -> list[tuple]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("what", choices=("search", "envelope", "threshold"))
+    ap.add_argument("what", choices=("search", "search-long", "envelope", "threshold"))
     ap.add_argument("--candidates", type=int, default=200, help="search: draws (default 200)")
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--only", type=int, action="append", help="search: only the draw of this index (repeatable)")
@@ -153,15 +184,16 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     with ProcessPoolExecutor(args.workers) as pool:
-        if args.what == "search":
-            draws = candidates(args.seed, args.candidates)
-            with open(args.out / f"search-{args.seed}.jsonl", "a") as f:
+        if args.what in ("search", "search-long"):
+            short = args.what == "search"
+            draws = candidates(args.seed, args.candidates, draw if short else draw_long)
+            with open(args.out / f"{args.what}-{args.seed}.jsonl", "a") as f:
                 for i, d in enumerate(draws):
                     if args.only and i not in args.only:
                         continue
                     rows = list(pool.map(run_case, [(str(i), d["fmu"], d["hold"], p, duty, "position")
-                                                    for p, duty in SEARCH_CELLS]))
-                    line = {"candidate": i, "score": search_score(rows), **d, "runs": rows}
+                                                    for p, duty in (SEARCH_CELLS if short else LONG_CELLS)]))
+                    line = {"candidate": i, "score": (search_score if short else long_score)(rows), **d, "runs": rows}
                     f.write(json.dumps(line) + "\n")
                     f.flush()
                     print(i, f"{line['score']:.1f}", ", ".join(cell(r) for r in rows), flush=True)
