@@ -64,8 +64,8 @@ BOUND_CROUCH_SHIFT: Mapping[str, Mapping[str, float]] = MappingProxyType({
     "knee": MappingProxyType({"front": -0.03, "hind": 0.23}),
 })
 #: s, the bound's period below which the walking controller crouches (:data:`BOUND_CROUCH`): at T 0.4-0.475 s
-#: the crouch met the bound's goal in every run and the set (:data:`BOUND`) fell below duty 0.6; from T 0.5 s
-#: the set met it and the crouch slowed, to 0.25-0.51 of the speed at T 0.8 s
+#: the crouch met the bound's goal in all 18 runs and the set (:data:`BOUND`) fell in 11; from T 0.5 s the set
+#: met it and the crouch slowed, to 0.25-0.51 of the speed at T 0.8 s
 BOUND_CROUCH_BELOW_S = 0.5
 
 #: FMU parameters (and inputs' start values) the walking controller adds in a bound of a period below
