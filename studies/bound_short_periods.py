@@ -129,6 +129,11 @@ def long_score(rows: list[dict]) -> float:
                for r in rows)
 
 
+def by_case(rows: list[dict]) -> dict:
+    """The rows by (label, mode, period, duty)."""
+    return {(r["label"], r["mode"], r["period_s"], r["duty"]): r for r in rows}
+
+
 def search_score(rows: list[dict]) -> float:
     return sum(r["fell_at_s"] if r["fell_at_s"] is not None else DURATION_S + 10 * min(1.0, r["speed_ratio"])
                for r in rows)
@@ -202,7 +207,7 @@ def main(argv=None) -> int:
             rows = list(pool.map(run_case, threshold_jobs()))
             (args.out / "threshold.json").write_text(json.dumps(rows, indent=2))
             print("| T, duty | the crouch | the crouch, torque | the set | the set, torque |\n|---|---|---|---|---|")
-            by = {(r["label"], r["mode"], r["period_s"], r["duty"]): r for r in rows}
+            by = by_case(rows)
             for p in THRESHOLD_PERIODS:
                 for d in (0.4, 0.5, 0.6):
                     cells = (cell(by[(n, m, p, d)]) for n in ("the crouch", "the set") for m in ("position", "torque"))
@@ -210,15 +215,16 @@ def main(argv=None) -> int:
             return 0
         best = candidates(args.seed, args.candidate + 1)[args.candidate]
         label, mixed = f"candidate {args.candidate}", "its front hips and swing"
-        whole = {label: (best["fmu"], best["hold"]), mixed: parts(best)[mixed]}
+        part_sets = parts(best)
+        whole = {label: (best["fmu"], best["hold"]), mixed: part_sets[mixed]}
         jobs = [(name, fmu, hold, p, d, mode) for name, (fmu, hold) in whole.items()
                 for mode in ("position", "torque") for p, d in ENVELOPE]
-        jobs += [(name, fmu, hold, p, d, "position") for name, (fmu, hold) in parts(best).items()
+        jobs += [(name, fmu, hold, p, d, "position") for name, (fmu, hold) in part_sets.items()
                  for p, d in PART_CELLS]
         rows = list(pool.map(run_case, jobs))
     (args.out / "envelope.json").write_text(json.dumps({"candidate": best, "rows": rows}, indent=2))
     print(json.dumps(best))
-    by = {(r["label"], r["mode"], r["period_s"], r["duty"]): r for r in rows}
+    by = by_case(rows)
     print(f"| T, duty | {label} | {label}, torque | the set with {mixed} | the same, torque |\n|---|---|---|---|---|")
     for p, d in ENVELOPE:
         cells = (cell(by[(name, mode, p, d)]) for name in whole for mode in ("position", "torque"))
@@ -227,7 +233,7 @@ def main(argv=None) -> int:
         for mode in ("position", "torque"):
             met = sum(meets(by[(name, mode, p, d)]) for p, d in ENVELOPE)
             print(f"{name}, {mode}: {met} of {len(ENVELOPE)} meet the goal")
-    names = list(parts(best))
+    names = list(part_sets)
     print("\n| T, duty | " + " | ".join(names) + " |\n|---" * 1 + "|---" * len(names) + "|")
     for p, d in PART_CELLS:
         print(f"| {p:g} s, {d:g} | " + " | ".join(cell(by[(n, 'position', p, d)]) for n in names) + " |")

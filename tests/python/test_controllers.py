@@ -41,7 +41,6 @@ def test_the_walking_controller_adds_the_trots_the_bounds_and_the_traversals_par
     check_values(variables, dict(BOUND))
 
 
-
 def test_below_half_a_second_the_walking_controllers_bound_crouches_instead():
     """The bound's additions by its period (docs/walking.md, "The bound at T 0.4 s"): below
     BOUND_CROUCH_BELOW_S the crouch (the hind knees flexed, a lower and later swing, no levelling on the
@@ -72,6 +71,7 @@ def test_below_half_a_second_the_walking_controllers_bound_crouches_instead():
     assert gait_period(0.0, 5.0) is None and gait_period(float("nan"), 5.0) is None
     # the FMU's default frequencies are the walk's T 1 s: no crouch in a bound at those
     assert CosimConfig(parameters={"gait": bound}).fmu_parameters["kneeSwing"] == BOUND["kneeSwing"]
+
 
 def test_the_defaults_are_the_same_wherever_a_user_meets_them():
     config = CosimConfig()

@@ -76,16 +76,21 @@ def test_a_change_sets_the_gait_its_frequencies_and_the_tunable_additions_only()
     assert not any(variables[k].variability == "fixed" for k in to_trot)
 
 
-def test_a_change_into_the_bound_sets_its_hip_medium_values_and_a_change_out_restores_them():
-    from cosim.coupling.controllers import BOUND
+def change_values(stages: str):
+    """The FMU's variables and the values each change of the walking controller's run through ``stages`` sets."""
     from cosim.experiments.transitions import transition_plan
-    from cosim.fmi.contract import STANDING_HIP
     from cosim.fmi.description import read_variables
 
     variables = read_variables(require_fmu())
-    stages = parse_stages("walk:1:0.75:3,bound:0.6:0.5:4,walk:1:0.75:4")
-    _, events = transition_plan(stages, "walking", variables)
-    to_bound, to_walk = (e.values for e in events)
+    _, events = transition_plan(parse_stages(stages), "walking", variables)
+    return variables, [e.values for e in events]
+
+
+def test_a_change_into_the_bound_sets_its_hip_medium_values_and_a_change_out_restores_them():
+    from cosim.coupling.controllers import BOUND
+    from cosim.fmi.contract import STANDING_HIP
+
+    variables, (to_bound, to_walk) = change_values("walk:1:0.75:3,bound:0.6:0.5:4,walk:1:0.75:4")
     hips = {k for k in BOUND if variables[k].causality == "input"}
     assert hips and all(to_bound[k] == BOUND[k] for k in hips)
     assert all(to_walk[k] == pytest.approx(STANDING_HIP) for k in hips)
@@ -93,17 +98,11 @@ def test_a_change_into_the_bound_sets_its_hip_medium_values_and_a_change_out_res
     assert "kneeSwing" not in to_bound and "levellingPitchGain" not in to_bound
 
 
-
 def test_a_change_of_the_bounds_period_across_half_a_second_moves_between_the_set_and_the_crouch():
     from cosim.coupling.controllers import BOUND, BOUND_CROUCH
-    from cosim.experiments.transitions import transition_plan
     from cosim.fmi.contract import STANDING_KNEE
-    from cosim.fmi.description import read_variables
 
-    variables = read_variables(require_fmu())
-    stages = parse_stages("bound:0.6:0.5:3,bound:0.4:0.5:3,trot:0.6:0.6:3")
-    _, events = transition_plan(stages, "walking", variables)
-    to_crouch, to_trot = (e.values for e in events)
+    variables, (to_crouch, to_trot) = change_values("bound:0.6:0.5:3,bound:0.4:0.5:3,trot:0.6:0.6:3")
     inputs = {k for k in BOUND_CROUCH if variables[k].causality == "input"}
     knees = {k for k in inputs if ".knee." in k}
     assert knees and all(to_crouch[k] == BOUND_CROUCH[k] for k in inputs)
@@ -111,6 +110,7 @@ def test_a_change_of_the_bounds_period_across_half_a_second_moves_between_the_se
     assert all(to_trot[k] != BOUND[k] for k in BOUND if k in inputs)
     # kneeSwingExponent is fixed: the first stage's value stays
     assert "kneeSwingExponent" not in to_crouch
+
 
 def test_a_stage_the_fmu_would_refuse_mid_run_is_refused_before_the_run_by_name(tmp_path):
     from cosim.experiments.transitions import run_gait_transitions
@@ -174,7 +174,6 @@ def test_the_walking_controllers_bound_goes_forward_level_in_the_bounds_footfall
     assert all(lag_error(d.lag, bound[d.leg]) <= LAG_TOLERANCE for d in touchdowns), touchdowns
 
 
-
 def test_at_a_short_period_the_walking_controller_crouches_and_holds_the_bound_where_the_set_falls():
     """Issue 22 at T 0.4 s, duty 0.4 (8 s): the walking controller's crouch (below T 0.5 s) bounds forward
     near its kinematic speed, level within 0.25 rad; the set it takes from T 0.5 s vaults over a front foot
@@ -190,6 +189,7 @@ def test_at_a_short_period_the_walking_controller_crouches_and_holds_the_bound_w
     the_set = {**{k: start_value(variables, k) for k in BOUND_CROUCH if k not in BOUND}, **BOUND}
     r, s = bound_on_the_robot("walking", the_set, period=0.4, duty=0.4)
     assert r.fell_at is not None, s
+
 
 def test_without_the_bound_set_the_same_bound_goes_backwards():
     """The alternative the set is measured against: the walking controller with the set's values at the
